@@ -1,0 +1,117 @@
+cmake_minimum_required(VERSION 3.16)
+project(psfm VERSION 0.1.0 LANGUAGES CXX)
+
+# ---------------------------------------------------------------------------
+# Build settings
+# ---------------------------------------------------------------------------
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PSFM_BUILD_TESTS "Build the GoogleTest suites" ON)
+option(PSFM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
+set(PSFM_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
+
+add_compile_options(-Wall -Wextra)
+if(PSFM_SANITIZE)
+  add_compile_options(-fsanitize=${PSFM_SANITIZE} -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=${PSFM_SANITIZE})
+endif()
+
+# ---------------------------------------------------------------------------
+# Dependencies: Debian 12 packages only (tools/install-deps.sh)
+# ---------------------------------------------------------------------------
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(Ceres REQUIRED)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs features2d calib3d flann)
+find_package(CLI11 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
+pkg_check_modules(FLANN REQUIRED IMPORTED_TARGET flann)
+pkg_check_modules(EXIV2 REQUIRED IMPORTED_TARGET exiv2)
+pkg_check_modules(PROJ REQUIRED IMPORTED_TARGET proj)
+find_path(OPENGV_INCLUDE_DIR opengv/types.hpp REQUIRED)
+find_library(OPENGV_LIBRARY opengv REQUIRED)
+find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsSolver.h REQUIRED)
+find_package(Threads REQUIRED)
+
+# ---------------------------------------------------------------------------
+# Libraries: one per src/ folder; the link lines are the architecture.
+#   core -> geometry -> features -> retrieval -> mapper -> parallel -> synth -> tools
+# ---------------------------------------------------------------------------
+function(psfm_library name dir)
+  file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cc)
+  add_library(${name} STATIC ${srcs})
+  target_include_directories(${name} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(${name} ${ARGN})
+endfunction()
+
+psfm_library(psfm_core core PUBLIC Eigen3::Eigen Threads::Threads)
+psfm_library(psfm_geometry geometry PUBLIC psfm_core Eigen3::Eigen Ceres::ceres
+             PRIVATE ${OPENGV_LIBRARY} opencv_core opencv_calib3d)
+target_include_directories(psfm_geometry PRIVATE ${OPENGV_INCLUDE_DIR})
+psfm_library(psfm_features features PUBLIC psfm_geometry opencv_core
+             PRIVATE PkgConfig::SQLITE3 PkgConfig::FLANN PkgConfig::EXIV2 TBB::tbb
+                     opencv_imgproc opencv_imgcodecs opencv_features2d)
+psfm_library(psfm_retrieval retrieval PUBLIC psfm_features PRIVATE TBB::tbb)
+psfm_library(psfm_mapper mapper PUBLIC psfm_features psfm_geometry Ceres::ceres PRIVATE TBB::tbb)
+psfm_library(psfm_parallel parallel PUBLIC psfm_mapper psfm_retrieval nlohmann_json::nlohmann_json
+             PRIVATE TBB::tbb)
+target_include_directories(psfm_parallel PRIVATE ${SPECTRA_INCLUDE_DIR})
+psfm_library(psfm_synth synth PUBLIC psfm_mapper psfm_features
+             PRIVATE opencv_imgproc opencv_imgcodecs TBB::tbb)
+
+# ---------------------------------------------------------------------------
+# The psfm command-line program: tools/psfm_main.cc + one tools/cmd_*.cc per subcommand
+# ---------------------------------------------------------------------------
+file(GLOB PSFM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cc)
+add_executable(psfm ${PSFM_CLI_SOURCES})
+target_include_directories(psfm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(psfm PRIVATE psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
+                      PkgConfig::PROJ TBB::tbb opencv_imgcodecs opencv_imgproc)
+
+# ---------------------------------------------------------------------------
+# Tests: tests/<layer>/<file>_test.cc, one executable per file, registered with ctest
+# ---------------------------------------------------------------------------
+if(PSFM_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+  file(GLOB PSFM_TESTING_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/testing/*.cc)
+  add_library(psfm_testing STATIC ${PSFM_TESTING_SOURCES})
+  target_include_directories(psfm_testing PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(psfm_testing PUBLIC psfm_parallel psfm_synth GTest::gtest opencv_imgcodecs opencv_imgproc
+                        opencv_calib3d opencv_features2d)
+  target_include_directories(psfm_testing PUBLIC ${OPENGV_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR})
+  file(GLOB_RECURSE PSFM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)
+  foreach(test_src ${PSFM_TESTS})
+    get_filename_component(test_name ${test_src} NAME_WE)
+    get_filename_component(test_dir ${test_src} DIRECTORY)
+    get_filename_component(layer ${test_dir} NAME)
+    set(target ${layer}_${test_name})
+    add_executable(${target} ${test_src})
+    target_link_libraries(${target} PRIVATE psfm_testing GTest::gtest_main PkgConfig::SQLITE3 ${OPENGV_LIBRARY}
+                          CLI11::CLI11 nlohmann_json::nlohmann_json)
+    target_compile_definitions(${target} PRIVATE PSFM_BINARY_DIR="${CMAKE_BINARY_DIR}"
+                               PSFM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+    gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+  endforeach()
+endif()
+
+if(PSFM_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  file(GLOB PSFM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*_bench.cc)
+  if(benchmark_FOUND)
+    foreach(bench_src ${PSFM_BENCH_SOURCES})
+      get_filename_component(bench_name ${bench_src} NAME_WE)
+      add_executable(${bench_name} ${bench_src})
+      target_link_libraries(${bench_name} PRIVATE psfm_parallel psfm_synth benchmark::benchmark)
+    endforeach()
+  endif()
+endif()

@@ -1,0 +1,46 @@
+// One templated RANSAC for every estimator in psfm (LO-RANSAC-style final refit on inliers).
+//
+// Estimator concept:
+//   struct MyEstimator {
+//     using Model = ...;
+//     static constexpr size_t kMinNumSamples = N;
+//     size_t NumData() const;
+//     // Minimal (or non-minimal) solve on the given data indices; may return 0..k models.
+//     std::vector<Model> Estimate(const std::vector<size_t>& sample) const;
+//     // Squared residual of every datum under the model (unit chosen by the estimator,
+//     // compared against max_error^2).
+//     void Residuals(const Model& model, std::vector<double>* squared_residuals) const;
+//   };
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace psfm {
+
+struct RansacOptions {
+  double max_error = 4.0;          // inlier threshold, in the estimator's residual unit
+  double confidence = 0.9999;      // probability of sampling one all-inlier set
+  double min_inlier_ratio = 0.05;  // assumed lower bound, caps the number of iterations
+  int min_iterations = 20;
+  int max_iterations = 10000;
+  uint64_t seed = 0;               // deterministic sampling stream
+  bool refit_on_inliers = true;    // re-estimate on all inliers of the best model (non-minimal)
+};
+
+template <typename Model>
+struct RansacReport {
+  bool success = false;
+  Model model{};
+  std::vector<char> inlier_mask;  // one entry per datum
+  size_t num_inliers = 0;
+  int num_iterations = 0;
+};
+
+template <typename Estimator>
+RansacReport<typename Estimator::Model> Ransac(const RansacOptions& options, const Estimator& estimator);
+
+}  // namespace psfm
+
+#include "geometry/ransac_impl.h"

@@ -1,0 +1,30 @@
+// Multi-view triangulation: linear DLT on normalized coordinates, then Gauss–Newton refinement
+// of the reprojection error in normalized units, with cheirality and angle checks.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/rigid.h"
+
+namespace psfm {
+
+struct TriangulationOptions {
+  double min_angle_deg = 1.5;       // reject if the largest pairwise ray angle is below this
+  double max_error_normalized = 0;  // reject if any view's reprojection error (normalized units) exceeds this; 0: no check
+  bool refine = true;               // non-linear refinement after DLT
+};
+
+// cams_from_world[i] and points_normalized[i] (undistorted, z = 1) are one view. Returns the
+// world point if it lies in front of every camera and passes the options' checks.
+std::optional<Eigen::Vector3d> TriangulatePoint(const std::vector<Rigid3d>& cams_from_world,
+                                                const std::vector<Eigen::Vector2d>& points_normalized,
+                                                const TriangulationOptions& options);
+
+// Angle in degrees between the rays from two camera centres to a point.
+double TriangulationAngleDeg(const Eigen::Vector3d& center1, const Eigen::Vector3d& center2,
+                             const Eigen::Vector3d& point);
+
+}  // namespace psfm

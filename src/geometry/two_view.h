@@ -1,0 +1,45 @@
+// Two-view geometric verification of putative matches (features layer calls this).
+// Known intrinsics: essential matrix (through the relative-pose kernel); fallback for
+// uncalibrated or planar scenes: fundamental matrix and homography (OpenCV adapter).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/camera.h"
+#include "geometry/ransac.h"
+#include "geometry/rigid.h"
+
+namespace psfm {
+
+// Same codes as COLMAP's TwoViewGeometry::ConfigurationType (stored in the database).
+enum class TwoViewConfig : int {
+  kUndefined = 0, kDegenerate = 1, kCalibrated = 2, kUncalibrated = 3, kPlanar = 4,
+  kPanoramic = 5, kPlanarOrPanoramic = 6, kWatermark = 7, kMultiple = 8
+};
+
+struct TwoViewOptions {
+  double max_error_px = 4.0;       // inlier threshold, pixels
+  int min_num_inliers = 15;        // fewer verified inliers -> kDegenerate
+  double confidence = 0.9999;
+  int max_iterations = 10000;
+  bool use_known_intrinsics = true;  // essential first; fundamental if it fails
+  uint64_t seed = 0;
+};
+
+struct TwoViewGeometry {
+  TwoViewConfig config = TwoViewConfig::kUndefined;
+  std::vector<int> inliers;        // indices into the input match list
+  Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
+  Rigid3d cam2_from_cam1;          // valid for kCalibrated
+};
+
+// points1[i] <-> points2[i] are pixel positions of matched keypoints.
+TwoViewGeometry VerifyTwoView(const Camera& camera1, const Camera& camera2,
+                              const std::vector<Eigen::Vector2d>& points1,
+                              const std::vector<Eigen::Vector2d>& points2, const TwoViewOptions& options);
+
+}  // namespace psfm
