@@ -1,0 +1,148 @@
+// The workspace database: one SQLite file with COLMAP's schema (3.8), so a database written by
+// psfm opens in COLMAP and one written by COLMAP is a valid psfm input.
+//   tables cameras, images, keypoints, descriptors, matches, two_view_geometries
+//   pair_id = image_id1 * 2147483647 + image_id2 with image_id1 < image_id2 (PairId below)
+//   keypoints: rows x 6 float32 (x, y, a11, a12, a21, a22); 2- and 4-column rows are read too
+//   descriptors: rows x 128 uint8; matches / inlier matches: rows x 2 uint32
+//   images.prior_tx/ty/tz hold the EXIF GPS (latitude deg, longitude deg, altitude m) as
+//   COLMAP 3.8's feature extractor does; NaN when unknown.
+// Writes happen inside explicit transactions; an interrupted run leaves a usable database.
+#pragma once
+
+#include <array>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/types.h"
+#include "geometry/camera.h"
+#include "geometry/two_view.h"
+
+struct sqlite3;
+
+namespace psfm {
+
+constexpr uint64_t kMaxNumImages = 2147483647;
+
+inline image_pair_t PairId(image_t a, image_t b) {
+  if (a > b) std::swap(a, b);
+  return static_cast<image_pair_t>(a) * kMaxNumImages + b;
+}
+inline std::pair<image_t, image_t> PairIdToImages(image_pair_t pair_id) {
+  const image_t b = static_cast<image_t>(pair_id % kMaxNumImages);
+  const image_t a = static_cast<image_t>((pair_id - b) / kMaxNumImages);
+  return {a, b};
+}
+
+struct Keypoint {
+  float x = 0, y = 0;        // pixels (OpenCV convention)
+  float scale = 1;           // SIFT scale, pixels
+  float orientation = 0;     // radians
+};
+
+using Descriptors = Eigen::Matrix<uint8_t, Eigen::Dynamic, 128, Eigen::RowMajor>;
+
+struct FeatureMatch {
+  point2D_t idx1 = kInvalidPoint2DIdx;
+  point2D_t idx2 = kInvalidPoint2DIdx;
+  bool operator==(const FeatureMatch& o) const { return idx1 == o.idx1 && idx2 == o.idx2; }
+};
+
+struct ImageRecord {
+  image_t image_id = kInvalidImageId;  // assigned by WriteImage when invalid
+  std::string name;                    // relative to the image folder
+  camera_t camera_id = kInvalidCameraId;
+  // EXIF GPS prior: latitude (deg), longitude (deg), altitude (m); NaN when unknown.
+  Eigen::Vector3d gps_prior = Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN());
+  bool HasGpsPrior() const { return gps_prior.allFinite(); }
+};
+
+// What two_view_geometries stores for a pair (matches in the order image_id1 < image_id2).
+struct TwoViewGeometryRecord {
+  TwoViewConfig config = TwoViewConfig::kUndefined;
+  std::vector<FeatureMatch> inliers;
+  Eigen::Matrix3d F = Eigen::Matrix3d::Zero(), E = Eigen::Matrix3d::Zero(), H = Eigen::Matrix3d::Zero();
+};
+
+class Database {
+ public:
+  // Opens (creating if missing, unless must_exist) a database. Throws InputError naming the
+  // path if the file is not SQLite, is corrupt, or has tables that are not COLMAP's schema.
+  explicit Database(const std::string& path, bool must_exist = false);
+  ~Database();
+  Database(const Database&) = delete;
+  Database& operator=(const Database&) = delete;
+
+  const std::string& path() const { return path_; }
+
+  // Transactions (nestable: only the outermost commits).
+  void BeginTransaction();
+  void CommitTransaction();
+  void RollbackTransaction();
+
+  // Cameras. WriteCamera assigns a new id when camera.camera_id is invalid and returns it.
+  camera_t WriteCamera(const Camera& camera, bool prior_focal_length = false);
+  void UpdateCamera(const Camera& camera);
+  std::vector<Camera> ReadAllCameras() const;
+  std::optional<Camera> ReadCamera(camera_t camera_id) const;
+
+  // Images.
+  image_t WriteImage(const ImageRecord& image);
+  std::vector<ImageRecord> ReadAllImages() const;  // sorted by image_id
+  std::optional<ImageRecord> ReadImageByName(const std::string& name) const;
+  size_t NumImages() const;
+
+  // Features.
+  void WriteKeypoints(image_t image_id, const std::vector<Keypoint>& keypoints);
+  void WriteDescriptors(image_t image_id, const Descriptors& descriptors);
+  std::vector<Keypoint> ReadKeypoints(image_t image_id) const;
+  Descriptors ReadDescriptors(image_t image_id) const;
+  bool ExistsKeypoints(image_t image_id) const;
+  bool ExistsDescriptors(image_t image_id) const;
+  size_t NumKeypoints(image_t image_id) const;  // rows, without reading the blob
+
+  // Raw (putative) matches and verified geometries, one row per pair.
+  void WriteMatches(image_t image_id1, image_t image_id2, const std::vector<FeatureMatch>& matches);
+  std::vector<FeatureMatch> ReadMatches(image_t image_id1, image_t image_id2) const;  // in the caller's order
+  bool ExistsMatches(image_t image_id1, image_t image_id2) const;
+  void WriteTwoViewGeometry(image_t image_id1, image_t image_id2, const TwoViewGeometryRecord& geometry);
+  std::optional<TwoViewGeometryRecord> ReadTwoViewGeometry(image_t image_id1, image_t image_id2) const;
+  bool ExistsTwoViewGeometry(image_t image_id1, image_t image_id2) const;
+  // Pair ids and inlier counts of every verified pair (rows > 0), without reading blobs.
+  std::vector<std::pair<image_pair_t, int>> ReadTwoViewGeometryNumInliers() const;
+  // Inlier matches of every verified pair whose two images are both in `image_ids` (sorted or
+  // not); the on-demand loader of the mapper and of merging. Matches are ordered id1 < id2.
+  std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> ReadInlierMatchesAmong(
+      const std::vector<image_t>& image_ids) const;
+  // Same, for pairs with exactly one image in `a` and the other in `b`.
+  std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> ReadInlierMatchesBetween(
+      const std::vector<image_t>& a, const std::vector<image_t>& b) const;
+
+ private:
+  std::string path_;
+  sqlite3* db_ = nullptr;
+  int transaction_depth_ = 0;
+};
+
+// RAII transaction: commits on Commit(), rolls back if destroyed without it.
+class DatabaseTransaction {
+ public:
+  explicit DatabaseTransaction(Database* db) : db_(db) { db_->BeginTransaction(); }
+  ~DatabaseTransaction() {
+    if (db_ != nullptr) db_->RollbackTransaction();
+  }
+  void Commit() {
+    db_->CommitTransaction();
+    db_ = nullptr;
+  }
+
+ private:
+  Database* db_;
+};
+
+}  // namespace psfm

@@ -1,0 +1,63 @@
+// Bundle adjustment behind a solver-agnostic interface (paper Eq. 1). The mapper and the
+// merging layer describe *what* to optimise (a BundleAdjustmentConfig) and call an adjuster;
+// CeresBundleAdjuster is the implementation; another solver plugs in by implementing
+// BundleAdjuster. The residual is the templated Brown projection of geometry/camera.h.
+#pragma once
+
+#include <memory>
+#include <set>
+#include <string>
+
+#include "core/types.h"
+#include "mapper/scene.h"
+
+namespace psfm {
+
+enum class LossType { kTrivial, kHuber, kCauchy };
+enum class BASolver { kAuto, kSparseSchur, kIterativeSchur, kDenseSchur };
+
+struct BundleAdjustmentOptions {
+  LossType loss = LossType::kCauchy;
+  double loss_scale_px = 1.0;        // robust-loss scale, pixels
+  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper)
+  int max_iterations = 100;
+  double function_tolerance = 1e-6;
+  BASolver solver = BASolver::kAuto;  // auto: sparse Schur (SuiteSparse) below
+  int sparse_max_images = 1000;       // ... this many variable images, iterative Schur above
+  int num_threads = 1;                // Ceres threads; <= 0: all cores
+};
+
+// Which parameters are variable. Images not listed are not part of the problem; points are
+// the ones observed by listed images (or listed explicitly).
+struct BundleAdjustmentConfig {
+  std::set<image_t> variable_images;   // pose optimised
+  std::set<image_t> constant_images;   // pose held fixed, residuals included
+  std::set<point3D_t> constant_points; // held fixed
+  // Gauge: when no image is constant, the first variable image's pose is fixed and the
+  // translation component of the second with the largest baseline coordinate is fixed.
+  bool fix_gauge = true;
+};
+
+struct BundleAdjustmentSummary {
+  bool success = false;
+  double initial_rmse_px = 0;
+  double final_rmse_px = 0;
+  int num_iterations = 0;
+  size_t num_residuals = 0;
+  double time_s = 0;
+  std::string message;
+};
+
+class BundleAdjuster {
+ public:
+  virtual ~BundleAdjuster() = default;
+  virtual BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) = 0;
+};
+
+std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options);
+
+// Convenience: global BA over all registered images (gauge fixed), the schedule's and the
+// merge's final step.
+BundleAdjustmentSummary GlobalBundleAdjust(const BundleAdjustmentOptions& options, Reconstruction* rec);
+
+}  // namespace psfm

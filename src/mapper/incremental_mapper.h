@@ -1,0 +1,55 @@
+// The incremental SfM engine (paper section III-A): initial pair, next-best view, absolute
+// pose registration, triangulation, local and global BA on a growing schedule. The driver
+// calls one function per stage (see docs/mapper.md for where to change a stage).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "mapper/bundle_adjustment.h"
+#include "mapper/mapper_input.h"
+#include "mapper/scene.h"
+
+namespace psfm {
+
+struct IncrementalMapperOptions {
+  uint64_t seed = 0;                  // all RANSAC streams derive from it
+  int num_threads = 1;                // threads inside one mapper job (BA); <= 0: all cores
+  int min_num_matches = 15;           // pairs with fewer verified matches are ignored
+  int init_min_num_inliers = 100;     // initial pair: minimum inliers of the relative pose
+  double init_min_tri_angle_deg = 4;  // initial pair: minimum median triangulation angle
+  int abs_pose_min_num_inliers = 30;  // registration: minimum inliers
+  double abs_pose_max_error_px = 8;   // registration: RANSAC threshold
+  double filter_max_reproj_error_px = 4;  // observations above are removed
+  double filter_min_tri_angle_deg = 1.5;  // points below are removed
+  double tri_max_error_px = 4;           // triangulation / continuation threshold
+  double global_ba_growth = 0.1;      // global BA each time the model grows by this fraction
+  int local_ba_num_images = 6;        // images in the local BA window
+  int max_reg_trials = 2;             // re-tries of an image that failed to register
+  bool multiple_models = true;        // continue with remaining images after a model ends
+  int min_model_size = 3;             // smaller models are discarded (and reported)
+  BundleAdjustmentOptions ba;
+};
+
+struct MapperStats {
+  double time_registration_s = 0;
+  double time_triangulation_s = 0;
+  double time_local_ba_s = 0;
+  double time_global_ba_s = 0;
+  double time_total_s = 0;
+  int num_local_ba = 0;
+  int num_global_ba = 0;
+};
+
+struct MapperResult {
+  std::vector<Reconstruction> models;        // largest first
+  std::map<image_t, std::string> unregistered;  // image -> reason
+  MapperStats stats;
+};
+
+MapperResult RunIncrementalMapper(const MapperInput& input, const IncrementalMapperOptions& options,
+                                  const ProgressCallback& progress = {});
+
+}  // namespace psfm
