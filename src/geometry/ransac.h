@@ -27,7 +27,17 @@ struct RansacOptions {
   int max_iterations = 10000;
   uint64_t seed = 0;               // deterministic sampling stream
   bool refit_on_inliers = true;    // re-estimate on all inliers of the best model (non-minimal)
+
+  // Throws InputError naming the first bad field (max_error > 0, confidence in (0, 1),
+  // min_inlier_ratio in (0, 1], 0 <= min_iterations <= max_iterations, max_iterations >= 1).
+  void Check() const;
 };
+
+// Number of iterations needed to draw one all-inlier minimal sample of size `sample_size` with
+// probability `confidence` when a fraction `inlier_ratio` of the data are inliers:
+//   k = log(1 - confidence) / log(1 - inlier_ratio^sample_size)   (Fischler & Bolles 1981).
+// Clamped to [0, max_iterations].
+int RansacRequiredIterations(double inlier_ratio, size_t sample_size, double confidence, int max_iterations);
 
 template <typename Model>
 struct RansacReport {

@@ -1,0 +1,96 @@
+// Ceres cost functors (Ceres `snavely_reprojection_error.h` style: templated operator() and a
+// static Create()). All use BrownProject of geometry/camera.h, the one camera implementation.
+#pragma once
+
+#include <ceres/autodiff_cost_function.h>
+#include <ceres/rotation.h>
+
+#include <Eigen/Core>
+
+#include "geometry/camera.h"
+
+namespace psfm {
+
+// Reprojection residual (pixels) of a world point in a camera with pose cam_from_world.
+// Parameter blocks: quaternion (Eigen order x, y, z, w: use ceres::EigenQuaternionManifold),
+// translation (3), point (3), camera params (kNumBrownParams, usually constant).
+struct ReprojectionErrorCost {
+  explicit ReprojectionErrorCost(const Eigen::Vector2d& observed) : observed_(observed) {}
+
+  template <typename T>
+  bool operator()(const T* const quat_xyzw, const T* const translation, const T* const point,
+                  const T* const camera_params, T* residual) const {
+    // Ceres rotation helpers take (w, x, y, z); reorder from Eigen's storage.
+    const T q_wxyz[4] = {quat_xyzw[3], quat_xyzw[0], quat_xyzw[1], quat_xyzw[2]};
+    T p_cam[3];
+    ceres::UnitQuaternionRotatePoint(q_wxyz, point, p_cam);
+    p_cam[0] += translation[0];
+    p_cam[1] += translation[1];
+    p_cam[2] += translation[2];
+    T pixel[2];
+    BrownProjectUnchecked(camera_params, p_cam, pixel);
+    residual[0] = pixel[0] - T(observed_.x());
+    residual[1] = pixel[1] - T(observed_.y());
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed) {
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorCost, 2, 4, 3, 3, kNumBrownParams>(
+        new ReprojectionErrorCost(observed));
+  }
+
+ private:
+  Eigen::Vector2d observed_;
+};
+
+// Same residual with the pose held constant (cheaper: no pose Jacobian). Parameter blocks:
+// point (3), camera params.
+struct ReprojectionErrorConstantPoseCost {
+  ReprojectionErrorConstantPoseCost(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
+                                    const Eigen::Vector2d& observed)
+      : rotation_(rotation), translation_(translation), observed_(observed) {}
+
+  template <typename T>
+  bool operator()(const T* const point, const T* const camera_params, T* residual) const {
+    const Eigen::Matrix<T, 3, 1> p(point[0], point[1], point[2]);
+    const Eigen::Matrix<T, 3, 1> p_cam = rotation_.cast<T>() * p + translation_.cast<T>();
+    T pixel[2];
+    BrownProjectUnchecked(camera_params, p_cam.data(), pixel);
+    residual[0] = pixel[0] - T(observed_.x());
+    residual[1] = pixel[1] - T(observed_.y());
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
+                                     const Eigen::Vector2d& observed) {
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorConstantPoseCost, 2, 3, kNumBrownParams>(
+        new ReprojectionErrorConstantPoseCost(rotation, translation, observed));
+  }
+
+ private:
+  Eigen::Quaterniond rotation_;
+  Eigen::Vector3d translation_;
+  Eigen::Vector2d observed_;
+};
+
+// Position prior: residual = (point - target) / sigma per axis (GCP control points, GPS
+// camera-centre priors). Parameter block: point (3).
+struct PositionPriorCost {
+  PositionPriorCost(const Eigen::Vector3d& target, const Eigen::Vector3d& sigma) : target_(target), sigma_(sigma) {}
+
+  template <typename T>
+  bool operator()(const T* const point, T* residual) const {
+    for (int i = 0; i < 3; ++i) residual[i] = (point[i] - T(target_[i])) / T(sigma_[i]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& target, const Eigen::Vector3d& sigma) {
+    return new ceres::AutoDiffCostFunction<PositionPriorCost, 3, 3>(new PositionPriorCost(target, sigma));
+  }
+
+ private:
+  Eigen::Vector3d target_;
+  Eigen::Vector3d sigma_;
+};
+
+}  // namespace psfm

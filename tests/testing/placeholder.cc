@@ -1,1 +1,0 @@
-// Shared test helpers live in this folder (synthetic scenes, matchers).
