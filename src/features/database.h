@@ -10,6 +10,7 @@
 #pragma once
 
 #include <array>
+#include <functional>
 #include <limits>
 #include <memory>
 #include <optional>
@@ -24,6 +25,7 @@
 #include "geometry/two_view.h"
 
 struct sqlite3;
+struct sqlite3_stmt;
 
 namespace psfm {
 
@@ -90,6 +92,9 @@ class Database {
   void UpdateCamera(const Camera& camera);
   std::vector<Camera> ReadAllCameras() const;
   std::optional<Camera> ReadCamera(camera_t camera_id) const;
+  // The cameras.prior_focal_length flag (true: focal length from EXIF or a camera file).
+  bool ReadCameraPriorFocalLength(camera_t camera_id) const;
+  size_t NumCameras() const;
 
   // Images.
   image_t WriteImage(const ImageRecord& image);
@@ -122,11 +127,33 @@ class Database {
   // Same, for pairs with exactly one image in `a` and the other in `b`.
   std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> ReadInlierMatchesBetween(
       const std::vector<image_t>& a, const std::vector<image_t>& b) const;
+  // Implementation of both (documented in database_features.cc): one scan of the verified pairs'
+  // ids, filtered in C++; only the blobs of kept pairs are copied.
+
+  // Pair ids present in matches / two_view_geometries (any row count), sorted; for resuming.
+  std::vector<image_pair_t> ReadMatchedPairIds() const;
+  std::vector<image_pair_t> ReadTwoViewGeometryPairIds() const;
+  size_t NumMatchedPairs() const;   // rows of matches
+  size_t NumVerifiedPairs() const;  // rows of two_view_geometries with at least one inlier
+
+  // Not thread-safe: one thread at a time per Database object.
 
  private:
+  struct StatementCache;
+  void Exec(const std::string& sql) const;
+  void CheckSchema() const;
+  sqlite3_stmt* Prepare(const char* sql) const;  // cached, reset, bindings cleared
+  void StepDone(sqlite3_stmt* stmt) const;
+  Camera CameraFromRow(sqlite3_stmt* stmt) const;
+  size_t CountRows(const char* sql) const;
+  std::vector<image_pair_t> ReadPairIds(const char* table) const;
+  std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> ReadInlierMatchesFiltered(
+      const std::function<bool(image_t, image_t)>& keep) const;
+
   std::string path_;
   sqlite3* db_ = nullptr;
   int transaction_depth_ = 0;
+  std::unique_ptr<StatementCache> cache_;
 };
 
 // RAII transaction: commits on Commit(), rolls back if destroyed without it.

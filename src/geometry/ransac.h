@@ -27,6 +27,9 @@ struct RansacOptions {
   int max_iterations = 10000;
   uint64_t seed = 0;               // deterministic sampling stream
   bool refit_on_inliers = true;    // re-estimate on all inliers of the best model (non-minimal)
+  // Success needs at least max(min_num_inliers, kMinNumSamples + 1) inliers (count): a model
+  // supported only by its own minimal sample is never reported as verified.
+  size_t min_num_inliers = 0;
 
   // Throws InputError naming the first bad field (max_error > 0, confidence in (0, 1),
   // min_inlier_ratio in (0, 1], 0 <= min_iterations <= max_iterations, max_iterations >= 1).

@@ -124,9 +124,10 @@ RansacReport<typename Estimator::Model> Ransac(const RansacOptions& options, con
                                                              options.max_iterations)));
   }
   report.num_iterations = iter;
-  if (best.num_inliers < kSampleSize) return report;
+  const size_t min_num_inliers = std::max(options.min_num_inliers, kSampleSize + 1);
+  if (best.num_inliers < min_num_inliers) return report;
 
-  if (options.refit_on_inliers && best.num_inliers > kSampleSize) {
+  if (options.refit_on_inliers) {
     // A few rounds: refit on the current inliers while the inlier set keeps improving.
     for (int round = 0; round < 4; ++round) {
       std::vector<size_t> inliers;

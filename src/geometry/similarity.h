@@ -21,7 +21,8 @@ std::optional<Sim3d> EstimateSim3d(const std::vector<Eigen::Vector3d>& src, cons
 // Squared residual of correspondence i under dst_from_src.
 using SimilarityResidual = std::function<double(const Sim3d& dst_from_src, size_t i)>;
 
-// Residual = squared 3D distance |dst_i - T src_i|^2 (units of dst).
+// Residual = squared 3D distance |dst_i - T src_i|^2 (units of dst). The returned function
+// refers to `src` and `dst`, which must outlive it.
 SimilarityResidual PointDistanceResidual(const std::vector<Eigen::Vector3d>& src,
                                          const std::vector<Eigen::Vector3d>& dst);
 

@@ -15,6 +15,9 @@ struct TriangulationOptions {
   double min_angle_deg = 1.5;       // reject if the largest pairwise ray angle is below this
   double max_error_normalized = 0;  // reject if any view's reprojection error (normalized units) exceeds this; 0: no check
   bool refine = true;               // non-linear refinement after DLT
+
+  // Throws InputError naming the bad field (min_angle_deg in [0, 180), max_error_normalized >= 0).
+  void Check() const;
 };
 
 // cams_from_world[i] and points_normalized[i] (undistorted, z = 1) are one view. Returns the

@@ -25,6 +25,9 @@ struct BundleAdjustmentOptions {
   BASolver solver = BASolver::kAuto;  // auto: sparse Schur (SuiteSparse) below
   int sparse_max_images = 1000;       // ... this many variable images, iterative Schur above
   int num_threads = 1;                // Ceres threads; <= 0: all cores
+  int dense_max_images = 25;          // auto: dense Schur up to this many variable images
+  double parameter_tolerance = 1e-8;  // Ceres relative step tolerance (dimensionless)
+  void Check() const;                 // throws InputError naming the bad field
 };
 
 // Which parameters are variable. Images not listed are not part of the problem; points are
@@ -35,17 +38,27 @@ struct BundleAdjustmentConfig {
   std::set<point3D_t> constant_points; // held fixed
   // Gauge: when no image is constant, the first variable image's pose is fixed and the
   // translation component of the second with the largest baseline coordinate is fixed.
+  // With one constant image, one translation component of the first variable image is fixed
+  // (the scale about the constant image); with two or more constant images nothing is fixed.
   bool fix_gauge = true;
+  // Local-BA mode: points are only those observed by variable_images, and their observations
+  // in every other registered image of the reconstruction enter with the pose held constant
+  // (constant_images are then implied and may stay empty).
+  bool points_of_variable_images_only = false;
 };
 
 struct BundleAdjustmentSummary {
   bool success = false;
-  double initial_rmse_px = 0;
+  double initial_rmse_px = 0;   // sqrt(mean squared residual norm) over the observations, px
   double final_rmse_px = 0;
   int num_iterations = 0;
   size_t num_residuals = 0;
   double time_s = 0;
   std::string message;
+  size_t num_variable_images = 0;
+  size_t num_constant_images = 0;  // images whose residuals enter with a constant pose
+  size_t num_points = 0;
+  std::string solver;              // linear solver used
 };
 
 class BundleAdjuster {

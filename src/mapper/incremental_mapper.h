@@ -30,7 +30,13 @@ struct IncrementalMapperOptions {
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends
   int min_model_size = 3;             // smaller models are discarded (and reported)
+  int init_max_num_trials = 30;       // initial pair: candidates tried before giving up
+  double init_max_error_px = 4;       // initial pair: relative-pose RANSAC threshold, pixels
+  int local_ba_max_iterations = 25;   // Ceres iterations of a local BA (ba.max_iterations: global)
+  int min_num_visible_to_try = 0;     // next-best view: candidates need this many visible points
+                                      // (0: abs_pose_min_num_inliers)
   BundleAdjustmentOptions ba;
+  void Check() const;                 // throws InputError naming the bad field
 };
 
 struct MapperStats {
@@ -41,6 +47,10 @@ struct MapperStats {
   double time_total_s = 0;
   int num_local_ba = 0;
   int num_global_ba = 0;
+  int num_registration_failures = 0;  // absolute-pose attempts that failed
+  int num_initial_pair_trials = 0;    // initial pairs tried (over all models)
+  size_t num_points_merged = 0;       // merges of 3D points found to be one track
+  size_t num_points_filtered = 0;     // observations removed by the filters
 };
 
 struct MapperResult {

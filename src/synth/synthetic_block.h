@@ -10,11 +10,12 @@
 #include "features/database.h"
 #include "mapper/mapper_input.h"
 #include "mapper/scene.h"
+#include "synth/flight_plan.h"
 #include "synth/terrain.h"
 
 namespace psfm {
 
-enum class RigType { kNadir, kOblique5 };
+// RigType (kNadir, kOblique5) is defined in synth/flight_plan.h.
 
 struct SyntheticBlockOptions {
   int num_images = 250;            // approximate number of images (rounded to full strips)

@@ -1,0 +1,83 @@
+// OpenCV SIFT adapter (the only file that includes opencv2/features2d).
+#include "features/sift.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include <opencv2/core.hpp>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "core/check.h"
+
+namespace psfm {
+
+void SiftOptions::Check() const {
+  if (max_num_features < 1) throw InputError("SiftOptions.max_num_features must be >= 1");
+  if (max_image_size < 16) throw InputError("SiftOptions.max_image_size must be >= 16 pixels");
+  if (!(contrast_threshold > 0)) throw InputError("SiftOptions.contrast_threshold must be > 0");
+  if (!(edge_threshold > 0)) throw InputError("SiftOptions.edge_threshold must be > 0");
+  if (num_octave_layers < 1) throw InputError("SiftOptions.num_octave_layers must be >= 1");
+  if (!(sigma > 0)) throw InputError("SiftOptions.sigma must be > 0");
+}
+
+Descriptors RootSiftToUint8(const Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>& sift) {
+  Descriptors out(sift.rows(), 128);
+  for (Eigen::Index r = 0; r < sift.rows(); ++r) {
+    const float l1 = sift.row(r).cwiseAbs().sum();
+    for (int c = 0; c < 128; ++c) {
+      const float v = l1 > 0 ? std::sqrt(std::abs(sift(r, c)) / l1) : 0.0f;
+      out(r, c) = static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * v)));
+    }
+  }
+  return out;
+}
+
+SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options) {
+  options.Check();
+  PSFM_CHECK(image.width > 0 && image.height > 0 &&
+             image.pixels.size() == static_cast<size_t>(image.width) * image.height);
+  const cv::Mat full(image.height, image.width, CV_8UC1, const_cast<uint8_t*>(image.pixels.data()));
+  cv::Mat work = full;
+  double sx = 1.0, sy = 1.0;  // work-image pixels per full-image pixel
+  const int max_side = std::max(image.width, image.height);
+  if (max_side > options.max_image_size) {
+    const double s = static_cast<double>(options.max_image_size) / max_side;
+    const int w = std::max(1, static_cast<int>(std::lround(image.width * s)));
+    const int h = std::max(1, static_cast<int>(std::lround(image.height * s)));
+    cv::resize(full, work, cv::Size(w, h), 0, 0, cv::INTER_AREA);
+    sx = static_cast<double>(w) / image.width;
+    sy = static_cast<double>(h) / image.height;
+  }
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, options.num_octave_layers, options.contrast_threshold,
+                                            options.edge_threshold, options.sigma);
+  std::vector<cv::KeyPoint> detected;
+  sift->detect(work, detected);
+  // Keep the largest scales (COLMAP keeps the coarsest octaves when capping the count).
+  std::stable_sort(detected.begin(), detected.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+    if (a.size != b.size) return a.size > b.size;
+    return a.response > b.response;
+  });
+  if (static_cast<int>(detected.size()) > options.max_num_features) detected.resize(options.max_num_features);
+  cv::Mat desc;
+  if (!detected.empty()) sift->compute(work, detected, desc);
+  // compute() may drop keypoints it cannot describe; it keeps the order of the rest.
+  SiftFeatures features;
+  features.keypoints.resize(detected.size());
+  Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor> raw(detected.size(), 128);
+  for (size_t i = 0; i < detected.size(); ++i) {
+    const cv::KeyPoint& kp = detected[i];
+    Keypoint& k = features.keypoints[i];
+    // Pixel-centre mapping of the resize: x_full = (x_work + 0.5) / sx - 0.5.
+    k.x = static_cast<float>((kp.pt.x + 0.5) / sx - 0.5);
+    k.y = static_cast<float>((kp.pt.y + 0.5) / sy - 0.5);
+    k.scale = static_cast<float>(0.5 * kp.size / std::sqrt(sx * sy));  // OpenCV size = 2 sigma
+    k.orientation = static_cast<float>(kp.angle * M_PI / 180.0);
+    for (int c = 0; c < 128; ++c) raw(i, c) = desc.at<float>(static_cast<int>(i), c);
+  }
+  features.descriptors = RootSiftToUint8(raw);
+  return features;
+}
+
+}  // namespace psfm

@@ -1,0 +1,268 @@
+// Ceres implementation of the BundleAdjuster interface: minimises paper Eq. 1 (sum of robust
+// squared reprojection errors of the Brown camera model) over the poses of the variable images
+// and the 3D points, intrinsics fixed unless refine_intrinsics.
+#include "mapper/bundle_adjustment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <unordered_set>
+
+#include <ceres/ceres.h>
+
+#include "core/check.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+#include "mapper/cost_functions.h"
+
+namespace psfm {
+
+void BundleAdjustmentOptions::Check() const {
+  if (!(loss_scale_px > 0)) throw InputError("BundleAdjustmentOptions.loss_scale_px must be > 0");
+  if (max_iterations < 1) throw InputError("BundleAdjustmentOptions.max_iterations must be >= 1");
+  if (!(function_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.function_tolerance must be >= 0");
+  if (!(parameter_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.parameter_tolerance must be >= 0");
+  if (sparse_max_images < 1) throw InputError("BundleAdjustmentOptions.sparse_max_images must be >= 1");
+  if (dense_max_images < 0) throw InputError("BundleAdjustmentOptions.dense_max_images must be >= 0");
+}
+
+namespace {
+
+// One observation entering the problem.
+struct Residual {
+  image_t image_id;
+  point3D_t point3D_id;
+  point2D_t point2D_idx;
+  bool constant_pose;
+};
+
+ceres::LossFunction* MakeLoss(const BundleAdjustmentOptions& o) {
+  switch (o.loss) {
+    case LossType::kHuber: return new ceres::HuberLoss(o.loss_scale_px);
+    case LossType::kCauchy: return new ceres::CauchyLoss(o.loss_scale_px);
+    case LossType::kTrivial: break;
+  }
+  return nullptr;
+}
+
+// Collects the points and observations described by `config` (deterministic order).
+std::vector<Residual> CollectResiduals(const BundleAdjustmentConfig& config, const Reconstruction& rec,
+                                       std::vector<point3D_t>* point_ids) {
+  std::set<point3D_t> points;
+  for (image_t id : config.variable_images)
+    for (const Point2D& p : rec.images.at(id).points2D)
+      if (p.HasPoint3D()) points.insert(p.point3D_id);
+  if (!config.points_of_variable_images_only)
+    for (image_t id : config.constant_images)
+      for (const Point2D& p : rec.images.at(id).points2D)
+        if (p.HasPoint3D()) points.insert(p.point3D_id);
+  std::vector<Residual> residuals;
+  for (point3D_t pid : points) {
+    for (const TrackElement& el : rec.points3D.at(pid).track) {
+      const bool variable = config.variable_images.count(el.image_id) > 0;
+      const bool constant = config.constant_images.count(el.image_id) > 0;
+      if (!variable && !constant) {
+        if (!config.points_of_variable_images_only || !rec.images.at(el.image_id).registered) continue;
+      }
+      residuals.push_back(Residual{el.image_id, pid, el.point2D_idx, !variable});
+    }
+  }
+  point_ids->assign(points.begin(), points.end());
+  return residuals;
+}
+
+double Rmse(const Reconstruction& rec, const std::vector<Residual>& residuals) {
+  if (residuals.empty()) return 0;
+  double sum = 0;
+  for (const Residual& r : residuals) {
+    const double e = ReprojectionError(rec, rec.points3D.at(r.point3D_id), TrackElement{r.image_id, r.point2D_idx});
+    sum += std::isfinite(e) ? e * e : 1e6;
+  }
+  return std::sqrt(sum / residuals.size());
+}
+
+// Index (0..2) of the largest |component| of the baseline from `image` to `center`, expressed
+// in the image's camera frame: the translation component that carries the scale gauge.
+int ScaleComponent(const Image& image, const Eigen::Vector3d& center) {
+  const Eigen::Vector3d b = image.cam_from_world.rotation * (center - ProjectionCenter(image.cam_from_world));
+  int k = 0;
+  b.cwiseAbs().maxCoeff(&k);
+  return k;
+}
+
+class CeresBundleAdjuster : public BundleAdjuster {
+ public:
+  explicit CeresBundleAdjuster(const BundleAdjustmentOptions& options) : options_(options) { options_.Check(); }
+
+  BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) override;
+
+ private:
+  void FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used, Reconstruction* rec,
+                ceres::Problem* problem) const;
+  void SetSolverOptions(size_t num_variable_images, ceres::Solver::Options* solver,
+                        BundleAdjustmentSummary* summary) const;
+
+  BundleAdjustmentOptions options_;
+};
+
+BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) {
+  Timer timer;
+  BundleAdjustmentSummary summary;
+  for (image_t id : config.variable_images)
+    PSFM_CHECK_MSG(rec->images.count(id) && rec->images.at(id).registered, "variable image " << id);
+  for (image_t id : config.constant_images)
+    PSFM_CHECK_MSG(rec->images.count(id) && rec->images.at(id).registered, "constant image " << id);
+  std::vector<point3D_t> point_ids;
+  const std::vector<Residual> residuals = CollectResiduals(config, *rec, &point_ids);
+  summary.num_residuals = residuals.size();
+  summary.num_points = point_ids.size();
+  summary.num_variable_images = config.variable_images.size();
+  summary.initial_rmse_px = Rmse(*rec, residuals);
+  if (residuals.empty()) {
+    summary.message = "no residuals";
+    summary.final_rmse_px = 0;
+    return summary;
+  }
+
+  // One loss shared by all residuals, owned here (the problem must not delete it per block).
+  std::unique_ptr<ceres::LossFunction> loss_owner(MakeLoss(options_));
+  ceres::LossFunction* loss = loss_owner.get();
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::set<image_t> constant_used;
+  std::set<camera_t> cameras_used;
+  for (const Residual& r : residuals) {
+    Image& image = rec->images.at(r.image_id);
+    Point3D& point = rec->points3D.at(r.point3D_id);
+    double* camera_params = rec->cameras.at(image.camera_id).params.data();
+    cameras_used.insert(image.camera_id);
+    const Eigen::Vector2d& xy = image.points2D[r.point2D_idx].xy;
+    if (r.constant_pose) {
+      constant_used.insert(r.image_id);
+      problem.AddResidualBlock(
+          ReprojectionErrorConstantPoseCost::Create(image.cam_from_world.rotation, image.cam_from_world.translation, xy),
+          loss, point.xyz.data(), camera_params);
+    } else {
+      problem.AddResidualBlock(ReprojectionErrorCost::Create(xy), loss, image.cam_from_world.rotation.coeffs().data(),
+                               image.cam_from_world.translation.data(), point.xyz.data(), camera_params);
+    }
+  }
+  summary.num_constant_images = constant_used.size();
+  for (image_t id : config.variable_images) {
+    double* q = rec->images.at(id).cam_from_world.rotation.coeffs().data();
+    if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
+  }
+  for (camera_t id : cameras_used) {
+    double* params = rec->cameras.at(id).params.data();
+    if (!options_.refine_intrinsics) problem.SetParameterBlockConstant(params);
+  }
+  for (point3D_t id : config.constant_points) {
+    auto it = rec->points3D.find(id);
+    if (it != rec->points3D.end() && problem.HasParameterBlock(it->second.xyz.data()))
+      problem.SetParameterBlockConstant(it->second.xyz.data());
+  }
+  if (config.fix_gauge) FixGauge(config, constant_used, rec, &problem);
+
+  ceres::Solver::Options solver_options;
+  SetSolverOptions(config.variable_images.size(), &solver_options, &summary);
+  auto* ordering = new ceres::ParameterBlockOrdering;
+  for (point3D_t id : point_ids) ordering->AddElementToGroup(rec->points3D.at(id).xyz.data(), 0);
+  for (image_t id : config.variable_images) {
+    Rigid3d& pose = rec->images.at(id).cam_from_world;
+    if (problem.HasParameterBlock(pose.rotation.coeffs().data())) {
+      ordering->AddElementToGroup(pose.rotation.coeffs().data(), 1);
+      ordering->AddElementToGroup(pose.translation.data(), 1);
+    }
+  }
+  for (camera_t id : cameras_used) ordering->AddElementToGroup(rec->cameras.at(id).params.data(), 1);
+  solver_options.linear_solver_ordering.reset(ordering);
+
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &problem, &ceres_summary);
+  for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
+
+  summary.success = ceres_summary.IsSolutionUsable();
+  summary.num_iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.message = ceres_summary.message;
+  summary.final_rmse_px = Rmse(*rec, residuals);
+  summary.time_s = timer.ElapsedSeconds();
+  return summary;
+}
+
+void CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used,
+                                   Reconstruction* rec, ceres::Problem* problem) const {
+  std::vector<image_t> variable;
+  for (image_t id : config.variable_images)
+    if (problem->HasParameterBlock(rec->images.at(id).cam_from_world.translation.data())) variable.push_back(id);
+  if (variable.empty() || constant_used.size() >= 2) return;
+  Eigen::Vector3d anchor_center;
+  size_t next = 0;
+  if (constant_used.empty()) {
+    Rigid3d& first = rec->images.at(variable[0]).cam_from_world;
+    problem->SetParameterBlockConstant(first.rotation.coeffs().data());
+    problem->SetParameterBlockConstant(first.translation.data());
+    anchor_center = ProjectionCenter(first);
+    next = 1;
+  } else {
+    anchor_center = ProjectionCenter(rec->images.at(*constant_used.begin()).cam_from_world);
+  }
+  if (next >= variable.size()) return;
+  Image& second = rec->images.at(variable[next]);
+  const int k = ScaleComponent(second, anchor_center);
+  problem->SetManifold(second.cam_from_world.translation.data(), new ceres::SubsetManifold(3, {k}));
+}
+
+void CeresBundleAdjuster::SetSolverOptions(size_t num_variable_images, ceres::Solver::Options* solver,
+                                           BundleAdjustmentSummary* summary) const {
+  BASolver choice = options_.solver;
+  if (choice == BASolver::kAuto) {
+    if (static_cast<int>(num_variable_images) <= options_.dense_max_images) {
+      choice = BASolver::kDenseSchur;
+    } else if (static_cast<int>(num_variable_images) <= options_.sparse_max_images) {
+      choice = BASolver::kSparseSchur;
+    } else {
+      choice = BASolver::kIterativeSchur;
+    }
+  }
+  switch (choice) {
+    case BASolver::kDenseSchur:
+      solver->linear_solver_type = ceres::DENSE_SCHUR;
+      summary->solver = "DENSE_SCHUR";
+      break;
+    case BASolver::kSparseSchur:
+    case BASolver::kAuto:
+      solver->linear_solver_type = ceres::SPARSE_SCHUR;
+      solver->sparse_linear_algebra_library_type =
+          ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SUITE_SPARSE
+                                                                                : ceres::EIGEN_SPARSE;
+      summary->solver = "SPARSE_SCHUR";
+      break;
+    case BASolver::kIterativeSchur:
+      solver->linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver->preconditioner_type = ceres::SCHUR_JACOBI;
+      summary->solver = "ITERATIVE_SCHUR";
+      break;
+  }
+  solver->max_num_iterations = options_.max_iterations;
+  solver->function_tolerance = options_.function_tolerance;
+  solver->gradient_tolerance = 1e-10;
+  solver->parameter_tolerance = options_.parameter_tolerance;
+  solver->num_threads = ResolveThreads(options_.num_threads);
+  solver->logging_type = ceres::SILENT;
+  solver->minimizer_progress_to_stdout = false;
+}
+
+}  // namespace
+
+std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options) {
+  return std::make_unique<CeresBundleAdjuster>(options);
+}
+
+BundleAdjustmentSummary GlobalBundleAdjust(const BundleAdjustmentOptions& options, Reconstruction* rec) {
+  BundleAdjustmentConfig config;
+  for (image_t id : RegisteredImageIds(*rec)) config.variable_images.insert(id);
+  return MakeCeresBundleAdjuster(options)->Solve(config, rec);
+}
+
+}  // namespace psfm

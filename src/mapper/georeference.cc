@@ -1,0 +1,321 @@
+#include "mapper/georeference.h"
+
+#include <algorithm>
+#include <cmath>
+#include <optional>
+#include <set>
+
+#include "core/check.h"
+#include "geometry/similarity.h"
+
+namespace psfm {
+namespace {
+
+std::string Basename(const std::string& path) {
+  const size_t slash = path.find_last_of("/\\");
+  return slash == std::string::npos ? path : path.substr(slash + 1);
+}
+
+// Finds model images by full name, else by a unique basename (OpenDroneMap lists basenames).
+class ImageNameIndex {
+ public:
+  explicit ImageNameIndex(const Reconstruction& rec) {
+    for (const auto& [id, image] : rec.images) {
+      by_name_[image.name] = id;
+      by_basename_[Basename(image.name)].push_back(id);
+    }
+  }
+  // kInvalidImageId if unknown; InputError if the basename is ambiguous.
+  image_t Find(const std::string& name, const std::string& where) const {
+    auto it = by_name_.find(name);
+    if (it != by_name_.end()) return it->second;
+    auto bit = by_basename_.find(Basename(name));
+    if (bit == by_basename_.end()) return kInvalidImageId;
+    if (bit->second.size() > 1) throw InputError(where + ": image name '" + name + "' matches several model images");
+    return bit->second.front();
+  }
+
+ private:
+  std::map<std::string, image_t> by_name_;
+  std::map<std::string, std::vector<image_t>> by_basename_;
+};
+
+// A GCP resolved against the model: registered-image observations, surveyed local position.
+struct ResolvedGcp {
+  std::string name;
+  bool control = false;
+  Eigen::Vector3d surveyed_local = Eigen::Vector3d::Zero();
+  std::vector<ControlPointObservation> observations;
+};
+
+// Surveyed coordinates in a metric CRS: the file's, or for a geographic file (lon, lat, h)
+// the UTM zone of the mean position.
+std::vector<Eigen::Vector3d> SurveyedInMetricCrs(const GcpList& gcps, std::string* metric_crs) {
+  CrsTransformer file_crs(gcps.crs);  // InputError for an unknown CRS
+  std::vector<Eigen::Vector3d> xyz;
+  for (const auto& p : gcps.points) xyz.push_back(p.xyz);
+  *metric_crs = file_crs.definition();
+  if (!file_crs.IsGeographic()) return xyz;
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  for (const auto& p : xyz) mean += p / static_cast<double>(xyz.size());
+  CrsTransformer utm(UtmCrsForLonLat(mean.x(), mean.y()));
+  *metric_crs = utm.definition();
+  for (auto& p : xyz) p = utm.FromWgs84(Eigen::Vector3d(p.y(), p.x(), p.z()));
+  return xyz;
+}
+
+std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& gcps,
+                                     const std::vector<std::string>& control_names, LocalFrame* frame) {
+  std::set<std::string> control(control_names.begin(), control_names.end());
+  for (const auto& name : control_names) {
+    if (gcps.Find(name) < 0) {
+      throw InputError("control point '" + name + "' is not in the GCP file '" + gcps.source + "'");
+    }
+  }
+  if (control.size() < kMinControlPoints) {
+    throw InputError(std::to_string(control.size()) + " control point(s) given; at least " +
+                     std::to_string(kMinControlPoints) + " are needed for geo-referencing");
+  }
+  const std::vector<Eigen::Vector3d> crs_xyz = SurveyedInMetricCrs(gcps, &frame->crs);
+  frame->offset = RoundedMeanOffset(crs_xyz);
+  const ImageNameIndex index(rec);
+  std::vector<ResolvedGcp> out;
+  for (size_t i = 0; i < gcps.points.size(); ++i) {
+    const GroundControlPoint& p = gcps.points[i];
+    ResolvedGcp r{p.name, control.count(p.name) > 0, frame->ToLocal(crs_xyz[i]), {}};
+    std::set<image_t> seen;
+    for (const auto& obs : p.observations) {
+      const std::string where = gcps.source + ":" + std::to_string(obs.line) + ": GCP '" + p.name + "'";
+      const image_t id = index.Find(obs.image_name, where);
+      if (id == kInvalidImageId) throw InputError(where + ": image '" + obs.image_name + "' is not in the model");
+      if (!rec.images.at(id).registered || !seen.insert(id).second) continue;
+      r.observations.push_back({id, obs.xy});
+    }
+    if (r.observations.size() < 2) {
+      throw InputError("GCP '" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
+                       " registered image(s) of the model; at least 2 are needed to triangulate it");
+    }
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
+                                              const std::vector<ControlPointObservation>& observations,
+                                              const TriangulationOptions& options) {
+  std::vector<Rigid3d> cams;
+  std::vector<Eigen::Vector2d> normalized;
+  for (const auto& obs : observations) {
+    const Image& image = rec.images.at(obs.image_id);
+    cams.push_back(image.cam_from_world);
+    normalized.push_back(ImageToNormalized(rec.cameras.at(image.camera_id), obs.xy));
+  }
+  return TriangulatePoint(cams, normalized, options);
+}
+
+// Triangulates every GCP in `rec` (local frame) and fills the control/check residual lists.
+void CompareGcps(const Reconstruction& rec, const std::vector<ResolvedGcp>& gcps, const GeoreferenceOptions& options,
+                 GeoreferenceReport* report) {
+  report->control_points.clear();
+  report->check_points.clear();
+  for (const auto& g : gcps) {
+    PointResidual r;
+    r.name = g.name;
+    r.control = g.control;
+    r.num_observations = g.observations.size();
+    r.surveyed = g.surveyed_local;
+    if (auto x = TriangulateGcp(rec, g.observations, options.triangulation)) {
+      r.valid = true;
+      r.estimated = *x;
+      r.residual_m = *x - g.surveyed_local;
+    } else {
+      report->warnings.push_back("GCP '" + g.name + "' could not be triangulated in the geo-referenced model");
+    }
+    (g.control ? report->control_points : report->check_points).push_back(r);
+  }
+  report->control_stats = ComputeResidualStatistics(report->control_points);
+  report->check_stats = ComputeResidualStatistics(report->check_points);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  return v[mid];
+}
+
+std::string FormatStats(const char* what, const ResidualStatistics& s) {
+  char buf[256];
+  std::snprintf(buf, sizeof(buf), "%zu %s, mean |X| %.3f |Y| %.3f |Z| %.3f m", s.count, what, s.mean_abs_m.x(),
+                s.mean_abs_m.y(), s.mean_abs_m.z());
+  return buf;
+}
+
+}  // namespace
+
+void GeoreferenceOptions::Check() const {
+  if (!(gcp_sigma_m > 0)) throw InputError("georef: gcp_sigma_m must be > 0 (metres)");
+  if (!(gps_sigma_m > 0)) throw InputError("georef: gps_sigma_m must be > 0 (metres)");
+  if (!(gsd_m >= 0)) throw InputError("georef: gsd_m must be >= 0 (metres; 0 = estimate)");
+  if (!(gps_ransac.max_error > 0)) throw InputError("georef: gps_ransac.max_error must be > 0 (metres)");
+  if (!(triangulation.min_angle_deg >= 0)) throw InputError("georef: triangulation.min_angle_deg must be >= 0");
+  ba.Check();
+}
+
+ResidualStatistics ComputeResidualStatistics(const std::vector<PointResidual>& residuals) {
+  ResidualStatistics s;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_sq = Eigen::Vector3d::Zero();
+  double sum_norm_sq = 0;
+  for (const auto& r : residuals) {
+    if (!r.valid) continue;
+    const Eigen::Vector3d a = r.residual_m.cwiseAbs();
+    ++s.count;
+    s.max_abs_m = s.max_abs_m.cwiseMax(a);
+    sum += a;
+    sum_sq += a.cwiseProduct(a);
+    sum_norm_sq += r.residual_m.squaredNorm();
+  }
+  if (s.count == 0) return s;
+  const double n = static_cast<double>(s.count);
+  s.mean_abs_m = sum / n;
+  if (s.count > 1) {
+    const Eigen::Vector3d var = (sum_sq - n * s.mean_abs_m.cwiseProduct(s.mean_abs_m)) / (n - 1);
+    s.std_abs_m = var.cwiseMax(0.0).cwiseSqrt();
+  }
+  s.rmse_3d_m = std::sqrt(sum_norm_sq / n);
+  return s;
+}
+
+double EstimateGsd(const Reconstruction& rec) {
+  std::vector<double> per_image;
+  for (const auto& [id, image] : rec.images) {
+    if (!image.registered) continue;
+    std::vector<double> depths;
+    for (const auto& p2 : image.points2D) {
+      if (!p2.HasPoint3D()) continue;
+      auto it = rec.points3D.find(p2.point3D_id);
+      if (it == rec.points3D.end()) continue;
+      const double z = (image.cam_from_world * it->second.xyz).z();
+      if (z > 0) depths.push_back(z);
+    }
+    if (!depths.empty()) per_image.push_back(Median(depths) / rec.cameras.at(image.camera_id).MeanFocal());
+  }
+  return Median(per_image);
+}
+
+GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
+                                        const std::vector<std::string>& control_names,
+                                        const GeoreferenceOptions& options) {
+  options.Check();
+  GeoreferenceResult result;
+  GeoreferenceReport& report = result.report;
+  report.mode = "gcp";
+  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, &report.frame);
+  // Similarity on the control points triangulated in the unreferenced model (Eq. 7).
+  std::vector<Eigen::Vector3d> model_xyz, local_xyz;
+  std::vector<ControlPointConstraint> constraints;
+  for (const auto& g : resolved) {
+    if (!g.control) continue;
+    auto x = TriangulateGcp(rec, g.observations, options.triangulation);
+    if (!x) {
+      throw InputError("control point '" + g.name + "' cannot be triangulated from its " +
+                       std::to_string(g.observations.size()) +
+                       " observations (rays nearly parallel or inconsistent image measurements)");
+    }
+    model_xyz.push_back(*x);
+    local_xyz.push_back(g.surveyed_local);
+    ControlPointConstraint c;
+    c.observations = g.observations;
+    c.prior_xyz = g.surveyed_local;
+    c.prior_sigma_m = Eigen::Vector3d::Constant(options.gcp_sigma_m);
+    constraints.push_back(c);
+  }
+  const std::optional<Sim3d> sim = EstimateSim3d(model_xyz, local_xyz);
+  result.model = rec;
+  if (!sim) {
+    report.message = "the control points are degenerate (collinear or coincident); no similarity";
+    return result;
+  }
+  report.local_from_model = *sim;
+  TransformReconstruction(*sim, &result.model);
+  for (size_t i = 0; i < constraints.size(); ++i) constraints[i].xyz = *sim * model_xyz[i];
+  if (options.run_ba) {
+    report.ba_run = true;
+    report.ba = AbsoluteBundleAdjust(options.ba, &constraints, {}, &result.model);
+    if (!report.ba.success) {
+      report.message = "absolute bundle adjustment failed: " + report.ba.message;
+      return result;
+    }
+  }
+  CompareGcps(result.model, resolved, options, &report);
+  report.gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(result.model);
+  report.success = true;
+  report.message = FormatStats("check points", report.check_stats) + "; " +
+                   FormatStats("control points", report.control_stats);
+  return result;
+}
+
+GeoreferenceResult GeoreferenceWithGps(const Reconstruction& rec,
+                                       const std::map<image_t, Eigen::Vector3d>& gps_lat_lon_alt,
+                                       const GeoreferenceOptions& options) {
+  options.Check();
+  GeoreferenceResult result;
+  GeoreferenceReport& report = result.report;
+  report.mode = "gps";
+  result.model = rec;
+  std::vector<image_t> ids;
+  std::vector<Eigen::Vector3d> wgs84, centers;
+  for (const auto& [id, lla] : gps_lat_lon_alt) {
+    auto it = rec.images.find(id);
+    if (it == rec.images.end() || !it->second.registered || !lla.allFinite()) continue;
+    ids.push_back(id);
+    wgs84.push_back(lla);
+    centers.push_back(ProjectionCenter(it->second.cam_from_world));
+  }
+  if (ids.size() < 3) {
+    report.message = std::to_string(ids.size()) + " registered image(s) have a GPS position; at least 3 are needed";
+    return result;
+  }
+  const std::vector<Eigen::Vector3d> gps_local = Wgs84ToLocalFrame(wgs84, options.gps_crs, &report.frame);
+  const RansacReport<Sim3d> ransac = EstimateSim3dRansac(centers, gps_local, options.gps_ransac);
+  if (!ransac.success) {
+    report.message = "no similarity between camera centres and GPS positions (RANSAC failed)";
+    return result;
+  }
+  report.local_from_model = ransac.model;
+  TransformReconstruction(ransac.model, &result.model);
+  if (options.gps_priors_in_ba) {
+    std::vector<CameraCenterPrior> priors;
+    for (size_t i = 0; i < ids.size(); ++i) {
+      if (ransac.inlier_mask[i]) priors.push_back({ids[i], gps_local[i], Eigen::Vector3d::Constant(options.gps_sigma_m)});
+    }
+    std::vector<ControlPointConstraint> none;
+    report.ba_run = true;
+    report.ba = AbsoluteBundleAdjust(options.ba, &none, priors, &result.model);
+    if (!report.ba.success) {
+      report.message = "absolute bundle adjustment failed: " + report.ba.message;
+      return result;
+    }
+  }
+  std::vector<PointResidual> inliers;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    PointResidual r;
+    r.name = rec.images.at(ids[i]).name;
+    r.control = ransac.inlier_mask[i] != 0;
+    r.valid = true;
+    r.num_observations = 1;
+    r.surveyed = gps_local[i];
+    r.estimated = ProjectionCenter(result.model.images.at(ids[i]).cam_from_world);
+    r.residual_m = r.estimated - r.surveyed;
+    report.cameras.push_back(r);
+    if (r.control) inliers.push_back(r);
+  }
+  report.camera_stats = ComputeResidualStatistics(inliers);
+  report.gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(result.model);
+  report.success = true;
+  report.message = FormatStats("GPS inlier cameras", report.camera_stats) + " (" +
+                   std::to_string(ids.size() - inliers.size()) + " outliers)";
+  return result;
+}
+
+}  // namespace psfm

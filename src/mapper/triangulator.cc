@@ -1,0 +1,156 @@
+#include "mapper/triangulator.h"
+
+#include <algorithm>
+#include <limits>
+#include <optional>
+
+#include "geometry/triangulation.h"
+
+namespace psfm {
+namespace {
+
+// Tries to continue an existing track with (image_id, idx); returns true if added.
+bool ContinueTrack(image_t image_id, point2D_t idx, const IncrementalMapperOptions& options, MapperState* s) {
+  double best_error = options.tri_max_error_px;
+  point3D_t best = kInvalidPoint3DId;
+  for (const TrackElement& c : s->graph->FindCorrespondences(image_id, idx)) {
+    const Image& other = s->rec.images.at(c.image_id);
+    if (!other.registered) continue;
+    const point3D_t pid = other.points2D[c.point2D_idx].point3D_id;
+    if (pid == kInvalidPoint3DId || pid == best || ImageObservesPoint(*s, image_id, pid)) continue;
+    const double e = ReprojectionErrorPx(*s, image_id, idx, s->rec.points3D.at(pid).xyz);
+    if (e < best_error) {
+      best_error = e;
+      best = pid;
+    }
+  }
+  if (best == kInvalidPoint3DId) return false;
+  AddPointObservation(s, best, TrackElement{image_id, idx});
+  return true;
+}
+
+std::optional<Eigen::Vector3d> Triangulate(const MapperState& s, const std::vector<TrackElement>& views,
+                                           const TriangulationOptions& tri) {
+  std::vector<Rigid3d> poses;
+  std::vector<Eigen::Vector2d> points;
+  for (const TrackElement& v : views) {
+    poses.push_back(s.rec.images.at(v.image_id).cam_from_world);
+    points.push_back(Normalized(s, v.image_id, v.point2D_idx));
+  }
+  return TriangulatePoint(poses, points, tri);
+}
+
+// New point from (image_id, idx) and its matches in registered images without a point.
+bool CreatePoint(image_t image_id, point2D_t idx, const IncrementalMapperOptions& options, MapperState* s) {
+  std::vector<TrackElement> others;
+  for (const TrackElement& c : s->graph->FindCorrespondences(image_id, idx)) {
+    const Image& other = s->rec.images.at(c.image_id);
+    if (!other.registered || other.points2D[c.point2D_idx].HasPoint3D() || c.image_id == image_id) continue;
+    if (!others.empty() && others.back().image_id == c.image_id) continue;  // one view per image
+    others.push_back(c);
+  }
+  if (others.empty()) return false;
+  TriangulationOptions tri;
+  tri.min_angle_deg = options.filter_min_tri_angle_deg;
+  const TrackElement self{image_id, idx};
+  std::vector<TrackElement> views = {self};
+  views.insert(views.end(), others.begin(), others.end());
+  std::optional<Eigen::Vector3d> xyz = Triangulate(*s, views, tri);
+  auto fits = [&](const Eigen::Vector3d& x, const TrackElement& v) {
+    return ReprojectionErrorPx(*s, v.image_id, v.point2D_idx, x) <= options.tri_max_error_px;
+  };
+  if (!xyz || !std::all_of(views.begin(), views.end(), [&](const TrackElement& v) { return fits(*xyz, v); })) {
+    // Outlier matches: fall back to the first two-view solution that fits both views.
+    xyz.reset();
+    for (const TrackElement& o : others) {
+      auto x = Triangulate(*s, {self, o}, tri);
+      if (x && fits(*x, self) && fits(*x, o)) {
+        xyz = x;
+        break;
+      }
+    }
+    if (!xyz) return false;
+  }
+  std::vector<TrackElement> track;
+  for (const TrackElement& v : views)
+    if (fits(*xyz, v)) track.push_back(v);
+  if (track.size() < 2 || !(track[0] == self)) return false;
+  AddPointWithTrack(s, *xyz, track);
+  return true;
+}
+
+// Merges b into a if the merged point fits every observation and no image sees both.
+bool TryMerge(point3D_t a, point3D_t b, const IncrementalMapperOptions& options, MapperState* s) {
+  const Point3D& pa = s->rec.points3D.at(a);
+  const Point3D& pb = s->rec.points3D.at(b);
+  for (const TrackElement& ea : pa.track)
+    for (const TrackElement& eb : pb.track)
+      if (ea.image_id == eb.image_id) return false;
+  const double na = pa.track.size(), nb = pb.track.size();
+  const Eigen::Vector3d xyz = (na * pa.xyz + nb * pb.xyz) / (na + nb);
+  for (const Point3D* p : {&pa, &pb})
+    for (const TrackElement& el : p->track)
+      if (ReprojectionErrorPx(*s, el.image_id, el.point2D_idx, xyz) > options.tri_max_error_px) return false;
+  MergePoints(s, a, b);
+  s->rec.points3D.at(a).xyz = xyz;
+  return true;
+}
+
+}  // namespace
+
+TriangulationReport TriangulateImage(image_t image_id, const IncrementalMapperOptions& options, MapperState* s) {
+  TriangulationReport report;
+  const size_t n = s->rec.images.at(image_id).points2D.size();
+  for (point2D_t k = 0; k < n; ++k) {
+    if (s->rec.images.at(image_id).points2D[k].HasPoint3D()) continue;
+    if (s->graph->NumCorrespondences(image_id, k) == 0) continue;
+    if (ContinueTrack(image_id, k, options, s)) {
+      ++report.num_continued;
+    } else if (CreatePoint(image_id, k, options, s)) {
+      ++report.num_created;
+    }
+  }
+  return report;
+}
+
+TriangulationReport CompleteAndMergeTracks(const std::set<point3D_t>& point_ids, const IncrementalMapperOptions& options,
+                                           MapperState* s) {
+  TriangulationReport report;
+  for (point3D_t pid : point_ids) {
+    if (!s->rec.points3D.count(pid)) continue;
+    // Iterate over a snapshot: the track grows while we complete it.
+    const std::vector<TrackElement> track = s->rec.points3D.at(pid).track;
+    for (const TrackElement& el : track) {
+      for (const TrackElement& c : s->graph->FindCorrespondences(el.image_id, el.point2D_idx)) {
+        if (!s->rec.points3D.count(pid)) break;
+        const Image& other = s->rec.images.at(c.image_id);
+        if (!other.registered) continue;
+        const point3D_t other_pid = other.points2D[c.point2D_idx].point3D_id;
+        if (other_pid == pid) continue;
+        if (other_pid == kInvalidPoint3DId) {
+          if (ImageObservesPoint(*s, c.image_id, pid)) continue;
+          if (ReprojectionErrorPx(*s, c.image_id, c.point2D_idx, s->rec.points3D.at(pid).xyz) >
+              options.tri_max_error_px)
+            continue;
+          AddPointObservation(s, pid, c);
+          ++report.num_continued;
+        } else if (TryMerge(pid, other_pid, options, s)) {
+          ++report.num_merged;
+        }
+      }
+    }
+  }
+  return report;
+}
+
+TriangulationReport RetriangulateAll(const IncrementalMapperOptions& options, MapperState* s) {
+  TriangulationReport total;
+  for (image_t id : RegisteredImageIds(s->rec)) {
+    const TriangulationReport r = TriangulateImage(id, options, s);
+    total.num_created += r.num_created;
+    total.num_continued += r.num_continued;
+  }
+  return total;
+}
+
+}  // namespace psfm

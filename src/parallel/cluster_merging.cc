@@ -1,0 +1,148 @@
+// MergeClusters (declared in merging.h): the ClusterMerging procedure of Algorithm 1.
+#include <algorithm>
+#include <set>
+#include <sstream>
+
+#include "core/check.h"
+#include "core/random.h"
+#include "core/timer.h"
+#include "parallel/merging.h"
+
+namespace psfm {
+namespace {
+
+struct Candidate {
+  size_t index = 0;  // into the cluster list
+  std::vector<CommonPoint> common;
+};
+
+// Common points of every queued cluster with M, most first (ties: queue order).
+std::vector<Candidate> RankCandidates(const MatchSource& matches, const std::vector<ClusterModel>& clusters,
+                                      const std::vector<size_t>& queue, const Reconstruction& merged,
+                                      MergeReport* report) {
+  Timer timer;
+  std::vector<Candidate> ranked;
+  for (size_t index : queue) {
+    CommonPointsStats stats;
+    ranked.push_back({index, FindCommonPoints(matches, clusters[index].model, merged, &stats)});
+    ++report->num_common_point_queries;
+    report->num_matches_loaded += stats.num_matches_loaded;
+  }
+  std::stable_sort(ranked.begin(), ranked.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.common.size() > b.common.size(); });
+  report->time_common_points_s += timer.ElapsedSeconds();
+  return ranked;
+}
+
+// Tries the ranked candidates in order; merges the first that aligns. Returns its queue entry
+// or the queue size if none merged (reasons in *reasons).
+bool MergeBest(const std::vector<ClusterModel>& clusters, const std::vector<Candidate>& ranked,
+               const MergeOptions& options, Reconstruction* merged, MergeReport* report,
+               std::map<std::string, std::string>* reasons, size_t* merged_index) {
+  for (const Candidate& c : ranked) {
+    const ClusterModel& cluster = clusters[c.index];
+    AlignmentOptions align = options.alignment;
+    align.seed = DeriveSeed(options.alignment.seed, c.index);
+    Timer timer;
+    const AlignmentReport a = AlignModels(cluster.model, *merged, c.common, align);
+    report->time_alignment_s += timer.ElapsedSeconds();
+    if (!a.success) {
+      (*reasons)[cluster.name] = a.message;
+      continue;
+    }
+    MergeStep step;
+    step.name = cluster.name;
+    step.num_common_points = a.num_common_points;
+    step.num_inliers = a.num_inliers;
+    step.rms_error_px = a.rms_error_px;
+    step.ref_from_source = a.ref_from_source;
+    step.fuse = FuseModel(cluster.model, a.ref_from_source, a.inliers, merged);
+    report->merges.push_back(step);
+    reasons->erase(cluster.name);
+    *merged_index = c.index;
+    return true;
+  }
+  return false;
+}
+
+// Why each expected image is missing from the merged model.
+void ListMissing(const std::vector<image_t>& expected, const Reconstruction& merged,
+                 const std::vector<ClusterModel>& clusters, const std::map<image_t, std::string>& known,
+                 MergeReport* report) {
+  std::map<image_t, std::string> in_unmerged;
+  for (const ClusterModel& c : clusters) {
+    auto it = report->unmerged.find(c.name);
+    if (it == report->unmerged.end()) continue;
+    for (image_t id : RegisteredImageIds(c.model)) in_unmerged[id] = "model " + c.name + " not merged (" + it->second + ")";
+  }
+  for (image_t id : expected) {
+    auto it = merged.images.find(id);
+    if (it != merged.images.end() && it->second.registered) continue;
+    std::string why;
+    if (in_unmerged.count(id)) why = in_unmerged[id];
+    else if (known.count(id)) why = "not registered by its job (" + known.at(id) + ")";
+    else why = "not registered by its job";
+    auto rit = report->register_remaining.failed.find(id);
+    if (rit != report->register_remaining.failed.end()) why += "; " + rit->second;
+    report->missing[id] = why;
+  }
+}
+
+}  // namespace
+
+MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std::vector<ClusterModel> clusters,
+                          const std::vector<image_t>& expected_images, const std::map<image_t, std::string>& reasons,
+                          const MergeOptions& options, Reconstruction* merged, const ProgressCallback& progress) {
+  options.Check();
+  PSFM_CHECK(merged != nullptr);
+  Timer timer;
+  ResetPeakMemory();
+  MergeReport report;
+  *merged = std::move(global);
+  std::vector<size_t> queue(clusters.size());
+  for (size_t i = 0; i < queue.size(); ++i) queue[i] = i;
+  if (NumRegisteredImages(*merged) == 0 && !clusters.empty()) {
+    // No global model: start from the largest cluster model instead.
+    auto largest = std::max_element(queue.begin(), queue.end(), [&](size_t a, size_t b) {
+      return NumRegisteredImages(clusters[a].model) < NumRegisteredImages(clusters[b].model);
+    });
+    report.message = "global model empty; merging started from " + clusters[*largest].name;
+    *merged = clusters[*largest].model;
+    queue.erase(largest);
+  }
+  const size_t total = queue.size();
+  std::map<std::string, std::string> why_not;
+  while (!queue.empty()) {
+    ReportProgress(progress, "merge", total - queue.size(), total);
+    const std::vector<Candidate> ranked = RankCandidates(matches, clusters, queue, *merged, &report);
+    size_t merged_index = 0;
+    if (!MergeBest(clusters, ranked, options, merged, &report, &why_not, &merged_index)) break;
+    queue.erase(std::find(queue.begin(), queue.end(), merged_index));
+  }
+  ReportProgress(progress, "merge", total, total);
+  for (size_t index : queue) report.unmerged[clusters[index].name] = why_not[clusters[index].name];
+
+  if (options.resect_unregistered) {
+    std::vector<image_t> candidates;
+    for (image_t id : expected_images) {
+      auto it = merged->images.find(id);
+      if (it == merged->images.end() || !it->second.registered) candidates.push_back(id);
+    }
+    ReportProgress(progress, "resection", 0, candidates.size());
+    report.register_remaining = RegisterRemainingImages(matches, candidates, options.register_remaining, merged);
+    ReportProgress(progress, "resection", candidates.size(), candidates.size());
+  }
+  if (options.final_bundle_adjustment && NumRegisteredImages(*merged) >= 2) {
+    FilterObservations(options.filter_max_reproj_error_px, merged);
+    report.final_ba = GlobalBundleAdjust(options.ba, merged);
+    FilterObservations(options.filter_max_reproj_error_px, merged);
+  }
+  UpdateReprojectionErrors(merged);
+  ListMissing(expected_images, *merged, clusters, reasons, &report);
+  report.success = NumRegisteredImages(*merged) > 0;
+  report.time_s = timer.ElapsedSeconds();
+  report.peak_memory_bytes = PeakMemoryBytes();
+  return report;
+}
+
+}  // namespace psfm

@@ -1,0 +1,117 @@
+// Cluster merging with the global geometric constraint (paper section III-C.3, Algorithm 1
+// ClusterMerging): M = global (WCDS) model; repeatedly find the common 3D points of every
+// remaining cluster model with M, take the cluster with the most, estimate its similarity to M
+// by RANSAC over 3-point Umeyama samples with the bidirectional reprojection error (Eq. 7, 8),
+// transform it into M's frame and fuse it; clusters that cannot be merged yet are retried after
+// others merged. Then images still unregistered get one more chance by resection, and one
+// final global BA refines M.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "core/progress.h"
+#include "geometry/ransac.h"
+#include "mapper/bundle_adjustment.h"
+#include "mapper/scene.h"
+#include "parallel/common_points.h"
+#include "parallel/match_source.h"
+#include "parallel/register_remaining.h"
+
+namespace psfm {
+
+struct AlignmentOptions {
+  double max_error_px = 1.8;       // Eq. 8 inlier threshold r_i, pixels (the paper's 1.8 px)
+  int min_common_points = 15;      // fewer common 3D points: not attempted (retried later)
+  int min_inliers = 12;            // fewer RANSAC inliers: alignment failed
+  double min_inlier_ratio = 0.1;   // RANSAC's assumed worst inlier ratio (caps iterations), 0..1
+  int max_iterations = 2000;       // RANSAC iteration cap
+  int max_correspondences = 5000;  // most-voted pairs used by RANSAC (0: all), for speed
+  uint64_t seed = 0;               // RANSAC stream
+  void Check() const;              // throws InputError naming the bad field
+};
+
+struct AlignmentReport {
+  bool success = false;
+  Sim3d ref_from_source;
+  size_t num_common_points = 0;     // distinct pairs offered to RANSAC
+  size_t num_inliers = 0;
+  double rms_error_px = 0;          // sqrt(mean r_i^2) over the inliers (Eq. 8)
+  std::vector<CommonPoint> inliers; // one per source point, most votes first kept
+  std::string message;
+};
+
+// Estimates ref_from_source from common points (Eq. 7 on samples, Eq. 8 as inlier test, final
+// Umeyama on all inliers).
+AlignmentReport AlignModels(const Reconstruction& source, const Reconstruction& reference,
+                            const std::vector<CommonPoint>& common, const AlignmentOptions& options);
+
+struct FuseStats {
+  size_t num_new_images = 0;      // registered images added to the reference
+  size_t num_merged_points = 0;   // source points fused into existing reference points
+  size_t num_new_points = 0;      // source points added as new reference points
+  size_t num_new_observations = 0;
+};
+
+// Transforms `source` by ref_from_source and fuses it into `reference`: images not registered
+// in the reference are added with their transformed pose (registered ones keep the reference
+// pose); each source point is fused with its common reference point (`inliers`, or a shared
+// keypoint), otherwise added as a new point. Keypoints already observing another point are left.
+FuseStats FuseModel(const Reconstruction& source, const Sim3d& ref_from_source,
+                    const std::vector<CommonPoint>& inliers, Reconstruction* reference);
+
+// One candidate of the merge queue: a model of one cluster job.
+struct ClusterModel {
+  std::string name;     // e.g. "cluster_003" or "cluster_003/1" for a job's second model
+  Reconstruction model;
+};
+
+struct MergeOptions {
+  AlignmentOptions alignment;
+  RegisterRemainingOptions register_remaining;
+  bool resect_unregistered = true;       // second chance for images missing after merging
+  bool final_bundle_adjustment = true;   // Algorithm 1's final BA
+  double filter_max_reproj_error_px = 4; // observations above are removed before and after the final BA
+  BundleAdjustmentOptions ba;            // final BA
+  void Check() const;
+};
+
+struct MergeStep {
+  std::string name;
+  int round = 0;                  // queue pass in which it merged (0 = first)
+  size_t num_common_points = 0;
+  size_t num_inliers = 0;
+  double rms_error_px = 0;
+  Sim3d ref_from_source;
+  FuseStats fuse;
+};
+
+struct MergeReport {
+  bool success = false;                         // a merged model exists
+  std::vector<MergeStep> merges;                // in merge order
+  std::map<std::string, std::string> unmerged;  // cluster model -> reason
+  RegisterRemainingReport register_remaining;
+  BundleAdjustmentSummary final_ba;
+  std::map<image_t, std::string> missing;       // expected image -> why it is not in the model
+  size_t num_common_point_queries = 0;
+  size_t num_matches_loaded = 0;                // summed over all queries
+  double time_s = 0;
+  double time_common_points_s = 0;
+  double time_alignment_s = 0;
+  size_t peak_memory_bytes = 0;                 // process peak RSS during the merge (VmHWM)
+  std::string message;
+};
+
+// Algorithm 1 ClusterMerging. `global` is M's start (the WCDS model); `expected_images` are
+// all images that should end in the model (for the missing list); `reasons` are known causes
+// for images (e.g. from the jobs' unregistered lists) used when they stay missing.
+MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std::vector<ClusterModel> clusters,
+                          const std::vector<image_t>& expected_images,
+                          const std::map<image_t, std::string>& reasons, const MergeOptions& options,
+                          Reconstruction* merged, const ProgressCallback& progress = {});
+
+// Removes observations with reprojection error above max_error_px (and points left with < 2).
+size_t FilterObservations(double max_error_px, Reconstruction* rec);
+
+}  // namespace psfm

@@ -1,0 +1,81 @@
+// Match-pair selection (paper section III-B, Algorithm 1 "TCNConstruction"): vocabulary-tree
+// retrieval (each image indexed with its top-scale features, each image queries its top K),
+// exhaustive pairs and sequential pairs. Every function returns pairs (id1 < id2), sorted and
+// unique.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/progress.h"
+#include "core/types.h"
+#include "features/database.h"
+#include "retrieval/vocab_tree.h"
+
+namespace psfm {
+
+using ImagePairList = std::vector<std::pair<image_t, image_t>>;
+
+struct RetrievalOptions {
+  int top_k = 100;          // images retrieved per query image (capped by N - 1), >= 1
+  int num_features = 1500;  // largest-scale features per image used for indexing and querying, >= 1
+  int num_threads = -1;     // quantisation threads; <= 0 means all cores
+  void Check() const;       // throws InputError naming the bad field
+};
+
+// Training of a tree on the dataset's own descriptors when no tree is given.
+struct AutoTreeOptions {
+  VocabTreeOptions tree;                  // branching, iterations, seed; depth is the maximum depth
+  size_t max_descriptors = 500000;        // descriptors sampled for training (uniformly, seeded), >= 1
+  double min_descriptors_per_word = 20;   // depth is reduced until words <= samples / this, > 0
+  void Check() const;
+};
+
+// The `num_features` rows of `descriptors` with the largest Keypoint::scale (ties: lower row
+// first), in that order. Keypoints and descriptors must have the same length.
+Descriptors SelectTopScaleFeatures(const std::vector<Keypoint>& keypoints, const Descriptors& descriptors,
+                                   int num_features);
+
+// Depth for an automatically trained tree: the largest d <= max_depth with branching^d <=
+// num_samples / min_descriptors_per_word, at least 1.
+int AutoTreeDepth(size_t num_samples, const AutoTreeOptions& options);
+
+// Pure retrieval kernel: indexes every image (descriptors already selected) and lets each query
+// its top K (K capped by N - 1; when K >= N - 1 every pair is returned). Deterministic.
+ImagePairList RetrievalPairs(const VocabTree& tree, const std::vector<image_t>& image_ids,
+                             const std::vector<Descriptors>& descriptors, const RetrievalOptions& options,
+                             const ProgressCallback& progress = {});
+
+// Trains a tree on a seeded uniform sample of the given descriptor sets (pooled).
+VocabTree TrainTreeOnSample(const std::vector<Descriptors>& descriptors, const AutoTreeOptions& options,
+                            const ProgressCallback& progress = {});
+
+struct RetrievalReport {
+  ImagePairList pairs;
+  size_t num_images = 0;
+  bool trained_tree = false;  // true when the tree was trained on the dataset itself
+  size_t num_words = 0;       // words of the tree used
+  double seconds = 0;         // wall time of the whole selection
+};
+
+// Database driver: reads keypoints/descriptors of every image, keeps the top-scale features,
+// trains a tree when `tree` is null, and runs RetrievalPairs. Images without features are
+// skipped (they get no pairs).
+RetrievalReport SelectRetrievalPairs(const Database& database, const VocabTree* tree,
+                                     const RetrievalOptions& options, const AutoTreeOptions& auto_tree,
+                                     const ProgressCallback& progress = {});
+
+// All pairs of distinct images.
+ImagePairList ExhaustivePairs(const std::vector<image_t>& image_ids);
+
+// Sequential pairs: images ordered by name (then id); each image paired with the next
+// `overlap` images in that order (overlap >= 1).
+ImagePairList SequentialPairs(const std::vector<ImageRecord>& images, int overlap);
+
+// Sorts, orients (id1 < id2) and removes duplicates and self-pairs.
+void NormalizePairs(ImagePairList* pairs);
+
+}  // namespace psfm
