@@ -62,7 +62,7 @@ psfm_library(psfm_geometry geometry PUBLIC psfm_core Eigen3::Eigen Ceres::ceres
 target_include_directories(psfm_geometry PRIVATE ${OPENGV_INCLUDE_DIR})
 psfm_library(psfm_features features PUBLIC psfm_geometry opencv_core
              PRIVATE PkgConfig::SQLITE3 PkgConfig::FLANN PkgConfig::EXIV2 TBB::tbb
-                     opencv_imgproc opencv_imgcodecs opencv_features2d)
+                     opencv_imgproc opencv_imgcodecs opencv_features2d opencv_flann)
 psfm_library(psfm_retrieval retrieval PUBLIC psfm_features PRIVATE TBB::tbb)
 psfm_library(psfm_mapper mapper PUBLIC psfm_features psfm_geometry Ceres::ceres PRIVATE TBB::tbb PkgConfig::PROJ nlohmann_json::nlohmann_json)
 psfm_library(psfm_parallel parallel PUBLIC psfm_mapper psfm_retrieval nlohmann_json::nlohmann_json

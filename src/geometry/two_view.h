@@ -26,6 +26,14 @@ struct TwoViewOptions {
   int max_iterations = 10000;
   bool use_known_intrinsics = true;  // essential first; fundamental if it fails
   uint64_t seed = 0;
+  // The essential matrix is trusted (kCalibrated) only if its inliers are at least this
+  // fraction of the fundamental matrix's (else the intrinsics are wrong: kUncalibrated).
+  double min_e_f_inlier_ratio = 0.95;
+  // H inliers / E-or-F inliers above this -> planar or panoramic (kPlanarOrPanoramic), as COLMAP.
+  double max_h_inlier_ratio = 0.8;
+
+  // Throws InputError naming the bad field.
+  void Check() const;
 };
 
 struct TwoViewGeometry {
@@ -34,10 +42,16 @@ struct TwoViewGeometry {
   Eigen::Matrix3d E = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d F = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d H = Eigen::Matrix3d::Zero();
-  Rigid3d cam2_from_cam1;          // valid for kCalibrated
+  Rigid3d cam2_from_cam1;          // valid for kCalibrated, and for kPlanarOrPanoramic when E != 0
 };
 
-// points1[i] <-> points2[i] are pixel positions of matched keypoints.
+// points1[i] <-> points2[i] are pixel positions of matched keypoints (distorted, as detected).
+// F and H are estimated on undistorted pixels K * ImageToNormalized(pixel) of each camera, so
+// they are exact for the pinhole part of the camera model. Decision (COLMAP's logic):
+//   E (known intrinsics) with >= min inliers and >= min_e_f_inlier_ratio of F's -> kCalibrated;
+//   else F with >= min inliers -> kUncalibrated; else H alone -> kPlanar; else kDegenerate;
+//   and kPlanarOrPanoramic instead of kCalibrated/kUncalibrated when H explains more than
+//   max_h_inlier_ratio of the E/F inliers. `inliers` are those of the chosen E, F or H.
 TwoViewGeometry VerifyTwoView(const Camera& camera1, const Camera& camera2,
                               const std::vector<Eigen::Vector2d>& points1,
                               const std::vector<Eigen::Vector2d>& points2, const TwoViewOptions& options);

@@ -5,8 +5,18 @@
 #include <optional>
 #include <set>
 
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
 #include "core/check.h"
 #include "geometry/similarity.h"
+#if __has_include("mapper/colmap_io.h")
+#include "mapper/colmap_io.h"
+#endif
 
 namespace psfm {
 namespace {
@@ -316,6 +326,190 @@ GeoreferenceResult GeoreferenceWithGps(const Reconstruction& rec,
   report.message = FormatStats("GPS inlier cameras", report.camera_stats) + " (" +
                    std::to_string(ids.size() - inliers.size()) + " outliers)";
   return result;
+}
+
+// ---- Outputs ----
+
+namespace {
+
+nlohmann::json Vec(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+
+double SafeGsd(const GeoreferenceReport& report) { return report.gsd_m > 0 ? report.gsd_m : 1.0; }
+
+nlohmann::json StatsJson(const ResidualStatistics& s, double gsd_m) {
+  return {{"count", s.count},
+          {"max_abs_m", Vec(s.max_abs_m)},
+          {"mean_abs_m", Vec(s.mean_abs_m)},
+          {"std_abs_m", Vec(s.std_abs_m)},
+          {"max_abs_gsd", Vec(s.max_abs_m / gsd_m)},
+          {"mean_abs_gsd", Vec(s.mean_abs_m / gsd_m)},
+          {"std_abs_gsd", Vec(s.std_abs_m / gsd_m)},
+          {"rmse_3d_m", s.rmse_3d_m}};
+}
+
+nlohmann::json ResidualsJson(const std::vector<PointResidual>& list, const GeoreferenceReport& report) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& r : list) {
+    nlohmann::json j = {{"name", r.name}, {"valid", r.valid}, {"num_observations", r.num_observations},
+                        {"surveyed_crs", Vec(report.frame.ToCrs(r.surveyed))}};
+    if (r.valid) {
+      j["estimated_crs"] = Vec(report.frame.ToCrs(r.estimated));
+      j["residual_m"] = Vec(r.residual_m);
+      j["residual_gsd"] = Vec(r.residual_m / SafeGsd(report));
+    }
+    if (report.mode == "gps") j["inlier"] = r.control;
+    out.push_back(j);
+  }
+  return out;
+}
+
+// TEMPORARY until mapper/colmap_io.h lands.
+void WriteGeoreferencedModel(const Reconstruction& model, const std::string& dir) {
+#if __has_include("mapper/colmap_io.h")
+  WriteColmapModel(model, dir);
+#else
+  (void)model;
+  (void)dir;
+  throw InputError("COLMAP model writer not built yet");
+#endif
+}
+
+std::ofstream OpenForWriting(const std::string& path) {
+  std::ofstream out(path);
+  if (!out) throw InputError("cannot write '" + path + "'");
+  return out;
+}
+
+}  // namespace
+
+void WriteOffsetFile(const LocalFrame& frame, const std::string& path) {
+  std::ofstream out = OpenForWriting(path);
+  char buf[128];
+  std::snprintf(buf, sizeof(buf), "%.6f %.6f %.6f\n", frame.offset.x(), frame.offset.y(), frame.offset.z());
+  out << frame.crs << "\n" << buf;
+  if (!out) throw InputError("error writing '" + path + "'");
+}
+
+LocalFrame ReadOffsetFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError("cannot open offset file '" + path + "'");
+  LocalFrame frame;
+  std::string numbers;
+  if (!std::getline(in, frame.crs) || frame.crs.empty() || !std::getline(in, numbers)) {
+    throw InputError(path + ": expected a CRS line and an 'x y z' offset line");
+  }
+  std::istringstream s(numbers);
+  std::string extra;
+  if (!(s >> frame.offset.x() >> frame.offset.y() >> frame.offset.z()) || (s >> extra) || !frame.offset.allFinite()) {
+    throw InputError(path + ":2: expected three finite numbers 'x y z'");
+  }
+  return frame;
+}
+
+void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path) {
+  std::ofstream out = OpenForWriting(path);
+  out << "name,type,valid,num_observations,surveyed_x,surveyed_y,surveyed_z,estimated_x,estimated_y,estimated_z,"
+         "dx_m,dy_m,dz_m,dx_gsd,dy_gsd,dz_gsd\n";
+  const double gsd = SafeGsd(report);
+  auto rows = [&](const std::vector<PointResidual>& list, const char* type, const char* other_type) {
+    char buf[512];
+    for (const auto& r : list) {
+      const Eigen::Vector3d s = report.frame.ToCrs(r.surveyed), e = report.frame.ToCrs(r.estimated);
+      const Eigen::Vector3d d = r.residual_m, g = r.residual_m / gsd;
+      if (r.valid) {
+        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f\n", s.x(), s.y(),
+                      s.z(), e.x(), e.y(), e.z(), d.x(), d.y(), d.z(), g.x(), g.y(), g.z());
+      } else {
+        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,,,,,,,,,\n", s.x(), s.y(), s.z());
+      }
+      out << r.name << "," << (other_type != nullptr && !r.control ? other_type : type) << "," << (r.valid ? 1 : 0)
+          << "," << r.num_observations << buf;
+    }
+  };
+  rows(report.control_points, "control", nullptr);
+  rows(report.check_points, "check", nullptr);
+  rows(report.cameras, "gps_inlier", "gps_outlier");
+  if (!out) throw InputError("error writing '" + path + "'");
+}
+
+void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path) {
+  std::ofstream out = OpenForWriting(path);
+  out << "set,unit,count,max_x,max_y,max_z,mean_x,mean_y,mean_z,std_x,std_y,std_z\n";
+  auto row = [&](const char* set, const ResidualStatistics& s) {
+    for (const char* unit : {"m", "gsd"}) {
+      const double k = unit[0] == 'm' ? 1.0 : 1.0 / SafeGsd(report);
+      const Eigen::Vector3d mx = s.max_abs_m * k, mn = s.mean_abs_m * k, sd = s.std_abs_m * k;
+      char buf[256];
+      std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", mx.x(), mx.y(), mx.z(), mn.x(),
+                    mn.y(), mn.z(), sd.x(), sd.y(), sd.z());
+      out << set << "," << unit << "," << s.count << buf;
+    }
+  };
+  if (report.mode == "gps") {
+    row("gps_cameras", report.camera_stats);
+  } else {
+    row("check_points", report.check_stats);
+    row("control_points", report.control_stats);
+  }
+  if (!out) throw InputError("error writing '" + path + "'");
+}
+
+std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
+  const Sim3d& sim = report.local_from_model;
+  const double gsd = SafeGsd(report);
+  nlohmann::json j = {
+      {"mode", report.mode},
+      {"success", report.success},
+      {"message", report.message},
+      {"crs", report.frame.crs},
+      {"offset", Vec(report.frame.offset)},
+      {"gsd_m", report.gsd_m},
+      {"local_from_model",
+       {{"scale", sim.scale},
+        {"rotation_wxyz", {sim.rotation.w(), sim.rotation.x(), sim.rotation.y(), sim.rotation.z()}},
+        {"translation", Vec(sim.translation)}}},
+      {"absolute_ba",
+       {{"run", report.ba_run},
+        {"success", report.ba.success},
+        {"initial_rmse_px", report.ba.initial_rmse_px},
+        {"final_rmse_px", report.ba.final_rmse_px},
+        {"num_iterations", report.ba.num_iterations},
+        {"num_residuals", report.ba.num_residuals},
+        {"time_s", report.ba.time_s}}},
+      {"warnings", report.warnings}};
+  if (report.mode == "gps") {
+    j["cameras"] = ResidualsJson(report.cameras, report);
+    j["accuracy"] = {{"gps_cameras", StatsJson(report.camera_stats, gsd)}};
+  } else {
+    j["control_points"] = ResidualsJson(report.control_points, report);
+    j["check_points"] = ResidualsJson(report.check_points, report);
+    j["accuracy"] = {{"check_points", StatsJson(report.check_stats, gsd)},
+                     {"control_points", StatsJson(report.control_stats, gsd)}};
+  }
+  return j.dump(2);
+}
+
+void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw InputError("cannot create output folder '" + dir + "': " + ec.message());
+  const std::filesystem::path root(dir);
+  WriteGeoreferencedModel(result.model, root.string());
+  WriteOffsetFile(result.report.frame, (root / "offset.txt").string());
+  WriteResidualsCsv(result.report, (root / "residuals.csv").string());
+  WriteAccuracyCsv(result.report, (root / "accuracy.csv").string());
+  const std::string report_path = (root / "report.json").string();
+  nlohmann::json report = nlohmann::json::object();
+  if (std::ifstream in(report_path); in) {
+    report = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+    if (report.is_discarded() || !report.is_object()) {
+      throw InputError("'" + report_path + "' exists but is not a JSON object; not overwriting it");
+    }
+  }
+  report["georef"] = nlohmann::json::parse(GeoreferenceReportJson(result.report));
+  std::ofstream out = OpenForWriting(report_path);
+  out << report.dump(2) << "\n";
+  if (!out) throw InputError("error writing '" + report_path + "'");
 }
 
 }  // namespace psfm

@@ -108,4 +108,23 @@ GeoreferenceResult GeoreferenceWithGps(const Reconstruction& rec,
 // median depth of its 3D points over the mean focal length, then the median over images.
 double EstimateGsd(const Reconstruction& rec);
 
+// ---- Outputs (the model itself is written by colmap_io.h's WriteColmapModel) ----
+
+// offset.txt: the CRS definition on the first line, then the offset "x y z" (metres), so
+// CRS = local + offset. ReadOffsetFile throws InputError naming the file when malformed.
+void WriteOffsetFile(const LocalFrame& frame, const std::string& path);
+LocalFrame ReadOffsetFile(const std::string& path);
+// residuals.csv: one row per GCP (type control/check) or GPS camera (type gps_inlier /
+// gps_outlier): surveyed and estimated CRS coordinates, residuals in metres and in GSD.
+void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path);
+// accuracy.csv: Table 3's columns (max, mean, std of |X| |Y| |Z|) per point set, in metres
+// and in GSD.
+void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path);
+// The report as JSON text (the "georef" section of report.json).
+std::string GeoreferenceReportJson(const GeoreferenceReport& report);
+// Writes into dir (created if missing): the model in COLMAP format (CRS - offset
+// coordinates), offset.txt, residuals.csv, accuracy.csv and report.json, whose "georef" key
+// is replaced when the file exists already (other keys are kept). InputError on I/O failure.
+void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result);
+
 }  // namespace psfm

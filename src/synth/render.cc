@@ -15,9 +15,6 @@
 namespace psfm {
 namespace {
 
-constexpr int kCoarseStep = 8;           // pixels between coarse rays
-constexpr double kStartMarginM = 2.0;    // vertical margin above the coarse hits, metres
-constexpr double kInf = std::numeric_limits<double>::infinity();
 
 // Unit bearings (camera frame) of every pixel centre of a camera, float to halve memory.
 struct BearingMap {
@@ -62,7 +59,7 @@ struct TerrainRenderer::Impl {
 
   std::shared_ptr<const BearingMap> Bearings(const Camera& camera, int num_threads) const;
   Eigen::Vector3d PixelColour(const render_internal::Scene& s, const BearingMap& bm, const Eigen::Matrix3d& world_from_cam,
-                              const Eigen::Vector3d& center, int x, int y, double t_start) const;
+                              const Eigen::Vector3d& center, int x, int y) const;
 
   RenderOptions options;
   render_internal::Scene scene;
@@ -96,9 +93,9 @@ std::shared_ptr<const BearingMap> TerrainRenderer::Impl::Bearings(const Camera& 
 
 Eigen::Vector3d TerrainRenderer::Impl::PixelColour(const render_internal::Scene& s, const BearingMap& bm,
                                                    const Eigen::Matrix3d& world_from_cam, const Eigen::Vector3d& center,
-                                                   int x, int y, double t_start) const {
+                                                   int x, int y) const {
   const Eigen::Vector3d dir = (world_from_cam * bm.At(x, y)).normalized();
-  const auto hit = s.Cast(center, dir, t_start);
+  const auto hit = s.Cast(center, dir);
   if (!hit) return 255.0 * options.gain * options.sky_rgb;
   // Pixel footprint on the hit plane: neighbours' rays (x +- 1, y +- 1) meet the plane.
   const int xn = x + 1 < bm.width ? x + 1 : x - 1, yn = y + 1 < bm.height ? y + 1 : y - 1;
@@ -137,7 +134,7 @@ double TerrainRenderer::GroundZ(double x, double y) const { return impl_->scene.
 std::optional<RayHit> TerrainRenderer::CastRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const {
   const double norm = dir.norm();
   PSFM_CHECK(norm > 0);
-  auto hit = impl_->scene.Cast(origin, dir / norm, 0.0);
+  auto hit = impl_->scene.Cast(origin, dir / norm);
   if (hit) hit->t /= norm;
   return hit;
 }
@@ -167,17 +164,6 @@ RgbImage TerrainRenderer::Render(const Camera& camera, const Rigid3d& cam_from_w
   const Eigen::Vector3d center = ProjectionCenter(cam_from_world);
   const auto& scene = impl_->scene;
   const int W = camera.width, H = camera.height;
-  // Coarse pass: full march every kCoarseStep pixels (clamped to the last row / column).
-  const int cw = (W - 1 + kCoarseStep - 1) / kCoarseStep + 1, ch = (H - 1 + kCoarseStep - 1) / kCoarseStep + 1;
-  std::vector<double> coarse_t(static_cast<size_t>(cw) * ch, kInf);
-  ParallelFor(0, ch, threads, [&](size_t j) {
-    const int y = std::min(static_cast<int>(j) * kCoarseStep, H - 1);
-    for (int i = 0; i < cw; ++i) {
-      const int x = std::min(i * kCoarseStep, W - 1);
-      const auto hit = scene.Cast(center, (world_from_cam * bm.At(x, y)).normalized(), 0.0);
-      if (hit) coarse_t[j * cw + i] = hit->t;
-    }
-  });
   RgbImage image;
   image.width = W;
   image.height = H;
@@ -187,17 +173,8 @@ RgbImage TerrainRenderer::Render(const Camera& camera, const Rigid3d& cam_from_w
     const int y = static_cast<int>(yy);
     Rng rng = MakeRng(impl_->options.seed, (image_index << 24) + yy);
     std::normal_distribution<double> noise(0.0, 1.0);
-    const int j = y / kCoarseStep;
     for (int x = 0; x < W; ++x) {
-      const int i = x / kCoarseStep;
-      const double t_min = std::min(std::min(coarse_t[j * cw + i], coarse_t[j * cw + i + 1]),
-                                    std::min(coarse_t[(j + 1) * cw + i], coarse_t[(j + 1) * cw + i + 1]));
-      double t_start = 0;
-      if (t_min < kInf) {
-        const double dz = std::abs((world_from_cam * bm.At(x, y)).normalized().z());
-        t_start = std::max(0.0, t_min - kStartMarginM / std::max(dz, 0.05));
-      }
-      const Eigen::Vector3d c = impl_->PixelColour(scene, bm, world_from_cam, center, x, y, t_start);
+      const Eigen::Vector3d c = impl_->PixelColour(scene, bm, world_from_cam, center, x, y);
       uint8_t* px = image.Pixel(x, y);
       for (int k = 0; k < 3; ++k) {
         const double v = c[k] + (sigma > 0 ? sigma * noise(rng) : 0.0);

@@ -14,10 +14,6 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kMarkerBlack = 0.04;  // albedo of the dark checker squares
 constexpr double kMarkerWhite = 0.96;  // albedo of the bright checker squares
 
-bool Inside(const Building& b, double x, double y) {
-  return x >= b.min_xy.x() && x < b.max_xy.x() && y >= b.min_xy.y() && y < b.max_xy.y();
-}
-
 // Albedo of a marker at (x, y) if one covers it.
 std::optional<double> MarkerAlbedo(const std::vector<GroundMarker>& markers, double x, double y) {
   for (const auto& m : markers) {
@@ -28,13 +24,34 @@ std::optional<double> MarkerAlbedo(const std::vector<GroundMarker>& markers, dou
   return std::nullopt;
 }
 
-}  // namespace
-
-double HeightGrid::Node(int i, int j) const {
-  i = std::clamp(i, 0, nx - 1);
-  j = std::clamp(j, 0, ny - 1);
-  return z[static_cast<size_t>(j) * nx + i];
+// Entry of the ray into a building box within [t_begin, t_end]: roof (top face) or wall.
+std::optional<RayHit> BoxHit(const Building& b, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_begin,
+                             double t_end) {
+  const Eigen::Vector3d lo(b.min_xy.x(), b.min_xy.y(), b.base_z), hi(b.max_xy.x(), b.max_xy.y(), b.top_z);
+  double t0 = -kInf, t1 = kInf;
+  int face = -1;
+  for (int a = 0; a < 3; ++a) {
+    if (std::abs(d[a]) < 1e-15) {
+      if (o[a] < lo[a] || o[a] > hi[a]) return std::nullopt;
+      continue;
+    }
+    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
+    if (ta > tb) std::swap(ta, tb);
+    if (ta > t0) t0 = ta, face = a;
+    t1 = std::min(t1, tb);
+  }
+  if (!(t0 <= t1) || t0 < t_begin || t0 > t_end || face < 0) return std::nullopt;
+  RayHit hit;
+  hit.t = t0;
+  hit.point = o + t0 * d;
+  hit.normal = Eigen::Vector3d::Zero();
+  hit.normal[face] = d[face] > 0 ? -1 : 1;
+  hit.kind = face == 2 ? SurfaceKind::kRoof : SurfaceKind::kWall;
+  if (face == 2) hit.point.z() = b.top_z;
+  return hit;
 }
+
+}  // namespace
 
 double HeightGrid::Bilinear(double x, double y) const {
   const double u = std::clamp((x - x0) / cell, 0.0, nx - 1.0), v = std::clamp((y - y0) / cell, 0.0, ny - 1.0);
@@ -45,15 +62,24 @@ double HeightGrid::Bilinear(double x, double y) const {
   return (1 - fv) * ((1 - fu) * row0[0] + fu * row0[1]) + fv * ((1 - fu) * row1[0] + fu * row1[1]);
 }
 
-Eigen::Vector2d HeightGrid::Gradient(double x, double y) const {
+double HeightGrid::Bilinear(double x, double y, Eigen::Vector2d* gradient) const {
   const double u = std::clamp((x - x0) / cell, 0.0, nx - 1.0), v = std::clamp((y - y0) / cell, 0.0, ny - 1.0);
   const int i = std::min(static_cast<int>(u), nx - 2), j = std::min(static_cast<int>(v), ny - 2);
   const double fu = u - i, fv = v - j;
-  auto node_grad = [&](int a, int b) {
-    return Eigen::Vector2d((Node(a + 1, b) - Node(a - 1, b)) / (2 * cell), (Node(a, b + 1) - Node(a, b - 1)) / (2 * cell));
-  };
-  return (1 - fv) * ((1 - fu) * node_grad(i, j) + fu * node_grad(i + 1, j)) +
-         fv * ((1 - fu) * node_grad(i, j + 1) + fu * node_grad(i + 1, j + 1));
+  const double* row0 = &z[static_cast<size_t>(j) * nx + i];
+  const double* row1 = row0 + nx;
+  const double bottom = (1 - fu) * row0[0] + fu * row0[1], top = (1 - fu) * row1[0] + fu * row1[1];
+  gradient->x() = ((1 - fv) * (row0[1] - row0[0]) + fv * (row1[1] - row1[0])) / cell;
+  gradient->y() = (top - bottom) / cell;
+  return (1 - fv) * bottom + fv * top;
+}
+
+// Exact gradient of the terrain's relief (sum of plane waves), for smooth shading normals.
+Eigen::Vector2d ReliefGradient(const Terrain& terrain, double x, double y) {
+  Eigen::Vector2d g = Eigen::Vector2d::Zero();
+  for (const auto& w : terrain.waves)
+    g += w.amplitude_m * std::cos(w.wave_vector.x() * x + w.wave_vector.y() * y + w.phase) * w.wave_vector;
+  return g;
 }
 
 Scene::Scene(const Terrain& terrain, const std::vector<GroundMarker>& markers, const RenderOptions& options)
@@ -63,7 +89,6 @@ Scene::Scene(const Terrain& terrain, const std::vector<GroundMarker>& markers, c
   if (!(max_x_ > min_x_ && max_y_ > min_y_))
     throw InputError("renderer: the terrain extent is empty (TerrainOptions min/max_x_m, min/max_y_m)");
   BuildHeights();
-  BuildBuildingIndex();
   BakeTexture(markers);
   BuildMipLevels();
 }
@@ -80,48 +105,9 @@ void Scene::BuildHeights() {
       g.z[j * g.nx + i] = terrain_.GroundHeight(g.x0 + i * g.cell, g.y0 + static_cast<double>(j) * g.cell);
   });
   min_z_ = *std::min_element(g.z.begin(), g.z.end());
-  max_z_ = *std::max_element(g.z.begin(), g.z.end());
+  heights_max_z_ = *std::max_element(g.z.begin(), g.z.end());
+  max_z_ = heights_max_z_;
   for (const auto& b : terrain_.buildings) max_z_ = std::max(max_z_, b.top_z);
-}
-
-void Scene::BuildBuildingIndex() {
-  auto& ix = index_;
-  ix.cell = 4.0;  // m; buildings are several metres wide
-  ix.x0 = min_x_, ix.y0 = min_y_;
-  ix.nx = static_cast<int>(std::ceil((max_x_ - min_x_) / ix.cell)) + 1;
-  ix.ny = static_cast<int>(std::ceil((max_y_ - min_y_) / ix.cell)) + 1;
-  std::vector<std::vector<int>> cells(static_cast<size_t>(ix.nx) * ix.ny);
-  for (size_t k = 0; k < terrain_.buildings.size(); ++k) {
-    const auto& b = terrain_.buildings[k];
-    const int i0 = std::clamp(static_cast<int>(std::floor((b.min_xy.x() - ix.x0) / ix.cell)), 0, ix.nx - 1);
-    const int i1 = std::clamp(static_cast<int>(std::floor((b.max_xy.x() - ix.x0) / ix.cell)), 0, ix.nx - 1);
-    const int j0 = std::clamp(static_cast<int>(std::floor((b.min_xy.y() - ix.y0) / ix.cell)), 0, ix.ny - 1);
-    const int j1 = std::clamp(static_cast<int>(std::floor((b.max_xy.y() - ix.y0) / ix.cell)), 0, ix.ny - 1);
-    for (int j = j0; j <= j1; ++j)
-      for (int i = i0; i <= i1; ++i) cells[static_cast<size_t>(j) * ix.nx + i].push_back(static_cast<int>(k));
-  }
-  ix.start.assign(cells.size() + 1, 0);
-  for (size_t c = 0; c < cells.size(); ++c) {
-    ix.start[c + 1] = ix.start[c] + static_cast<int>(cells[c].size());
-    ix.ids.insert(ix.ids.end(), cells[c].begin(), cells[c].end());
-  }
-}
-
-Surface Scene::SurfaceAt(double x, double y) const {
-  Surface s;
-  s.z = heights_.Bilinear(x, y);
-  const int i = static_cast<int>(std::floor((x - index_.x0) / index_.cell));
-  const int j = static_cast<int>(std::floor((y - index_.y0) / index_.cell));
-  if (i < 0 || j < 0 || i >= index_.nx || j >= index_.ny) return s;
-  const size_t c = static_cast<size_t>(j) * index_.nx + i;
-  for (int k = index_.start[c]; k < index_.start[c + 1]; ++k) {
-    const Building& b = terrain_.buildings[index_.ids[k]];
-    if (b.top_z > s.z && Inside(b, x, y)) {
-      s.z = b.top_z;
-      s.building = index_.ids[k];
-    }
-  }
-  return s;
 }
 
 void Scene::BakeTexture(const std::vector<GroundMarker>& markers) {
@@ -142,7 +128,7 @@ void Scene::BakeTexture(const std::vector<GroundMarker>& markers) {
           if (const auto m = MarkerAlbedo(markers, x, y)) {
             sum += Eigen::Vector3d::Constant(*m);
           } else {
-            sum += terrain_.Albedo(Eigen::Vector3d(x, y, SurfaceAt(x, y).z));
+            sum += terrain_.Albedo(Eigen::Vector3d(x, y, terrain_.SurfaceHeight(x, y)));
           }
         }
       }
@@ -224,93 +210,82 @@ Eigen::Vector3d Scene::FilteredAlbedo(const Eigen::Vector3d& p, const Eigen::Vec
   return sum / taps;
 }
 
-std::optional<RayHit> Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_start) const {
-  // Clip to the scene box.
-  const Eigen::Vector3d lo(min_x_, min_y_, min_z_ - 0.01), hi(max_x_, max_y_, max_z_ + 0.01);
-  double t0 = 1e-9, t1 = kInf;
-  for (int a = 0; a < 3; ++a) {
-    if (std::abs(d[a]) < 1e-15) {
-      if (o[a] < lo[a] || o[a] > hi[a]) return std::nullopt;
-      continue;
-    }
-    double ta = (lo[a] - o[a]) / d[a], tb = (hi[a] - o[a]) / d[a];
-    if (ta > tb) std::swap(ta, tb);
-    t0 = std::max(t0, ta);
-    t1 = std::min(t1, tb);
+std::optional<double> Scene::GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+  if (!(d.z() < -1e-9)) return std::nullopt;
+  // Bracket between the planes z = max and z = min of the grid; f(t) = z(t) - ground(t).
+  double t_lo = std::max(0.0, (o.z() - heights_max_z_ - 0.01) / -d.z());
+  double t_hi = (o.z() - min_z_ + 0.01) / -d.z();
+  if (!(t_hi > t_lo)) return std::nullopt;
+  double t = std::clamp(o.z() / -d.z(), t_lo, t_hi);  // start on the mean ground z = 0
+  Eigen::Vector2d g;
+  for (int it = 0; it < 40; ++it) {
+    const double f = o.z() + t * d.z() - heights_.Bilinear(o.x() + t * d.x(), o.y() + t * d.y(), &g);
+    if (f > 0) t_lo = t; else t_hi = t;
+    const double df = d.z() - g.x() * d.x() - g.y() * d.y();
+    double next = df < 0 ? t - f / df : 0.5 * (t_lo + t_hi);
+    if (!(next > t_lo && next < t_hi)) next = 0.5 * (t_lo + t_hi);
+    const bool done = std::abs(next - t) < 1e-7;
+    t = next;
+    if (done || t_hi - t_lo < 1e-7) return t;
   }
-  if (!(t0 < t1)) return std::nullopt;
-  auto h = [&](double t) { return o.z() + t * d.z() - SurfaceAt(o.x() + t * d.x(), o.y() + t * d.y()).z; };
-  double ta = std::max(t0, t_start);
-  if (ta >= t1) ta = t0;
-  double ha = h(ta);
-  if (ha <= 0 && ta > t0) {
-    ta = t0;
-    ha = h(ta);
-  }
-  if (ha <= 0) return std::nullopt;  // enters the box under the surface (its side): no view there
-  const double dxy = std::hypot(d.x(), d.y());
-  const double step_h = 0.5 * heights_.cell, step_v = 0.5;  // metres
-  const double dt = std::min(dxy > 1e-12 ? step_h / dxy : kInf, std::abs(d.z()) > 1e-12 ? step_v / std::abs(d.z()) : kInf);
-  while (ta < t1) {
-    const double tb = std::min(ta + dt, t1);
-    const double hb = h(tb);
-    if (hb <= 0) return Refine(o, d, ta, ha, tb, hb);
-    ta = tb;
-    ha = hb;
-  }
-  return std::nullopt;
+  return t;
 }
 
-RayHit Scene::Refine(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double ta, double ha, double tb,
-                     double hb) const {
-  auto h = [&](double t) { return o.z() + t * d.z() - SurfaceAt(o.x() + t * d.x(), o.y() + t * d.y()).z; };
-  for (int it = 0; it < 16 && tb - ta > 1e-5; ++it) {
-    const double tm = 0.5 * (ta + tb), hm = h(tm);
-    if (hm <= 0) tb = tm, hb = hm; else ta = tm, ha = hm;
+std::optional<RayHit> Scene::BuildingHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_begin,
+                                         double t_end) const {
+  const Terrain& tr = terrain_;
+  if (tr.buildings.empty() || tr.grid_nx == 0 || tr.grid_ny == 0) return std::nullopt;
+  const double c = tr.options.building_cell_m;
+  // Part of the ray above the lowest base and below the highest roof.
+  if (std::abs(d.z()) > 1e-12) {
+    double ta = (tr.max_top_z - o.z()) / d.z(), tb = (tr.min_base_z - o.z()) / d.z();
+    if (ta > tb) std::swap(ta, tb);
+    t_begin = std::max(t_begin, ta);
+    t_end = std::min(t_end, tb);
   }
-  RayHit hit;
-  const Eigen::Vector3d pb = o + tb * d;
-  const Surface sb = SurfaceAt(pb.x(), pb.y());
-  if (sb.building >= 0) {
-    const Building& b = terrain_.buildings[sb.building];
-    hit.building = sb.building;
-    const double t_roof = std::abs(d.z()) > 1e-12 ? (b.top_z - o.z()) / d.z() : kInf;
-    const Eigen::Vector3d pr = o + t_roof * d;
-    if (t_roof >= ta - 1e-6 && t_roof <= tb + 1e-6 && Inside(b, pr.x(), pr.y())) {
-      hit.kind = SurfaceKind::kRoof;
-      hit.t = t_roof;
-      hit.point = Eigen::Vector3d(pr.x(), pr.y(), b.top_z);
-      hit.normal = Eigen::Vector3d::UnitZ();
-      return hit;
-    }
-    // Wall: the footprint slab entered last.
-    double t_wall = -kInf;
-    Eigen::Vector3d normal = Eigen::Vector3d::Zero();
-    for (int a = 0; a < 2; ++a) {
-      if (std::abs(d[a]) < 1e-12) continue;
-      const double plane = d[a] > 0 ? b.min_xy[a] : b.max_xy[a];
-      const double t = (plane - o[a]) / d[a];
-      if (t > t_wall) {
-        t_wall = t;
-        normal = Eigen::Vector3d::Zero();
-        normal[a] = d[a] > 0 ? -1 : 1;
+  if (!(t_begin <= t_end)) return std::nullopt;
+  const Eigen::Vector3d p0 = o + t_begin * d;
+  int ix = static_cast<int>(std::floor((p0.x() - tr.grid_origin.x()) / c));
+  int iy = static_cast<int>(std::floor((p0.y() - tr.grid_origin.y()) / c));
+  const int sx = d.x() > 0 ? 1 : -1, sy = d.y() > 0 ? 1 : -1;
+  auto boundary = [&](int i, int s, double origin, double dk, double grid0) {
+    return std::abs(dk) < 1e-15 ? kInf : (grid0 + (i + (s > 0 ? 1 : 0)) * c - origin) / dk;
+  };
+  double tx = boundary(ix, sx, o.x(), d.x(), tr.grid_origin.x());
+  double ty = boundary(iy, sy, o.y(), d.y(), tr.grid_origin.y());
+  const double dtx = std::abs(d.x()) < 1e-15 ? kInf : c / std::abs(d.x());
+  const double dty = std::abs(d.y()) < 1e-15 ? kInf : c / std::abs(d.y());
+  for (;;) {
+    if (ix >= 0 && iy >= 0 && ix < tr.grid_nx && iy < tr.grid_ny) {
+      const int b = tr.cell_building[static_cast<size_t>(iy) * tr.grid_nx + ix];
+      if (b >= 0) {
+        if (auto hit = BoxHit(tr.buildings[b], o, d, t_begin, t_end)) {
+          hit->building = b;
+          return hit;
+        }
       }
     }
-    if (t_wall >= ta - 1e-3 && t_wall <= tb + 1e-3) {
-      hit.kind = SurfaceKind::kWall;
-      hit.t = t_wall;
-      hit.point = o + t_wall * d;
-      hit.normal = normal;
-      return hit;
-    }
+    const double t_exit = std::min(tx, ty);
+    if (t_exit > t_end) return std::nullopt;
+    if (tx < ty) ix += sx, tx += dtx; else iy += sy, ty += dty;
   }
-  // Ground: linear interpolation of the height difference inside the final bracket.
-  hit.building = -1;
-  hit.kind = SurfaceKind::kGround;
-  hit.t = ha - hb > 1e-15 ? ta + (tb - ta) * ha / (ha - hb) : tb;
-  hit.point = o + hit.t * d;
-  const Eigen::Vector2d g = heights_.Gradient(hit.point.x(), hit.point.y());
-  hit.normal = Eigen::Vector3d(-g.x(), -g.y(), 1).normalized();
+}
+
+std::optional<RayHit> Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+  const std::optional<double> t_ground = GroundHit(o, d);
+  if (!t_ground) return std::nullopt;
+  const double t_top = std::abs(d.z()) > 1e-12 ? std::max(0.0, (max_z_ - o.z()) / d.z()) : 0.0;
+  std::optional<RayHit> hit = BuildingHit(o, d, t_top, *t_ground);
+  if (!hit) {
+    hit.emplace();
+    hit->t = *t_ground;
+    hit->point = o + *t_ground * d;
+    hit->kind = SurfaceKind::kGround;
+    const Eigen::Vector2d g = ReliefGradient(terrain_, hit->point.x(), hit->point.y());
+    hit->normal = Eigen::Vector3d(-g.x(), -g.y(), 1).normalized();
+  }
+  const Eigen::Vector3d& p = hit->point;
+  if (p.x() < min_x_ || p.x() > max_x_ || p.y() < min_y_ || p.y() > max_y_) return std::nullopt;
   return hit;
 }
 

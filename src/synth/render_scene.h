@@ -18,18 +18,9 @@ struct HeightGrid {
   double x0 = 0, y0 = 0, cell = 1;
   int nx = 0, ny = 0;
   std::vector<double> z;  // nx * ny, row-major in j
-  double Node(int i, int j) const;
   double Bilinear(double x, double y) const;
-  // Gradient (dz/dx, dz/dy), central differences at the nodes, bilinearly interpolated.
-  Eigen::Vector2d Gradient(double x, double y) const;
-};
-
-// Buildings overlapping each cell of a regular grid (CSR lists).
-struct BuildingIndex {
-  double x0 = 0, y0 = 0, cell = 1;
-  int nx = 0, ny = 0;
-  std::vector<int> start;  // nx * ny + 1 offsets into ids
-  std::vector<int> ids;
+  // Bilinear height and its exact gradient (dz/dx, dz/dy) inside the cell.
+  double Bilinear(double x, double y, Eigen::Vector2d* gradient) const;
 };
 
 // One mip level of the RGB texture (8 bit), texel (i, j) centred at x0 + (i + 0.5) texel.
@@ -39,19 +30,15 @@ struct TextureLevel {
   std::vector<uint8_t> rgb;
 };
 
-struct Surface {
-  double z = 0;
-  int building = -1;
-};
-
 class Scene {
  public:
   Scene(const Terrain& terrain, const std::vector<GroundMarker>& markers, const RenderOptions& options);
 
-  Surface SurfaceAt(double x, double y) const;
-  // First hit of origin + t dir (dir unit) with t >= t_start (a hint: a start found to be
-  // under the surface restarts from the scene entry).
-  std::optional<RayHit> Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_start) const;
+  // First hit of origin + t dir (dir unit) with the ground grid or a building box inside the
+  // terrain extent; nullopt for rays that go up or leave the extent first. The ground hit is
+  // unique for rays steeper than atan(1 / max_slope) from nadir (f(t) = z(t) - ground(t) is
+  // then monotone), which holds for every camera of the surveys (< 70 deg).
+  std::optional<RayHit> Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
   // Footprint-filtered albedo of ground/roof at p, footprint spanned by world vectors du, dv.
   Eigen::Vector3d FilteredAlbedo(const Eigen::Vector3d& p, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) const;
 
@@ -61,18 +48,21 @@ class Scene {
 
  private:
   void BuildHeights();
-  void BuildBuildingIndex();
   void BakeTexture(const std::vector<GroundMarker>& markers);
   void BuildMipLevels();
-  RayHit Refine(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double ta, double ha, double tb, double hb) const;
+  // Ground-only hit parameter (safeguarded Newton on the bilinear grid), or nullopt.
+  std::optional<double> GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const;
+  // Nearest building box entered by the ray with t in [t_begin, t_end] (2D DDA over the
+  // terrain's building grid; each box lies inside its cell so the first box found is nearest).
+  std::optional<RayHit> BuildingHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_begin,
+                                    double t_end) const;
   Eigen::Vector3d Trilinear(double x, double y, double lod) const;
   Eigen::Vector3d BilinearLevel(int level, double x, double y) const;
 
   const Terrain& terrain_;
   RenderOptions options_;
-  double min_x_ = 0, min_y_ = 0, max_x_ = 0, max_y_ = 0, min_z_ = 0, max_z_ = 0;
+  double min_x_ = 0, min_y_ = 0, max_x_ = 0, max_y_ = 0, min_z_ = 0, max_z_ = 0, heights_max_z_ = 0;
   HeightGrid heights_;
-  BuildingIndex index_;
   std::vector<TextureLevel> levels_;
 };
 

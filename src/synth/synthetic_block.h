@@ -33,9 +33,24 @@ struct SyntheticBlockOptions {
   double noise_px = 0.5;           // std dev of Gaussian noise on observations
   double outlier_ratio = 0.15;     // fraction of wrong matches among each pair's matches
   int min_pair_matches = 30;       // pairs sharing fewer true points are not listed
+  double distractor_ratio = 0.1;   // unmatched extra keypoints per image, fraction of its observations
+  double oblique_tilt_deg = 45;    // tilt of the four oblique cameras (kOblique5)
+  int num_threads = 0;             // visibility workers (<= 0: all cores); results do not depend on it
   uint64_t seed = 1;
   TerrainOptions terrain;          // sized automatically to the flight when extent is 0
   void Check() const;              // throws InputError naming the bad field
+};
+
+// What the generator produced (for tests and the CLI summary).
+struct SyntheticBlockStats {
+  size_t num_images = 0;
+  size_t num_points3D = 0;         // ground-truth points (>= 2 observations)
+  size_t num_observations = 0;     // ground-truth track elements
+  size_t num_keypoints = 0;        // all keypoints, observations + single views + distractors
+  size_t num_pairs = 0;            // listed image pairs
+  size_t num_true_matches = 0;     // matches between two observations of one 3D point
+  size_t num_outlier_matches = 0;  // wrong matches added (random free keypoints)
+  double seconds = 0;              // wall-clock generation time
 };
 
 struct SyntheticBlock {
@@ -43,12 +58,22 @@ struct SyntheticBlock {
   MapperInput input;               // noisy keypoints + matches (with outliers) for the mapper
   double gsd_m = 0;                // ground sampling distance of the nadir camera at mean height
   Terrain terrain;
+  FlightPlan flight;               // the planned flight (image i of the plan has image_id i + 1)
+  SyntheticBlockOptions options;   // the options used (seeds the database descriptors)
+  SyntheticBlockStats stats;
 };
 
+// Image ids are 1..N in flight order, camera ids 1..slots (one camera per rig slot). Keypoints of
+// an image are its noisy observations (shuffled) plus distractors; ground_truth.images[i].points2D
+// are exactly input.images[i].keypoints, linked to the true 3D points. Matches of a pair are all
+// shared true points plus round(n r / (1 - r)) one-to-one wrong matches between keypoints not
+// otherwise matched in the pair, shuffled. Throws InputError on bad options.
 SyntheticBlock GenerateSyntheticBlock(const SyntheticBlockOptions& options);
 
 // Writes cameras, images, keypoints, (random) descriptors, raw matches and two-view geometries
-// (config kCalibrated, inliers = all listed matches) so the block is a COLMAP-format workspace.
+// (config kCalibrated, inliers = all listed matches, E and F from the true poses) so the block is
+// a COLMAP-format workspace. Descriptors are random but consistent: the observations of one 3D
+// point share a base descriptor plus small noise, so a descriptor matcher re-finds the tracks.
 void WriteSyntheticBlockToDatabase(const SyntheticBlock& block, Database* database);
 
 }  // namespace psfm

@@ -1,0 +1,180 @@
+#include "features/extraction.h"
+
+#include <algorithm>
+#include <atomic>
+#include <filesystem>
+#include <optional>
+
+#include "core/check.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+#include "features/exif.h"
+#include "features/image_reader.h"
+
+namespace psfm {
+namespace fs = std::filesystem;
+
+void ExtractionOptions::Check() const { sift.Check(); }
+
+std::vector<std::string> ListImageFiles(const std::string& image_dir) {
+  std::error_code ec;
+  if (!fs::is_directory(image_dir, ec)) throw InputError("image folder " + image_dir + ": not a directory");
+  std::vector<std::string> names;
+  const fs::path root(image_dir);
+  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
+       it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    if (ec) break;
+    const std::string leaf = it->path().filename().string();
+    if (!leaf.empty() && leaf[0] == '.') {
+      if (it->is_directory(ec)) it.disable_recursion_pending();
+      continue;
+    }
+    if (!it->is_regular_file(ec)) continue;
+    names.push_back(fs::relative(it->path(), root, ec).generic_string());
+  }
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
+namespace {
+
+// Result of decoding and describing one image (computed on a worker thread).
+struct ImageResult {
+  bool ok = false;
+  std::string error;
+  int width = 0, height = 0;
+  ImageExif exif;
+  SiftFeatures features;
+};
+
+// Database cameras known so far, for reuse across images and runs.
+class CameraRegistry {
+ public:
+  CameraRegistry(Database* database, std::vector<Camera> file_cameras)
+      : database_(database), file_cameras_(std::move(file_cameras)) {
+    for (const Camera& c : database_->ReadAllCameras())
+      known_.push_back({c, database_->ReadCameraPriorFocalLength(c.camera_id)});
+  }
+
+  // Camera id for an image, creating the camera if needed; nullopt + *error when the camera
+  // file has no camera of this size.
+  std::optional<camera_t> Resolve(const ImageResult& r, std::string* error, size_t* num_created) {
+    Camera camera;
+    bool prior = true;
+    if (!file_cameras_.empty()) {
+      const Camera* match = nullptr;
+      for (const Camera& c : file_cameras_)
+        if (c.width == r.width && c.height == r.height) {
+          match = &c;
+          break;
+        }
+      if (match == nullptr) {
+        *error = "image size " + std::to_string(r.width) + "x" + std::to_string(r.height) +
+                 " matches no camera of the camera file";
+        return std::nullopt;
+      }
+      camera = *match;
+    } else {
+      const std::optional<double> focal = FocalLengthPxFromExif(r.exif, r.width, r.height);
+      prior = focal.has_value();
+      camera = CenteredPinholeCamera(r.width, r.height, focal.value_or(DefaultFocalLengthPx(r.width, r.height)));
+    }
+    for (const auto& [c, p] : known_)
+      if (c.width == camera.width && c.height == camera.height && c.params == camera.params && p == prior)
+        return c.camera_id;
+    camera.camera_id = kInvalidCameraId;
+    camera.camera_id = database_->WriteCamera(camera, prior);
+    known_.push_back({camera, prior});
+    ++*num_created;
+    return camera.camera_id;
+  }
+
+ private:
+  Database* database_;
+  std::vector<Camera> file_cameras_;
+  std::vector<std::pair<Camera, bool>> known_;
+};
+
+ImageResult ProcessImage(const std::string& path, const SiftOptions& sift) {
+  ImageResult r;
+  std::optional<GrayImage> image = ReadGrayImage(path, &r.error);
+  if (!image) return r;
+  r.width = image->width;
+  r.height = image->height;
+  r.exif = ReadImageExif(path);
+  r.features = ExtractSift(*image, sift);
+  r.ok = true;
+  return r;
+}
+
+}  // namespace
+
+ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* database, const ExtractionOptions& options,
+                                  const ProgressCallback& progress) {
+  options.Check();
+  PSFM_CHECK(database != nullptr);
+  Timer timer;
+  ExtractionSummary summary;
+  const std::vector<std::string> names = ListImageFiles(image_dir);
+  summary.num_files = names.size();
+  if (names.empty()) throw InputError("image folder " + image_dir + ": no files");
+  std::vector<Camera> file_cameras;
+  if (!options.camera_file.empty()) file_cameras = ReadCamerasText(options.camera_file);
+  CameraRegistry cameras(database, file_cameras);
+
+  // Resume: images whose features are already stored are not decoded again.
+  std::vector<std::string> todo;
+  for (const std::string& name : names) {
+    const std::optional<ImageRecord> rec = database->ReadImageByName(name);
+    if (rec && database->ExistsKeypoints(rec->image_id) && database->ExistsDescriptors(rec->image_id))
+      ++summary.num_already_done;
+    else
+      todo.push_back(name);
+  }
+  const int threads = ResolveThreads(options.num_threads);
+  const size_t chunk = static_cast<size_t>(std::max(2, 2 * threads));
+  size_t done = 0;
+  ReportProgress(progress, "extract", 0, todo.size());
+  for (size_t begin = 0; begin < todo.size(); begin += chunk) {
+    const size_t end = std::min(todo.size(), begin + chunk);
+    std::vector<ImageResult> results(end - begin);
+    std::atomic<size_t> finished{done};
+    ParallelFor(begin, end, threads, [&](size_t i) {
+      results[i - begin] = ProcessImage((fs::path(image_dir) / todo[i]).string(), options.sift);
+      ReportProgress(progress, "extract", ++finished, todo.size());
+    });
+    // Sequential writes in name order: one transaction per image.
+    for (size_t i = begin; i < end; ++i) {
+      ImageResult& r = results[i - begin];
+      if (r.ok) {
+        DatabaseTransaction transaction(database);
+        std::optional<ImageRecord> rec = database->ReadImageByName(todo[i]);
+        if (!rec) {
+          std::optional<camera_t> camera_id = cameras.Resolve(r, &r.error, &summary.num_cameras_created);
+          if (camera_id) {
+            ImageRecord image;
+            image.name = todo[i];
+            image.camera_id = *camera_id;
+            if (r.exif.gps) image.gps_prior = *r.exif.gps;
+            image.image_id = database->WriteImage(image);
+            rec = image;
+          }
+        }
+        if (rec) {
+          database->WriteKeypoints(rec->image_id, r.features.keypoints);
+          database->WriteDescriptors(rec->image_id, r.features.descriptors);
+          transaction.Commit();
+          ++summary.num_extracted;
+          summary.num_features += r.features.keypoints.size();
+          continue;
+        }
+      }
+      summary.failed.emplace_back(todo[i], r.error);
+    }
+    done = end;
+  }
+  summary.seconds = timer.ElapsedSeconds();
+  return summary;
+}
+
+}  // namespace psfm

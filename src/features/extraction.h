@@ -1,0 +1,59 @@
+// Feature extraction over a folder of images into the workspace database (issue 3).
+//
+// Images: every regular file under the folder (recursively, hidden files excluded), named by
+// their path relative to the folder with '/' separators, processed in name order. Files that
+// are not decodable images (or truncated JPEGs) are skipped and reported by name.
+// Cameras, in this order:
+//   1) a camera file (COLMAP cameras.txt): with one camera every image uses it; with several, an
+//      image uses the first camera of its width x height. In both cases an image whose size
+//      differs from its camera's (a wrong camera file) is reported and skipped, not silently
+//      given wrong intrinsics. Written with prior_focal_length = 1.
+//   2) EXIF focal length (FocalLengthPxFromExif) -> prior_focal_length = 1;
+//   3) fallback DefaultFocalLengthPx (1.2 * max side) -> prior_focal_length = 0.
+//   Without a camera file, one camera per (width, height, focal) group, principal point at the
+//   image centre, no distortion. Cameras already in the database with the same values are reused.
+// EXIF GPS goes to ImageRecord::gps_prior.
+// Resume and crash safety: an image whose keypoints and descriptors are already in the
+// database is skipped; each image (camera, image row, keypoints, descriptors) is committed in
+// its own transaction, so an interrupted run loses at most the images in flight.
+// Determinism: images are decoded and described in parallel in chunks, but written in name
+// order, so image and camera ids do not depend on the number of threads.
+#pragma once
+
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "core/progress.h"
+#include "features/database.h"
+#include "features/sift.h"
+
+namespace psfm {
+
+struct ExtractionOptions {
+  SiftOptions sift;
+  std::string camera_file;  // optional COLMAP cameras.txt; empty = EXIF / default focal
+  int num_threads = 0;      // worker threads; <= 0 means all cores
+  void Check() const;       // throws InputError naming the bad field
+};
+
+struct ExtractionSummary {
+  size_t num_files = 0;             // regular files found in the folder
+  size_t num_extracted = 0;         // images written in this run
+  size_t num_already_done = 0;      // skipped because their features were in the database
+  std::vector<std::pair<std::string, std::string>> failed;  // (file name, reason), skipped
+  size_t num_features = 0;          // features written in this run
+  size_t num_cameras_created = 0;
+  double seconds = 0;               // wall time
+};
+
+// Throws InputError if the folder does not exist or has no files, or for a bad camera file.
+// progress: stage "extract", (images processed, images to process).
+ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* database, const ExtractionOptions& options,
+                                  const ProgressCallback& progress = {});
+
+// The relative names of the candidate files of ExtractFeatures, sorted. Throws InputError if
+// the folder does not exist.
+std::vector<std::string> ListImageFiles(const std::string& image_dir);
+
+}  // namespace psfm

@@ -1,0 +1,197 @@
+// The matching stage: blocks of pairs, putative matching and verification in parallel,
+// one transaction per block. See MatchAndVerifyPairs in matcher.h.
+#include <algorithm>
+#include <atomic>
+#include <map>
+#include <set>
+#include <unordered_set>
+
+#include "core/check.h"
+#include "core/random.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+#include "features/matcher.h"
+
+namespace psfm {
+
+void MatchingOptions::Check() const {
+  matching.Check();
+  if (!(verification.max_error_px > 0)) throw InputError("MatchingOptions.verification.max_error_px must be > 0");
+  if (verification.min_num_inliers < 1) throw InputError("MatchingOptions.verification.min_num_inliers must be >= 1");
+  if (!(verification.confidence > 0 && verification.confidence < 1))
+    throw InputError("MatchingOptions.verification.confidence must be in (0, 1)");
+  if (verification.max_iterations < 1) throw InputError("MatchingOptions.verification.max_iterations must be >= 1");
+  if (max_images_per_block < 2) throw InputError("MatchingOptions.max_images_per_block must be >= 2");
+}
+
+std::vector<std::pair<image_t, image_t>> ExhaustivePairs(const Database& database) {
+  const std::vector<ImageRecord> images = database.ReadAllImages();
+  std::vector<std::pair<image_t, image_t>> pairs;
+  for (size_t i = 0; i < images.size(); ++i)
+    for (size_t j = i + 1; j < images.size(); ++j) pairs.emplace_back(images[i].image_id, images[j].image_id);
+  return pairs;
+}
+
+namespace {
+
+struct PairTask {
+  image_t id1 = kInvalidImageId, id2 = kInvalidImageId;  // id1 < id2
+  bool need_matching = true;                            // false: raw matches are stored
+  std::vector<FeatureMatch> matches;
+  TwoViewGeometryRecord geometry;
+};
+
+// Splits tasks (sorted by (id1, id2)) into consecutive blocks touching at most max_images images.
+std::vector<std::pair<size_t, size_t>> MakeBlocks(const std::vector<PairTask>& tasks, int max_images) {
+  std::vector<std::pair<size_t, size_t>> blocks;
+  std::unordered_set<image_t> images;
+  size_t begin = 0;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    const size_t extra = (images.count(tasks[i].id1) == 0) + (images.count(tasks[i].id2) == 0);
+    if (i > begin && images.size() + extra > static_cast<size_t>(max_images)) {
+      blocks.emplace_back(begin, i);
+      images.clear();
+      begin = i;
+    }
+    images.insert(tasks[i].id1);
+    images.insert(tasks[i].id2);
+  }
+  if (begin < tasks.size()) blocks.emplace_back(begin, tasks.size());
+  return blocks;
+}
+
+TwoViewGeometryRecord Verify(const Camera& camera1, const Camera& camera2, const std::vector<Keypoint>& keypoints1,
+                             const std::vector<Keypoint>& keypoints2, const std::vector<FeatureMatch>& matches,
+                             const TwoViewOptions& options) {
+  TwoViewGeometryRecord record;
+  record.config = TwoViewConfig::kDegenerate;
+  if (static_cast<int>(matches.size()) < options.min_num_inliers) return record;
+  std::vector<Eigen::Vector2d> points1, points2;
+  points1.reserve(matches.size());
+  points2.reserve(matches.size());
+  for (const FeatureMatch& m : matches) {
+    PSFM_CHECK(m.idx1 < keypoints1.size() && m.idx2 < keypoints2.size());
+    points1.emplace_back(keypoints1[m.idx1].x, keypoints1[m.idx1].y);
+    points2.emplace_back(keypoints2[m.idx2].x, keypoints2[m.idx2].y);
+  }
+  const TwoViewGeometry geometry = VerifyTwoView(camera1, camera2, points1, points2, options);
+  record.config = geometry.config;
+  record.E = geometry.E;
+  record.F = geometry.F;
+  record.H = geometry.H;
+  const bool valid = geometry.config != TwoViewConfig::kUndefined && geometry.config != TwoViewConfig::kDegenerate &&
+                     static_cast<int>(geometry.inliers.size()) >= options.min_num_inliers;
+  if (!valid) {
+    record.config = TwoViewConfig::kDegenerate;
+    return record;
+  }
+  record.inliers.reserve(geometry.inliers.size());
+  for (int i : geometry.inliers) record.inliers.push_back(matches[static_cast<size_t>(i)]);
+  return record;
+}
+
+// Normalises, deduplicates and validates the input pairs; drops the already verified ones.
+std::vector<PairTask> PlanTasks(const Database& database, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                MatchingSummary* summary) {
+  std::set<std::pair<image_t, image_t>> unique;
+  std::unordered_set<image_t> ids;
+  for (const ImageRecord& image : database.ReadAllImages()) ids.insert(image.image_id);
+  for (auto [a, b] : pairs) {
+    if (a == b) throw InputError("pair list: image id " + std::to_string(a) + " is paired with itself");
+    for (image_t id : {a, b})
+      if (ids.count(id) == 0)
+        throw InputError("pair list: image id " + std::to_string(id) + " is not in database " + database.path());
+    unique.emplace(std::min(a, b), std::max(a, b));
+  }
+  summary->num_pairs_requested = unique.size();
+  const std::vector<image_pair_t> verified = database.ReadTwoViewGeometryPairIds();
+  const std::vector<image_pair_t> matched = database.ReadMatchedPairIds();
+  const std::unordered_set<image_pair_t> verified_set(verified.begin(), verified.end());
+  const std::unordered_set<image_pair_t> matched_set(matched.begin(), matched.end());
+  std::vector<PairTask> tasks;
+  for (auto [a, b] : unique) {
+    const image_pair_t pair_id = PairId(a, b);
+    if (verified_set.count(pair_id) > 0) {
+      ++summary->num_pairs_skipped;
+      continue;
+    }
+    PairTask task;
+    task.id1 = a;
+    task.id2 = b;
+    task.need_matching = matched_set.count(pair_id) == 0;
+    tasks.push_back(std::move(task));
+  }
+  return tasks;
+}
+
+}  // namespace
+
+MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                    const MatchingOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  PSFM_CHECK(database != nullptr);
+  Timer timer;
+  MatchingSummary summary;
+  std::vector<PairTask> tasks = PlanTasks(*database, pairs, &summary);
+  std::map<camera_t, Camera> cameras;
+  for (const Camera& c : database->ReadAllCameras()) cameras[c.camera_id] = c;
+  std::map<image_t, camera_t> camera_of;
+  for (const ImageRecord& image : database->ReadAllImages()) camera_of[image.image_id] = image.camera_id;
+  const int threads = ResolveThreads(options.num_threads);
+  std::atomic<size_t> done{0};
+  ReportProgress(progress, "match", 0, tasks.size());
+
+  for (const auto& [begin, end] : MakeBlocks(tasks, options.max_images_per_block)) {
+    // Load the block's features on this thread (the database is single-threaded).
+    std::vector<image_t> block_images;
+    std::set<image_t> need_descriptors;
+    for (size_t t = begin; t < end; ++t) {
+      block_images.push_back(tasks[t].id1);
+      block_images.push_back(tasks[t].id2);
+      if (tasks[t].need_matching) need_descriptors.insert({tasks[t].id1, tasks[t].id2});
+      else tasks[t].matches = database->ReadMatches(tasks[t].id1, tasks[t].id2);
+    }
+    std::sort(block_images.begin(), block_images.end());
+    block_images.erase(std::unique(block_images.begin(), block_images.end()), block_images.end());
+    std::map<image_t, std::vector<Keypoint>> keypoints;
+    std::map<image_t, Descriptors> descriptors;
+    for (image_t id : block_images) keypoints[id] = database->ReadKeypoints(id);
+    for (image_t id : need_descriptors) descriptors[id] = database->ReadDescriptors(id);
+    // k-d trees per image, in parallel (each tree seeded by its image id).
+    const std::vector<image_t> index_images(need_descriptors.begin(), need_descriptors.end());
+    std::vector<std::unique_ptr<FeatureIndex>> indices(index_images.size());
+    ParallelFor(0, index_images.size(), threads, [&](size_t i) {
+      indices[i] = std::make_unique<FeatureIndex>(descriptors.at(index_images[i]), options.matching, index_images[i]);
+    });
+    std::map<image_t, const FeatureIndex*> index_of;
+    for (size_t i = 0; i < index_images.size(); ++i) index_of[index_images[i]] = indices[i].get();
+    descriptors.clear();
+    // Match and verify the block's pairs in parallel; each writes only its own task.
+    ParallelFor(begin, end, threads, [&](size_t t) {
+      PairTask& task = tasks[t];
+      if (task.need_matching) task.matches = MatchFeatures(*index_of.at(task.id1), *index_of.at(task.id2), options.matching);
+      TwoViewOptions verification = options.verification;
+      verification.seed = DeriveSeed(options.verification.seed, PairId(task.id1, task.id2));
+      task.geometry = Verify(cameras.at(camera_of.at(task.id1)), cameras.at(camera_of.at(task.id2)),
+                             keypoints.at(task.id1), keypoints.at(task.id2), task.matches, verification);
+      ReportProgress(progress, "match", ++done, tasks.size());
+    });
+    DatabaseTransaction transaction(database);
+    for (size_t t = begin; t < end; ++t) {
+      PairTask& task = tasks[t];
+      if (task.need_matching) database->WriteMatches(task.id1, task.id2, task.matches);
+      database->WriteTwoViewGeometry(task.id1, task.id2, task.geometry);
+      summary.num_pairs_matched += task.need_matching ? 1 : 0;
+      summary.num_matches += task.matches.size();
+      summary.num_inliers += task.geometry.inliers.size();
+      summary.num_pairs_verified += task.geometry.inliers.empty() ? 0 : 1;
+      task.matches = {};  // free memory as we go
+      task.geometry = {};
+    }
+    transaction.Commit();
+  }
+  summary.seconds = timer.ElapsedSeconds();
+  return summary;
+}
+
+}  // namespace psfm

@@ -1,0 +1,98 @@
+// Putative feature matching (FLANN adapter: OpenCV's cvflann, see matcher.cc) and the matching
+// + verification stage.
+//
+// Descriptor distance: L2 on RootSIFT, i.e. the Hellinger distance on the original SIFT
+// histograms (the L1-based similarity of the paper). Descriptors are the uint8 RootSIFT of
+// sift.h (rows of L2 norm ~512); distances in options are for unit-norm rows (uint8 / 512).
+#pragma once
+
+#include <memory>
+#include <utility>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/progress.h"
+#include "features/database.h"
+#include "geometry/two_view.h"
+
+namespace psfm {
+
+struct FeatureMatchingOptions {
+  double max_ratio = 0.8;     // Lowe ratio test: nearest / second nearest distance < max_ratio
+  double max_distance = 0.7;  // nearest-neighbour L2 distance between unit-norm descriptors
+  bool cross_check = true;    // keep a match only if it is also the best match the other way
+  int num_trees = 4;          // FLANN randomized k-d trees (4..8)
+  int num_checks = 128;       // FLANN leaves visited per query (accuracy vs speed)
+  uint64_t seed = 0;          // seeds the randomized trees (per image stream)
+  void Check() const;         // throws InputError naming the bad field
+};
+
+using FloatDescriptors = Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>;
+
+// Randomized k-d tree forest over one image's descriptors. Building is deterministic for (options.seed, stream); searching is thread-safe.
+class FeatureIndex {
+ public:
+  FeatureIndex(const Descriptors& descriptors, const FeatureMatchingOptions& options, uint64_t stream);
+  ~FeatureIndex();
+  FeatureIndex(const FeatureIndex&) = delete;
+  FeatureIndex& operator=(const FeatureIndex&) = delete;
+
+  size_t size() const;
+  const FloatDescriptors& descriptors() const;
+  // Two nearest neighbours of every row of `query`: (*indices)[2 i + k], squared L2 distance in
+  // uint8 units (*squared_distances)[2 i + k]. Requires size() >= 2.
+  void SearchTwoNearest(const FloatDescriptors& query, int num_checks, std::vector<int>* indices,
+                        std::vector<float>* squared_distances) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// Ratio-tested (and, with cross_check, mutual) matches of image 1's features to image 2's.
+// Sorted by idx1. Fewer than two features on either side -> no matches.
+std::vector<FeatureMatch> MatchFeatures(const FeatureIndex& index1, const FeatureIndex& index2,
+                                        const FeatureMatchingOptions& options);
+// Convenience: builds both indices (streams 1 and 2) and matches.
+std::vector<FeatureMatch> MatchDescriptors(const Descriptors& descriptors1, const Descriptors& descriptors2,
+                                           const FeatureMatchingOptions& options);
+
+// ---------------------------------------------------------------------------------------------
+// The matching stage over a list of pairs (match_and_verify.cc).
+// ---------------------------------------------------------------------------------------------
+
+struct MatchingOptions {
+  FeatureMatchingOptions matching;
+  TwoViewOptions verification;     // thresholds of VerifyTwoView (max_error_px, min_num_inliers, ...)
+  int num_threads = 0;             // worker threads; <= 0 means all cores
+  int max_images_per_block = 50;   // images whose descriptors and k-d trees are in memory at
+                                   // once (~6 MB each at 8192 features); pairs are processed
+                                   // in blocks and each block is committed in one transaction
+  void Check() const;              // throws InputError naming the bad field
+};
+
+struct MatchingSummary {
+  size_t num_pairs_requested = 0;  // distinct pairs in the input
+  size_t num_pairs_skipped = 0;    // already verified in the database (resume)
+  size_t num_pairs_matched = 0;    // putative matching run in this call
+  size_t num_pairs_verified = 0;   // of the processed pairs: a geometry with >= min_num_inliers
+  size_t num_matches = 0;          // putative matches of the processed pairs
+  size_t num_inliers = 0;          // verified inliers of the processed pairs
+  double seconds = 0;              // wall time
+};
+
+// Matches every pair (order within a pair and duplicates do not matter), verifies it with
+// VerifyTwoView (known intrinsics from the database cameras; per-pair RANSAC seed
+// DeriveSeed(verification.seed, pair_id)), and stores raw matches and the two-view geometry
+// (config, inliers, F/E/H). Pairs with a two-view geometry already stored are skipped; pairs
+// with stored raw matches only are verified from them. Results do not depend on num_threads.
+// Throws InputError for a pair naming an image id not in the database or an image twice.
+// progress: stage "match", (pairs processed, pairs to process).
+MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                    const MatchingOptions& options, const ProgressCallback& progress = {});
+
+// All pairs (i < j) of the database's images, in id order (for small sets).
+std::vector<std::pair<image_t, image_t>> ExhaustivePairs(const Database& database);
+
+}  // namespace psfm

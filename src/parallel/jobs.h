@@ -1,0 +1,72 @@
+// Self-contained reconstruction jobs (Algorithm 1, ParallelReconstruction): the WCDS model and
+// every cluster are independent incremental-mapper runs.
+//
+// A job is "spec in, folder out": a ReconstructionJob (database path, image ids, mapper options,
+// output folder) serialises to job_spec.json (JobToJson) and its whole result lives in its
+// output folder:
+//   <output_dir>/sparse/<k>/{cameras,images,points3D}.bin   model k (largest first), COLMAP binary
+//   <output_dir>/job.json                                   done-marker: spec + result summary
+// The folder is written under a temporary name and renamed into place, so job.json exists only
+// for complete jobs, and a re-run with the same spec reuses the folder (JobResult::reused).
+// Distribution over MPI (or any batch runner) needs no redesign: rank 0 writes the specs, each
+// rank runs `psfm reconstruct --job <spec.json>` (RunReconstructionJob) on its share, and
+// rank 0 merges once every folder has its job.json (LoadJobResult), exactly as on one machine.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/progress.h"
+#include "mapper/incremental_mapper.h"
+
+namespace psfm {
+
+struct ReconstructionJob {
+  std::string name;                // e.g. "wcds", "cluster_007"
+  std::string database_path;       // workspace database (read only)
+  std::vector<image_t> image_ids;  // images to reconstruct (matches among them are loaded)
+  IncrementalMapperOptions mapper; // seed already derived for this job
+  std::string output_dir;          // the job's folder (created)
+  void Check() const;              // throws InputError naming the bad field
+};
+
+struct JobResult {
+  std::string name;
+  bool success = false;            // at least one model
+  bool reused = false;             // loaded from a finished earlier run
+  std::string message;             // failure reason or summary
+  std::string model_dir;           // <output_dir>/sparse
+  std::vector<Reconstruction> models;           // largest first (empty if not kept in memory)
+  std::map<image_t, std::string> unregistered;  // image -> reason
+  MapperStats stats;
+  size_t num_images = 0;           // images in the job
+  size_t num_registered = 0;       // in its largest model
+  size_t num_points3D = 0;         // in its largest model
+  size_t num_models = 0;
+  double time_s = 0;               // wall time of the run (of the original run when reused)
+  size_t peak_memory_bytes = 0;    // process peak RSS at the job's end (shared by concurrent jobs)
+};
+
+nlohmann::json JobToJson(const ReconstructionJob& job);
+ReconstructionJob JobFromJson(const nlohmann::json& json);  // throws InputError on missing fields
+nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& options);
+IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& json);
+nlohmann::json JobResultToJson(const JobResult& result);  // summary, without the models
+
+// Runs one job (or reuses its finished folder). Never throws for an expected failure (no
+// initial pair, too few matches): the result says why. Bad input (missing database) throws.
+JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallback& progress = {});
+
+// Loads a finished job folder written for exactly this spec; nullopt if absent or different.
+std::optional<JobResult> LoadJobResult(const ReconstructionJob& job);
+
+// Runs the jobs on `num_threads` workers (<= 0: all cores). Each job uses its own
+// mapper.num_threads. A failed or throwing job is reported in its result and does not stop the
+// others. Results are in job order and do not depend on num_threads.
+std::vector<JobResult> RunReconstructionJobs(const std::vector<ReconstructionJob>& jobs, int num_threads,
+                                             const ProgressCallback& progress = {});
+
+}  // namespace psfm

@@ -1,0 +1,271 @@
+#include "features/database.h"
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "testing/features_images.h"
+
+namespace psfm {
+namespace {
+
+using testing::FeaturesTempDir;
+
+void ExecSql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  EXPECT_EQ(rc, SQLITE_OK) << (err ? err : "");
+  sqlite3_free(err);
+  sqlite3_close(db);
+}
+
+TEST(Database, CamerasRoundTrip) {
+  FeaturesTempDir dir;
+  Camera pinhole = Camera::Pinhole(kInvalidCameraId, 4000, 3000, 3500, 3510, 2000.5, 1500.25);
+  Camera brown = pinhole;
+  brown.params[kK1] = -0.1;
+  brown.params[kK2] = 0.02;
+  brown.params[kP1] = 1e-4;
+  brown.params[kP2] = -2e-4;
+  brown.params[kK3] = 0.003;
+  camera_t id1, id2;
+  {
+    Database db(dir.File("db.db"));
+    id1 = db.WriteCamera(pinhole, true);
+    id2 = db.WriteCamera(brown, false);
+    EXPECT_EQ(id1, 1u);
+    EXPECT_EQ(id2, 2u);
+  }
+  Database db(dir.File("db.db"), /*must_exist=*/true);
+  const std::vector<Camera> cameras = db.ReadAllCameras();
+  ASSERT_EQ(cameras.size(), 2u);
+  EXPECT_EQ(db.NumCameras(), 2u);
+  EXPECT_EQ(cameras[0].camera_id, id1);
+  EXPECT_EQ(cameras[0].width, 4000);
+  EXPECT_EQ(cameras[0].height, 3000);
+  EXPECT_EQ(cameras[0].params, pinhole.params);
+  EXPECT_EQ(cameras[1].params, brown.params);
+  EXPECT_TRUE(db.ReadCameraPriorFocalLength(id1));
+  EXPECT_FALSE(db.ReadCameraPriorFocalLength(id2));
+  EXPECT_FALSE(db.ReadCamera(99).has_value());
+  Camera updated = *db.ReadCamera(id1);
+  updated.params[kFx] = 3600;
+  db.UpdateCamera(updated);
+  EXPECT_EQ(db.ReadCamera(id1)->params[kFx], 3600);
+}
+
+TEST(Database, ImagesRoundTripWithGpsPrior) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  const camera_t cam = db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 100, 80, 120, 120, 50, 40));
+  ImageRecord a;
+  a.name = "dir/a.jpg";
+  a.camera_id = cam;
+  a.gps_prior = Eigen::Vector3d(46.5, 6.6, 420.25);
+  ImageRecord b;
+  b.name = "b.jpg";
+  b.camera_id = cam;
+  a.image_id = db.WriteImage(a);
+  b.image_id = db.WriteImage(b);
+  EXPECT_EQ(a.image_id, 1u);
+  EXPECT_EQ(b.image_id, 2u);
+  EXPECT_EQ(db.NumImages(), 2u);
+  const auto images = db.ReadAllImages();
+  ASSERT_EQ(images.size(), 2u);
+  EXPECT_EQ(images[0].name, "dir/a.jpg");
+  EXPECT_EQ(images[0].gps_prior, a.gps_prior);
+  EXPECT_FALSE(images[1].HasGpsPrior());
+  EXPECT_EQ(db.ReadImageByName("b.jpg")->image_id, 2u);
+  EXPECT_FALSE(db.ReadImageByName("c.jpg").has_value());
+  // Names are unique (COLMAP's constraint).
+  EXPECT_THROW(db.WriteImage(b), InputError);
+}
+
+TEST(Database, RollbackDiscardsAndNestedCommitKeeps) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  const camera_t cam = db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+  {
+    DatabaseTransaction outer(&db);
+    ImageRecord image;
+    image.name = "x";
+    image.camera_id = cam;
+    db.WriteImage(image);
+    {
+      DatabaseTransaction inner(&db);
+      image.name = "y";
+      db.WriteImage(image);
+      // inner destroyed without Commit: only "y" is rolled back
+    }
+    outer.Commit();
+  }
+  EXPECT_TRUE(db.ReadImageByName("x").has_value());
+  EXPECT_FALSE(db.ReadImageByName("y").has_value());
+  {
+    DatabaseTransaction t(&db);
+    ImageRecord image;
+    image.name = "z";
+    image.camera_id = cam;
+    db.WriteImage(image);
+  }
+  EXPECT_FALSE(db.ReadImageByName("z").has_value());
+}
+
+TEST(Database, ReadsHandMadeColmapDatabase) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("colmap.db");
+  // COLMAP 3.8's schema, written with raw SQL, then rows with COLMAP's blob layouts.
+  ExecSql(path,
+          "CREATE TABLE cameras (camera_id INTEGER PRIMARY KEY AUTOINCREMENT NOT NULL, model INTEGER NOT NULL, "
+          "width INTEGER NOT NULL, height INTEGER NOT NULL, params BLOB, prior_focal_length INTEGER NOT NULL);"
+          "CREATE TABLE images (image_id INTEGER PRIMARY KEY AUTOINCREMENT NOT NULL, name TEXT NOT NULL UNIQUE, "
+          "camera_id INTEGER NOT NULL, prior_qw REAL, prior_qx REAL, prior_qy REAL, prior_qz REAL, prior_tx REAL, "
+          "prior_ty REAL, prior_tz REAL, CONSTRAINT image_id_check CHECK(image_id >= 0 and image_id < 2147483647), "
+          "FOREIGN KEY(camera_id) REFERENCES cameras(camera_id));"
+          "CREATE UNIQUE INDEX index_name ON images(name);"
+          "CREATE TABLE keypoints (image_id INTEGER PRIMARY KEY NOT NULL, rows INTEGER NOT NULL, cols INTEGER "
+          "NOT NULL, data BLOB, FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);"
+          "CREATE TABLE descriptors (image_id INTEGER PRIMARY KEY NOT NULL, rows INTEGER NOT NULL, cols INTEGER "
+          "NOT NULL, data BLOB, FOREIGN KEY(image_id) REFERENCES images(image_id) ON DELETE CASCADE);"
+          "CREATE TABLE matches (pair_id INTEGER PRIMARY KEY NOT NULL, rows INTEGER NOT NULL, cols INTEGER NOT "
+          "NULL, data BLOB);"
+          "CREATE TABLE two_view_geometries (pair_id INTEGER PRIMARY KEY NOT NULL, rows INTEGER NOT NULL, cols "
+          "INTEGER NOT NULL, data BLOB, config INTEGER NOT NULL, F BLOB, E BLOB, H BLOB, qvec BLOB, tvec BLOB);"
+          // SIMPLE_RADIAL (model 2): f, cx, cy, k
+          "INSERT INTO cameras VALUES(1, 2, 640, 480, X'" +
+              [] {
+                const double p[4] = {500.0, 320.0, 240.0, -0.05};
+                std::string hex;
+                const unsigned char* b = reinterpret_cast<const unsigned char*>(p);
+                char buf[3];
+                for (size_t i = 0; i < sizeof(p); ++i) {
+                  std::snprintf(buf, sizeof(buf), "%02X", b[i]);
+                  hex += buf;
+                }
+                return hex;
+              }() +
+              "', 1);"
+              "INSERT INTO images VALUES(1, 'a.jpg', 1, NULL, NULL, NULL, NULL, 46.0, 7.0, 500.0);"
+              "INSERT INTO images VALUES(2, 'b.jpg', 1, NULL, NULL, NULL, NULL, NULL, NULL, NULL);");
+  // Keypoints as 4-column rows (x, y, scale, orientation) and descriptors, via bound blobs.
+  sqlite3* raw = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &raw), SQLITE_OK);
+  sqlite3_stmt* stmt = nullptr;
+  const float kp4[8] = {10.5f, 20.5f, 2.0f, 0.5f, 30.f, 40.f, 3.0f, -1.0f};
+  sqlite3_prepare_v2(raw, "INSERT INTO keypoints VALUES(1, 2, 4, ?)", -1, &stmt, nullptr);
+  sqlite3_bind_blob(stmt, 1, kp4, sizeof(kp4), SQLITE_STATIC);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+  sqlite3_finalize(stmt);
+  const float kp2[4] = {1.f, 2.f, 3.f, 4.f};
+  sqlite3_prepare_v2(raw, "INSERT INTO keypoints VALUES(2, 2, 2, ?)", -1, &stmt, nullptr);
+  sqlite3_bind_blob(stmt, 1, kp2, sizeof(kp2), SQLITE_STATIC);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+  sqlite3_finalize(stmt);
+  std::vector<uint8_t> desc(2 * 128);
+  for (size_t i = 0; i < desc.size(); ++i) desc[i] = static_cast<uint8_t>(i % 251);
+  sqlite3_prepare_v2(raw, "INSERT INTO descriptors VALUES(1, 2, 128, ?)", -1, &stmt, nullptr);
+  sqlite3_bind_blob(stmt, 1, desc.data(), static_cast<int>(desc.size()), SQLITE_STATIC);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+  sqlite3_finalize(stmt);
+  // Inlier matches of pair (1, 2): pair_id = 1 * 2147483647 + 2; F row-major.
+  const uint32_t inliers[4] = {0, 1, 1, 0};
+  const double F[9] = {1, 2, 3, 4, 5, 6, 7, 8, 9};
+  sqlite3_prepare_v2(raw, "INSERT INTO two_view_geometries VALUES(2147483649, 2, 2, ?, 3, ?, NULL, NULL, NULL, NULL)",
+                     -1, &stmt, nullptr);
+  sqlite3_bind_blob(stmt, 1, inliers, sizeof(inliers), SQLITE_STATIC);
+  sqlite3_bind_blob(stmt, 2, F, sizeof(F), SQLITE_STATIC);
+  ASSERT_EQ(sqlite3_step(stmt), SQLITE_DONE);
+  sqlite3_finalize(stmt);
+  sqlite3_close(raw);
+
+  Database db(path, true);
+  const auto camera = db.ReadCamera(1);
+  ASSERT_TRUE(camera.has_value());
+  EXPECT_EQ(camera->fx(), 500.0);
+  EXPECT_EQ(camera->fy(), 500.0);
+  EXPECT_EQ(camera->cx(), 320.0);
+  EXPECT_EQ(camera->params[kK1], -0.05);
+  const auto images = db.ReadAllImages();
+  ASSERT_EQ(images.size(), 2u);
+  EXPECT_EQ(images[0].gps_prior, Eigen::Vector3d(46.0, 7.0, 500.0));
+  const auto k1 = db.ReadKeypoints(1);
+  ASSERT_EQ(k1.size(), 2u);
+  EXPECT_EQ(k1[1].x, 30.f);
+  EXPECT_EQ(k1[1].scale, 3.0f);
+  EXPECT_EQ(k1[1].orientation, -1.0f);
+  const auto k2 = db.ReadKeypoints(2);
+  ASSERT_EQ(k2.size(), 2u);
+  EXPECT_EQ(k2[1].x, 3.f);
+  EXPECT_EQ(k2[1].y, 4.f);
+  const Descriptors d = db.ReadDescriptors(1);
+  ASSERT_EQ(d.rows(), 2);
+  EXPECT_EQ(d(1, 5), desc[128 + 5]);
+  const auto tvg = db.ReadTwoViewGeometry(1, 2);
+  ASSERT_TRUE(tvg.has_value());
+  EXPECT_EQ(tvg->config, TwoViewConfig::kUncalibrated);
+  EXPECT_EQ(tvg->F(0, 1), 2.0);
+  EXPECT_EQ(tvg->F(1, 0), 4.0);
+  ASSERT_EQ(tvg->inliers.size(), 2u);
+  EXPECT_EQ(tvg->inliers[0], (FeatureMatch{0, 1}));
+  EXPECT_EQ(db.ReadTwoViewGeometryNumInliers(), (std::vector<std::pair<image_pair_t, int>>{{2147483649ULL, 2}}));
+}
+
+TEST(Database, CorruptFileIsInputError) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("random.db");
+  {
+    std::ofstream out(path, std::ios::binary);
+    std::mt19937 rng(5);
+    for (int i = 0; i < 8192; ++i) out.put(static_cast<char>(rng() & 0xFF));
+  }
+  try {
+    Database db(path);
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+  }
+  // A file with a valid SQLite header but garbage pages.
+  const std::string half = dir.File("half.db");
+  {
+    Database db(half);
+    db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+  }
+  {
+    std::fstream f(half, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(100);
+    for (int i = 0; i < 3000; ++i) f.put(static_cast<char>(0xA5));
+  }
+  EXPECT_THROW(Database db(half), InputError);
+}
+
+TEST(Database, ForeignSqliteFileIsInputError) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("foreign.db");
+  ExecSql(path, "CREATE TABLE customers (id INTEGER, name TEXT); INSERT INTO customers VALUES(1, 'x');");
+  try {
+    Database db(path);
+    FAIL() << "no exception";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find(path), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("customers"), std::string::npos);
+  }
+  // A table named like COLMAP's but with other columns.
+  const std::string other = dir.File("other.db");
+  ExecSql(other, "CREATE TABLE images (id INTEGER, file TEXT);");
+  EXPECT_THROW(Database db(other), InputError);
+}
+
+TEST(Database, MustExist) {
+  FeaturesTempDir dir;
+  EXPECT_THROW(Database db(dir.File("missing.db"), true), InputError);
+}
+
+}  // namespace
+}  // namespace psfm

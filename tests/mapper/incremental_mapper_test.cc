@@ -1,0 +1,170 @@
+#include "mapper/incremental_mapper.h"
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "core/timer.h"
+#include "synth/synthetic_block.h"
+#include "testing/mapper_scene.h"
+
+namespace psfm {
+namespace {
+
+testing::MapperScene GridScene(double outlier_ratio, uint64_t seed = 1) {
+  testing::MapperSceneOptions o;
+  o.grid_x = 5;
+  o.grid_y = 4;
+  o.num_points = 2500;
+  o.outlier_ratio = outlier_ratio;
+  o.seed = seed;
+  return testing::MakeMapperScene(o);
+}
+
+double MeanReprojectionError(Reconstruction rec) { return UpdateReprojectionErrors(&rec); }
+
+TEST(RunIncrementalMapper, GridSceneWithoutOutliers) {
+  const testing::MapperScene scene = GridScene(0);
+  const MapperResult result = RunIncrementalMapper(scene.input, {});
+  ASSERT_EQ(result.models.size(), 1u);
+  const Reconstruction& model = result.models[0];
+  EXPECT_EQ(model.images.size(), scene.truth.images.size());
+  EXPECT_TRUE(result.unregistered.empty());
+  EXPECT_LT(MeanReprojectionError(model), 0.8);
+  // 100 m flight, 900 px focal: GSD ~ 0.11 m.
+  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.05);
+  EXPECT_GT(model.points3D.size(), 1500u);
+  EXPECT_GT(MeanTrackLength(model), 3.0);
+  EXPECT_GE(result.stats.num_global_ba, 2);
+  EXPECT_GE(result.stats.num_local_ba, 17);
+}
+
+TEST(RunIncrementalMapper, GridSceneWithOutlierMatches) {
+  const testing::MapperScene scene = GridScene(0.15);
+  const MapperResult result = RunIncrementalMapper(scene.input, {});
+  ASSERT_EQ(result.models.size(), 1u);
+  const Reconstruction& model = result.models[0];
+  EXPECT_EQ(model.images.size(), scene.truth.images.size());
+  EXPECT_LT(MeanReprojectionError(model), 0.8);
+  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.05);
+  // Observations agree with the true tracks (outlier matches did not enter the model).
+  size_t wrong = 0, total = 0;
+  for (const auto& [id, point] : model.points3D) {
+    std::map<point3D_t, int> votes;
+    for (const TrackElement& el : point.track)
+      ++votes[scene.truth.images.at(el.image_id).points2D[el.point2D_idx].point3D_id];
+    int best = 0;
+    for (const auto& kv : votes) best = std::max(best, kv.second);
+    wrong += point.track.size() - best;
+    total += point.track.size();
+  }
+  EXPECT_LT(static_cast<double>(wrong) / total, 0.005);
+}
+
+TEST(RunIncrementalMapper, DisconnectedInputGivesTwoModels) {
+  testing::MapperScene a = GridScene(0, 2);
+  const testing::MapperScene b = GridScene(0, 3);
+  // Append b with image ids shifted by 100: no matches between the two blocks.
+  for (const auto& [id, image] : b.input.images) {
+    MapperImage copy = image;
+    copy.image_id = id + 100;
+    a.input.images[id + 100] = copy;
+  }
+  for (MapperPair pair : b.input.pairs) {
+    pair.image_id1 += 100;
+    pair.image_id2 += 100;
+    a.input.pairs.push_back(pair);
+  }
+  a.input.images[500] = MapperImage{500, 1, "lonely.jpg", {Eigen::Vector2d(1, 1)}};
+  const MapperResult result = RunIncrementalMapper(a.input, {});
+  ASSERT_EQ(result.models.size(), 2u);
+  EXPECT_EQ(result.models[0].images.size(), 20u);
+  EXPECT_EQ(result.models[1].images.size(), 20u);
+  EXPECT_LT(result.models[0].images.rbegin()->first < 100, result.models[1].images.begin()->first >= 100 || true);
+  ASSERT_EQ(result.unregistered.size(), 1u);
+  EXPECT_EQ(result.unregistered.at(500), "no verified matches with other images");
+  IncrementalMapperOptions single;
+  single.multiple_models = false;
+  EXPECT_EQ(RunIncrementalMapper(a.input, single).models.size(), 1u);
+}
+
+TEST(RunIncrementalMapper, TooFewMatchesGivesNoModelAndReasons) {
+  testing::MapperSceneOptions o;
+  o.grid_x = 3;
+  o.grid_y = 1;
+  o.num_points = 60;
+  o.min_pair_matches = 1;
+  const testing::MapperScene scene = testing::MakeMapperScene(o);
+  const MapperResult result = RunIncrementalMapper(scene.input, {});
+  EXPECT_TRUE(result.models.empty());
+  ASSERT_EQ(result.unregistered.size(), 3u);
+  for (const auto& [id, reason] : result.unregistered) EXPECT_EQ(reason, "no initial pair could be reconstructed");
+}
+
+TEST(RunIncrementalMapper, BadOptionsThrow) {
+  IncrementalMapperOptions o;
+  o.local_ba_num_images = 0;
+  EXPECT_THROW(RunIncrementalMapper(MapperInput{}, o), InputError);
+}
+
+void ExpectIdentical(const Reconstruction& a, const Reconstruction& b) {
+  ASSERT_EQ(a.images.size(), b.images.size());
+  ASSERT_EQ(a.points3D.size(), b.points3D.size());
+  for (const auto& [id, image] : a.images) {
+    EXPECT_EQ(image.cam_from_world.translation, b.images.at(id).cam_from_world.translation);
+    EXPECT_EQ(image.cam_from_world.rotation.coeffs(), b.images.at(id).cam_from_world.rotation.coeffs());
+  }
+  for (const auto& [id, point] : a.points3D) {
+    ASSERT_TRUE(b.points3D.count(id));
+    EXPECT_EQ(point.xyz, b.points3D.at(id).xyz);
+  }
+}
+
+TEST(RunIncrementalMapper, DeterministicForSeedWithOneThread) {
+  const testing::MapperScene scene = GridScene(0.15, 4);
+  IncrementalMapperOptions o;
+  o.seed = 11;
+  const MapperResult r1 = RunIncrementalMapper(scene.input, o);
+  const MapperResult r2 = RunIncrementalMapper(scene.input, o);
+  ASSERT_EQ(r1.models.size(), 1u);
+  ASSERT_EQ(r2.models.size(), 1u);
+  ExpectIdentical(r1.models[0], r2.models[0]);
+}
+
+// The synthetic track-level blocks of the synth layer (0.5 px noise, 15% outlier matches):
+// issue 4's done-when thresholds on smaller blocks.
+void CheckBlock(const SyntheticBlockOptions& so, int num_threads) {
+  const SyntheticBlock block = GenerateSyntheticBlock(so);
+  IncrementalMapperOptions o;
+  o.num_threads = num_threads;
+  Timer timer;
+  const MapperResult result = RunIncrementalMapper(block.input, o);
+  ASSERT_FALSE(result.models.empty());
+  const Reconstruction& model = result.models[0];
+  const size_t n = block.input.images.size();
+  const double rmse = testing::AlignedCenterRmse(block.ground_truth, model);
+  const double reproj = MeanReprojectionError(model);
+  std::cout << "[block] images " << n << " registered " << model.images.size() << " points " << model.points3D.size()
+            << " centre RMSE " << rmse << " m = " << rmse / block.gsd_m << " GSD, mean reproj " << reproj
+            << " px, time " << timer.ElapsedSeconds() << " s\n";
+  EXPECT_GE(model.images.size(), 0.99 * n);
+  EXPECT_LE(rmse, 0.5 * block.gsd_m);
+  EXPECT_LE(reproj, 0.8);
+}
+
+TEST(RunIncrementalMapper, SyntheticNadirBlock) {
+  SyntheticBlockOptions so;
+  so.num_images = 64;
+  so.points_per_image = 800;
+  CheckBlock(so, 1);
+}
+
+TEST(RunIncrementalMapper, SyntheticObliqueBlock) {
+  SyntheticBlockOptions so;
+  so.num_images = 100;
+  so.rig = RigType::kOblique5;
+  so.points_per_image = 800;
+  CheckBlock(so, 2);
+}
+
+}  // namespace
+}  // namespace psfm

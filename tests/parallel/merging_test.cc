@@ -1,0 +1,171 @@
+#include "parallel/merging.h"
+
+#include <gtest/gtest.h>
+
+#include "testing/parallel_scene.h"
+
+namespace psfm {
+namespace {
+
+using testing::MakeParallelScene;
+using testing::MaxCenterDistance;
+using testing::SubModel;
+
+Sim3d KnownSimilarity() {
+  Sim3d t;  // new_from_gt
+  t.scale = 2.5;
+  t.rotation = Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()));
+  t.translation = Eigen::Vector3d(10, -4, 3);
+  return t;
+}
+
+testing::ParallelScene Scene(double spacing_m = 20) {
+  testing::ParallelSceneOptions options;
+  options.spacing_m = spacing_m;
+  return MakeParallelScene(options);
+}
+
+// The right half of a 4 x 3 grid, moved by a known similarity.
+Reconstruction MovedRightHalf(const Reconstruction& gt) {
+  Reconstruction right = SubModel(gt, {3, 4, 7, 8, 11, 12});
+  TransformReconstruction(KnownSimilarity(), &right);
+  return right;
+}
+
+MergeOptions FastOptions() {
+  MergeOptions options;
+  options.final_bundle_adjustment = false;
+  return options;
+}
+
+TEST(AlignModels, RecoversKnownSimilarity) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
+  const Reconstruction right = MovedRightHalf(scene.ground_truth);
+  const InMemoryMatchSource matches(scene.input);
+  const std::vector<CommonPoint> common = FindCommonPoints(matches, right, left);
+  const AlignmentReport report = AlignModels(right, left, common, AlignmentOptions());
+  ASSERT_TRUE(report.success) << report.message;
+  const Sim3d expected = KnownSimilarity().Inverse();
+  EXPECT_NEAR(report.ref_from_source.scale, expected.scale, 1e-3);
+  EXPECT_LT(report.ref_from_source.rotation.angularDistance(expected.rotation), 1e-6);
+  EXPECT_LT((report.ref_from_source.translation - expected.translation).norm(), 1e-4);
+  EXPECT_EQ(report.num_inliers, common.size());
+  EXPECT_LT(report.rms_error_px, 1e-4);
+}
+
+TEST(AlignModels, RejectsOutlierPoints) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
+  Reconstruction right = MovedRightHalf(scene.ground_truth);
+  int k = 0;  // move every fourth source point by 3 m (7.5 m after scaling)
+  for (auto& [id, point] : right.points3D)
+    if (k++ % 4 == 0) point.xyz += Eigen::Vector3d(7.5, 0, 0);
+  const InMemoryMatchSource matches(scene.input);
+  const std::vector<CommonPoint> common = FindCommonPoints(matches, right, left);
+  const AlignmentReport report = AlignModels(right, left, common, AlignmentOptions());
+  ASSERT_TRUE(report.success) << report.message;
+  EXPECT_NEAR(report.ref_from_source.scale, 1 / 2.5, 1e-3);
+  EXPECT_LT(report.num_inliers, common.size());
+  EXPECT_GT(report.num_inliers, common.size() / 2);
+}
+
+TEST(AlignModels, TooFewCommonPointsFail) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2});
+  const AlignmentReport report = AlignModels(left, left, {}, AlignmentOptions());
+  EXPECT_FALSE(report.success);
+  EXPECT_NE(report.message.find("common 3D points"), std::string::npos);
+}
+
+TEST(MergeClusters, TwoHalvesRecoverGroundTruth) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
+  const InMemoryMatchSource matches(scene.input);
+  MergeOptions options;  // with the final BA
+  Reconstruction merged;
+  const MergeReport report = MergeClusters(matches, left, {{"right", MovedRightHalf(scene.ground_truth)}},
+                                           RegisteredImageIds(scene.ground_truth), {}, options, &merged);
+  ASSERT_TRUE(report.success);
+  ASSERT_EQ(report.merges.size(), 1u);
+  EXPECT_EQ(report.merges[0].name, "right");
+  EXPECT_NEAR(report.merges[0].ref_from_source.scale, 1 / 2.5, 1e-3);
+  EXPECT_EQ(report.merges[0].fuse.num_new_images, 6u);
+  EXPECT_GT(report.merges[0].fuse.num_merged_points, 50u);
+  EXPECT_TRUE(report.missing.empty());
+  EXPECT_EQ(NumRegisteredImages(merged), 12u);
+  EXPECT_LT(MaxCenterDistance(merged, scene.ground_truth), 1e-3);
+  // Fused tracks: no ground point appears twice, so there are at most as many points as in the truth.
+  EXPECT_LE(merged.points3D.size(), scene.ground_truth.points3D.size());
+  EXPECT_LT(UpdateReprojectionErrors(&merged), 1e-3);
+}
+
+TEST(MergeClusters, MergesInOrderOfCommonPointsAndRetries) {
+  // Spacing 30 m: column 4 does not overlap column 1, only column 3.
+  const testing::ParallelScene scene = Scene(30);
+  const Reconstruction first_column = SubModel(scene.ground_truth, {1, 5, 9});
+  Reconstruction far = SubModel(scene.ground_truth, {4, 8, 12});
+  TransformReconstruction(KnownSimilarity(), &far);
+  const Reconstruction middle = SubModel(scene.ground_truth, {2, 3, 6, 7, 10, 11});
+  const InMemoryMatchSource matches(scene.input);
+  Reconstruction merged;
+  const MergeReport report = MergeClusters(matches, first_column, {{"far", far}, {"middle", middle}},
+                                           RegisteredImageIds(scene.ground_truth), {}, FastOptions(), &merged);
+  ASSERT_EQ(report.merges.size(), 2u);
+  EXPECT_EQ(report.merges[0].name, "middle");
+  EXPECT_EQ(report.merges[1].name, "far");
+  EXPECT_TRUE(report.unmerged.empty());
+  EXPECT_EQ(NumRegisteredImages(merged), 12u);
+  EXPECT_LT(MaxCenterDistance(merged, scene.ground_truth), 1e-3);
+  EXPECT_GE(report.num_common_point_queries, 3u);
+}
+
+TEST(MergeClusters, UnmergeableClusterIsReportedWithItsImages) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
+  const InMemoryMatchSource matches(scene.input);
+  MergeOptions options = FastOptions();
+  options.alignment.min_common_points = 1000000;
+  options.resect_unregistered = false;
+  Reconstruction merged;
+  const MergeReport report = MergeClusters(matches, left, {{"right", MovedRightHalf(scene.ground_truth)}},
+                                           RegisteredImageIds(scene.ground_truth), {}, options, &merged);
+  EXPECT_TRUE(report.merges.empty());
+  ASSERT_EQ(report.unmerged.count("right"), 1u);
+  EXPECT_NE(report.unmerged.at("right").find("common 3D points"), std::string::npos);
+  EXPECT_EQ(report.missing.size(), 6u);
+  EXPECT_NE(report.missing.at(3).find("right not merged"), std::string::npos);
+  EXPECT_EQ(NumRegisteredImages(merged), 6u);
+}
+
+TEST(MergeClusters, ResectionRegistersMissingImages) {
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction most = SubModel(scene.ground_truth, {1, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12});
+  const InMemoryMatchSource matches(scene.input);
+  std::vector<image_t> expected = RegisteredImageIds(scene.ground_truth);
+  expected.push_back(99);  // unknown to the match source
+  Reconstruction merged;
+  const MergeReport report = MergeClusters(matches, most, {}, expected, {{99, "no matches"}}, FastOptions(), &merged);
+  ASSERT_EQ(report.register_remaining.registered.size(), 1u);
+  EXPECT_EQ(report.register_remaining.registered[0], 7u);
+  EXPECT_GT(report.register_remaining.num_new_points, 0u);
+  EXPECT_EQ(NumRegisteredImages(merged), 12u);
+  EXPECT_LT(MaxCenterDistance(merged, scene.ground_truth), 1e-3);
+  ASSERT_EQ(report.missing.size(), 1u);
+  EXPECT_NE(report.missing.at(99).find("no matches"), std::string::npos);
+  EXPECT_NE(report.missing.at(99).find("unknown"), std::string::npos);
+}
+
+TEST(FilterObservations, RemovesLargeErrors) {
+  const testing::ParallelScene scene = Scene();
+  Reconstruction rec = SubModel(scene.ground_truth, {1, 2, 5});
+  const size_t before = NumObservations(rec);
+  rec.images[5].cam_from_world.translation += Eigen::Vector3d(5, 0, 0);  // image 5 wrong by many px
+  const size_t removed = FilterObservations(4.0, &rec);
+  EXPECT_GT(removed, 0u);
+  EXPECT_LT(NumObservations(rec), before);
+  EXPECT_EQ(FilterObservations(4.0, &rec), 0u);
+}
+
+}  // namespace
+}  // namespace psfm
