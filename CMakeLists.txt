@@ -69,7 +69,7 @@ psfm_library(psfm_parallel parallel PUBLIC psfm_mapper psfm_retrieval nlohmann_j
              PRIVATE TBB::tbb)
 target_include_directories(psfm_parallel PRIVATE ${SPECTRA_INCLUDE_DIR})
 psfm_library(psfm_synth synth PUBLIC psfm_mapper psfm_features
-             PRIVATE opencv_imgproc opencv_imgcodecs TBB::tbb)
+             PRIVATE opencv_imgproc opencv_imgcodecs TBB::tbb nlohmann_json::nlohmann_json)
 
 # ---------------------------------------------------------------------------
 # The psfm command-line program: tools/psfm_main.cc + one tools/cmd_*.cc per subcommand

@@ -16,11 +16,7 @@ namespace psfm {
 
 void MatchingOptions::Check() const {
   matching.Check();
-  if (!(verification.max_error_px > 0)) throw InputError("MatchingOptions.verification.max_error_px must be > 0");
-  if (verification.min_num_inliers < 1) throw InputError("MatchingOptions.verification.min_num_inliers must be >= 1");
-  if (!(verification.confidence > 0 && verification.confidence < 1))
-    throw InputError("MatchingOptions.verification.confidence must be in (0, 1)");
-  if (verification.max_iterations < 1) throw InputError("MatchingOptions.verification.max_iterations must be >= 1");
+  verification.Check();
   if (max_images_per_block < 2) throw InputError("MatchingOptions.max_images_per_block must be >= 2");
 }
 

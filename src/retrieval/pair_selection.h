@@ -13,11 +13,12 @@
 #include "core/progress.h"
 #include "core/types.h"
 #include "features/database.h"
+#include "features/pairs_io.h"
 #include "retrieval/vocab_tree.h"
 
 namespace psfm {
 
-using ImagePairList = std::vector<std::pair<image_t, image_t>>;
+// ImagePairList (features/pairs_io.h): std::vector<std::pair<image_t, image_t>>.
 
 struct RetrievalOptions {
   int top_k = 100;          // images retrieved per query image (capped by N - 1), >= 1

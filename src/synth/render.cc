@@ -59,7 +59,7 @@ struct TerrainRenderer::Impl {
 
   std::shared_ptr<const BearingMap> Bearings(const Camera& camera, int num_threads) const;
   Eigen::Vector3d PixelColour(const render_internal::Scene& s, const BearingMap& bm, const Eigen::Matrix3d& world_from_cam,
-                              const Eigen::Vector3d& center, int x, int y) const;
+                              const Eigen::Vector3d& center, int x, int y, double* t_hint) const;
 
   RenderOptions options;
   render_internal::Scene scene;
@@ -93,10 +93,11 @@ std::shared_ptr<const BearingMap> TerrainRenderer::Impl::Bearings(const Camera& 
 
 Eigen::Vector3d TerrainRenderer::Impl::PixelColour(const render_internal::Scene& s, const BearingMap& bm,
                                                    const Eigen::Matrix3d& world_from_cam, const Eigen::Vector3d& center,
-                                                   int x, int y) const {
+                                                   int x, int y, double* t_hint) const {
   const Eigen::Vector3d dir = (world_from_cam * bm.At(x, y)).normalized();
-  const auto hit = s.Cast(center, dir);
+  const auto hit = s.Cast(center, dir, *t_hint);
   if (!hit) return 255.0 * options.gain * options.sky_rgb;
+  *t_hint = hit->t;
   // Pixel footprint on the hit plane: neighbours' rays (x +- 1, y +- 1) meet the plane.
   const int xn = x + 1 < bm.width ? x + 1 : x - 1, yn = y + 1 < bm.height ? y + 1 : y - 1;
   const Eigen::Vector3d du = (OnPlane(center, world_from_cam * bm.At(xn, y), hit->point, hit->normal) - hit->point) *
@@ -173,8 +174,9 @@ RgbImage TerrainRenderer::Render(const Camera& camera, const Rigid3d& cam_from_w
     const int y = static_cast<int>(yy);
     Rng rng = MakeRng(impl_->options.seed, (image_index << 24) + yy);
     std::normal_distribution<double> noise(0.0, 1.0);
+    double t_hint = -1;  // previous pixel's hit distance, m
     for (int x = 0; x < W; ++x) {
-      const Eigen::Vector3d c = impl_->PixelColour(scene, bm, world_from_cam, center, x, y);
+      const Eigen::Vector3d c = impl_->PixelColour(scene, bm, world_from_cam, center, x, y, &t_hint);
       uint8_t* px = image.Pixel(x, y);
       for (int k = 0; k < 3; ++k) {
         const double v = c[k] + (sigma > 0 ? sigma * noise(rng) : 0.0);

@@ -210,13 +210,13 @@ Eigen::Vector3d Scene::FilteredAlbedo(const Eigen::Vector3d& p, const Eigen::Vec
   return sum / taps;
 }
 
-std::optional<double> Scene::GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
+std::optional<double> Scene::GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_guess) const {
   if (!(d.z() < -1e-9)) return std::nullopt;
   // Bracket between the planes z = max and z = min of the grid; f(t) = z(t) - ground(t).
   double t_lo = std::max(0.0, (o.z() - heights_max_z_ - 0.01) / -d.z());
   double t_hi = (o.z() - min_z_ + 0.01) / -d.z();
   if (!(t_hi > t_lo)) return std::nullopt;
-  double t = std::clamp(o.z() / -d.z(), t_lo, t_hi);  // start on the mean ground z = 0
+  double t = std::clamp(t_guess > 0 ? t_guess : o.z() / -d.z(), t_lo, t_hi);  // else the mean ground z = 0
   Eigen::Vector2d g;
   for (int it = 0; it < 40; ++it) {
     const double f = o.z() + t * d.z() - heights_.Bilinear(o.x() + t * d.x(), o.y() + t * d.y(), &g);
@@ -271,8 +271,8 @@ std::optional<RayHit> Scene::BuildingHit(const Eigen::Vector3d& o, const Eigen::
   }
 }
 
-std::optional<RayHit> Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const {
-  const std::optional<double> t_ground = GroundHit(o, d);
+std::optional<RayHit> Scene::Cast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_guess) const {
+  const std::optional<double> t_ground = GroundHit(o, d, t_guess);
   if (!t_ground) return std::nullopt;
   const double t_top = std::abs(d.z()) > 1e-12 ? std::max(0.0, (max_z_ - o.z()) / d.z()) : 0.0;
   std::optional<RayHit> hit = BuildingHit(o, d, t_top, *t_ground);

@@ -37,8 +37,9 @@ class Scene {
   // First hit of origin + t dir (dir unit) with the ground grid or a building box inside the
   // terrain extent; nullopt for rays that go up or leave the extent first. The ground hit is
   // unique for rays steeper than atan(1 / max_slope) from nadir (f(t) = z(t) - ground(t) is
-  // then monotone), which holds for every camera of the surveys (< 70 deg).
-  std::optional<RayHit> Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
+  // then monotone), which holds for every camera of the surveys (< 70 deg). t_guess > 0 (e.g.
+  // the neighbouring pixel's hit) only speeds up the Newton iterations.
+  std::optional<RayHit> Cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_guess = -1) const;
   // Footprint-filtered albedo of ground/roof at p, footprint spanned by world vectors du, dv.
   Eigen::Vector3d FilteredAlbedo(const Eigen::Vector3d& p, const Eigen::Vector3d& du, const Eigen::Vector3d& dv) const;
 
@@ -51,7 +52,7 @@ class Scene {
   void BakeTexture(const std::vector<GroundMarker>& markers);
   void BuildMipLevels();
   // Ground-only hit parameter (safeguarded Newton on the bilinear grid), or nullopt.
-  std::optional<double> GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d) const;
+  std::optional<double> GroundHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_guess) const;
   // Nearest building box entered by the ray with t in [t_begin, t_end] (2D DDA over the
   // terrain's building grid; each box lies inside its cell so the first box found is nearest).
   std::optional<RayHit> BuildingHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_begin,

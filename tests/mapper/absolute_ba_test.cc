@@ -14,7 +14,7 @@ const testing::GeorefScene& Scene() {
   static const testing::GeorefScene scene = [] {
     testing::GeorefSceneOptions options;
     options.seed = 5;
-    return testing::MakeGeorefScene(options);
+    return testing::MakeGeorefScene(GenerateSyntheticBlock(testing::GeorefBlockOptions(options)), options);
   }();
   return scene;
 }

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/check.h"
-#include "testing/georef_scene.h"
+#include "testing/georef_temp_dir.h"
 
 namespace psfm {
 namespace {

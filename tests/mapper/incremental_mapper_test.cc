@@ -79,7 +79,10 @@ TEST(RunIncrementalMapper, DisconnectedInputGivesTwoModels) {
   ASSERT_EQ(result.models.size(), 2u);
   EXPECT_EQ(result.models[0].images.size(), 20u);
   EXPECT_EQ(result.models[1].images.size(), 20u);
-  EXPECT_LT(result.models[0].images.rbegin()->first < 100, result.models[1].images.begin()->first >= 100 || true);
+  for (const Reconstruction& model : result.models) {
+    const bool first_block = model.images.begin()->first < 100;
+    for (const auto& [id, image] : model.images) EXPECT_EQ(id < 100, first_block);
+  }
   ASSERT_EQ(result.unregistered.size(), 1u);
   EXPECT_EQ(result.unregistered.at(500), "no verified matches with other images");
   IncrementalMapperOptions single;

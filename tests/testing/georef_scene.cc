@@ -1,10 +1,8 @@
 #include "testing/georef_scene.h"
 
 #include <cmath>
-#include <cstdlib>
-#include <filesystem>
 #include <random>
-#include <stdexcept>
+#include <utility>
 
 #include <Eigen/Geometry>
 
@@ -64,15 +62,19 @@ std::vector<GcpObservation> ObserveGcp(const SyntheticBlock& block, const Eigen:
 
 }  // namespace
 
-GeorefScene MakeGeorefScene(const GeorefSceneOptions& options) {
+SyntheticBlockOptions GeorefBlockOptions(const GeorefSceneOptions& options) {
   SyntheticBlockOptions block_options;
   block_options.num_images = options.num_images;
   block_options.points_per_image = options.points_per_image;
   block_options.noise_px = options.noise_px;
   block_options.num_threads = 1;
   block_options.seed = options.seed;
+  return block_options;
+}
+
+GeorefScene MakeGeorefScene(SyntheticBlock block, const GeorefSceneOptions& options) {
   GeorefScene scene;
-  scene.block = GenerateSyntheticBlock(block_options);
+  scene.block = std::move(block);
   scene.crs_origin = options.crs_origin;
   Rng rng = MakeRng(options.seed, 1);
 
@@ -122,13 +124,6 @@ std::map<image_t, Eigen::Vector3d> GeorefSimulatedGps(const GeorefScene& scene, 
     gps[id] = transformer.ToWgs84(world + scene.crs_origin);
   }
   return gps;
-}
-
-std::string GeorefTempDir(const std::string& tag) {
-  std::string pattern = (std::filesystem::temp_directory_path() / ("psfm_" + tag + "_XXXXXX")).string();
-  char* dir = mkdtemp(pattern.data());
-  if (dir == nullptr) throw std::runtime_error("mkdtemp failed for " + pattern);
-  return dir;
 }
 
 }  // namespace psfm::testing

@@ -15,6 +15,7 @@
 #include "mapper/gcp.h"
 #include "mapper/scene.h"
 #include "synth/synthetic_block.h"
+#include "testing/georef_temp_dir.h"
 
 namespace psfm::testing {
 
@@ -38,7 +39,11 @@ struct GeorefScene {
   Eigen::Vector3d crs_origin = Eigen::Vector3d::Zero();
 };
 
-GeorefScene MakeGeorefScene(const GeorefSceneOptions& options);
+// Options of the synthetic block under the scene. The test calls GenerateSyntheticBlock itself
+// (psfm_synth is linked by the test, not by this helper library) and passes the block in:
+//   MakeGeorefScene(GenerateSyntheticBlock(GeorefBlockOptions(options)), options)
+SyntheticBlockOptions GeorefBlockOptions(const GeorefSceneOptions& options);
+GeorefScene MakeGeorefScene(SyntheticBlock block, const GeorefSceneOptions& options);
 
 // Three well-spread control points of a 3 x 3 grid scene (two corners and the far edge centre).
 std::vector<std::string> GeorefSpreadControlNames();
@@ -47,8 +52,5 @@ std::vector<std::string> GeorefSpreadControlNames();
 // N(0, sigma_m) per axis in the CRS; keyed by image id.
 std::map<image_t, Eigen::Vector3d> GeorefSimulatedGps(const GeorefScene& scene, const std::string& crs, double sigma_m,
                                                       uint64_t seed);
-
-// A fresh, empty temporary folder (mkdtemp under the system temp dir); the caller removes it.
-std::string GeorefTempDir(const std::string& tag);
 
 }  // namespace psfm::testing

@@ -64,7 +64,10 @@ MapperScene MakeMapperScene(const MapperSceneOptions& o) {
     if (track.size() < 2) continue;  // a single observation stays as unmatched clutter
     const point3D_t pid = scene.truth.next_point3D_id++;
     for (const TrackElement& el : track) scene.truth.images[el.image_id].points2D[el.point2D_idx].point3D_id = pid;
-    scene.truth.points3D[pid] = Point3D{xyz, {}, 0.0, track};
+    Point3D& point = scene.truth.points3D[pid];
+    point.xyz = xyz;
+    point.error = 0;
+    point.track = track;
   }
   // Pairwise matches from the true tracks, plus random outliers.
   std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> pairs;

@@ -1,0 +1,129 @@
+// JSON (de)serialisation of job specs and results (declared in jobs.h).
+#include <sstream>
+
+#include "core/check.h"
+#include "parallel/jobs.h"
+
+namespace psfm {
+namespace {
+
+template <typename T>
+void Get(const nlohmann::json& j, const char* key, T* value) {
+  if (j.contains(key)) *value = j.at(key).get<T>();
+}
+
+nlohmann::json BaToJson(const BundleAdjustmentOptions& o) {
+  return {{"loss", static_cast<int>(o.loss)}, {"loss_scale_px", o.loss_scale_px},
+          {"refine_intrinsics", o.refine_intrinsics}, {"max_iterations", o.max_iterations},
+          {"function_tolerance", o.function_tolerance}, {"solver", static_cast<int>(o.solver)},
+          {"sparse_max_images", o.sparse_max_images}, {"num_threads", o.num_threads}};
+}
+
+BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
+  BundleAdjustmentOptions o;
+  int loss = static_cast<int>(o.loss), solver = static_cast<int>(o.solver);
+  Get(j, "loss", &loss);
+  Get(j, "solver", &solver);
+  o.loss = static_cast<LossType>(loss);
+  o.solver = static_cast<BASolver>(solver);
+  Get(j, "loss_scale_px", &o.loss_scale_px);
+  Get(j, "refine_intrinsics", &o.refine_intrinsics);
+  Get(j, "max_iterations", &o.max_iterations);
+  Get(j, "function_tolerance", &o.function_tolerance);
+  Get(j, "sparse_max_images", &o.sparse_max_images);
+  Get(j, "num_threads", &o.num_threads);
+  return o;
+}
+
+}  // namespace
+
+nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& o) {
+  return {{"seed", o.seed},
+          {"num_threads", o.num_threads},
+          {"min_num_matches", o.min_num_matches},
+          {"init_min_num_inliers", o.init_min_num_inliers},
+          {"init_min_tri_angle_deg", o.init_min_tri_angle_deg},
+          {"abs_pose_min_num_inliers", o.abs_pose_min_num_inliers},
+          {"abs_pose_max_error_px", o.abs_pose_max_error_px},
+          {"filter_max_reproj_error_px", o.filter_max_reproj_error_px},
+          {"filter_min_tri_angle_deg", o.filter_min_tri_angle_deg},
+          {"tri_max_error_px", o.tri_max_error_px},
+          {"global_ba_growth", o.global_ba_growth},
+          {"local_ba_num_images", o.local_ba_num_images},
+          {"max_reg_trials", o.max_reg_trials},
+          {"multiple_models", o.multiple_models},
+          {"min_model_size", o.min_model_size},
+          {"ba", BaToJson(o.ba)}};
+}
+
+IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& j) {
+  IncrementalMapperOptions o;
+  Get(j, "seed", &o.seed);
+  Get(j, "num_threads", &o.num_threads);
+  Get(j, "min_num_matches", &o.min_num_matches);
+  Get(j, "init_min_num_inliers", &o.init_min_num_inliers);
+  Get(j, "init_min_tri_angle_deg", &o.init_min_tri_angle_deg);
+  Get(j, "abs_pose_min_num_inliers", &o.abs_pose_min_num_inliers);
+  Get(j, "abs_pose_max_error_px", &o.abs_pose_max_error_px);
+  Get(j, "filter_max_reproj_error_px", &o.filter_max_reproj_error_px);
+  Get(j, "filter_min_tri_angle_deg", &o.filter_min_tri_angle_deg);
+  Get(j, "tri_max_error_px", &o.tri_max_error_px);
+  Get(j, "global_ba_growth", &o.global_ba_growth);
+  Get(j, "local_ba_num_images", &o.local_ba_num_images);
+  Get(j, "max_reg_trials", &o.max_reg_trials);
+  Get(j, "multiple_models", &o.multiple_models);
+  Get(j, "min_model_size", &o.min_model_size);
+  if (j.contains("ba")) o.ba = BaFromJson(j.at("ba"));
+  return o;
+}
+
+nlohmann::json JobToJson(const ReconstructionJob& job) {
+  return {{"name", job.name},
+          {"database_path", job.database_path},
+          {"image_ids", job.image_ids},
+          {"output_dir", job.output_dir},
+          {"mapper", MapperOptionsToJson(job.mapper)}};
+}
+
+ReconstructionJob JobFromJson(const nlohmann::json& j) {
+  for (const char* key : {"name", "database_path", "image_ids", "output_dir"})
+    if (!j.contains(key)) throw InputError(std::string("job spec: missing field '") + key + "'");
+  ReconstructionJob job;
+  try {
+    job.name = j.at("name").get<std::string>();
+    job.database_path = j.at("database_path").get<std::string>();
+    job.image_ids = j.at("image_ids").get<std::vector<image_t>>();
+    job.output_dir = j.at("output_dir").get<std::string>();
+    if (j.contains("mapper")) job.mapper = MapperOptionsFromJson(j.at("mapper"));
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("job spec: ") + e.what());
+  }
+  return job;
+}
+
+nlohmann::json JobResultToJson(const JobResult& r) {
+  nlohmann::json unregistered = nlohmann::json::object();
+  for (const auto& [id, why] : r.unregistered) unregistered[std::to_string(id)] = why;
+  return {{"name", r.name},
+          {"success", r.success},
+          {"reused", r.reused},
+          {"message", r.message},
+          {"model_dir", r.model_dir},
+          {"num_images", r.num_images},
+          {"num_registered", r.num_registered},
+          {"num_points3D", r.num_points3D},
+          {"num_models", r.num_models},
+          {"time_s", r.time_s},
+          {"peak_memory_bytes", r.peak_memory_bytes},
+          {"stats",
+           {{"time_registration_s", r.stats.time_registration_s},
+            {"time_triangulation_s", r.stats.time_triangulation_s},
+            {"time_local_ba_s", r.stats.time_local_ba_s},
+            {"time_global_ba_s", r.stats.time_global_ba_s},
+            {"time_total_s", r.stats.time_total_s},
+            {"num_local_ba", r.stats.num_local_ba},
+            {"num_global_ba", r.stats.num_global_ba}}},
+          {"unregistered", unregistered}};
+}
+
+}  // namespace psfm

@@ -1,0 +1,135 @@
+#include "features/extraction.h"
+
+#include <filesystem>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "features/exif.h"
+#include "testing/features_images.h"
+
+namespace psfm {
+namespace {
+
+using testing::FeaturesTempDir;
+
+SiftOptions SmallSift() {
+  SiftOptions sift;
+  sift.max_num_features = 300;
+  return sift;
+}
+
+// Folder with two good images (one PNG in a subfolder, one JPEG with EXIF), a file of random
+// bytes named like a JPEG, a truncated JPEG and a text file.
+void MakeFolder(const FeaturesTempDir& dir) {
+  std::filesystem::create_directories(dir.File("images/sub"));
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/sub/a.png"), testing::MakeTexturedImage(320, 240, 21)));
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/b.jpg"), testing::MakeTexturedImage(320, 240, 22)));
+  ImageExif exif;
+  exif.focal_length_35mm = 24;
+  exif.gps = Eigen::Vector3d(46.25, -6.5, 410.0);
+  ASSERT_TRUE(WriteImageExif(dir.File("images/b.jpg"), exif));
+  {
+    std::ofstream junk(dir.File("images/c.jpg"), std::ios::binary);
+    for (int i = 0; i < 5000; ++i) junk.put(static_cast<char>((i * 7919) & 0xFF));
+  }
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/d.jpg"), testing::MakeTexturedImage(320, 240, 23)));
+  std::filesystem::resize_file(dir.File("images/d.jpg"), std::filesystem::file_size(dir.File("images/d.jpg")) / 2);
+  std::ofstream(dir.File("images/notes.txt")) << "not an image\n";
+}
+
+TEST(ExtractFeatures, SkipsBadFilesReportsThemAndResumes) {
+  FeaturesTempDir dir;
+  MakeFolder(dir);
+  Database db(dir.File("db.db"));
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  options.num_threads = 2;
+  size_t last_done = 0;
+  const ExtractionSummary s = ExtractFeatures(dir.File("images"), &db, options,
+                                              [&](const std::string&, size_t done, size_t) { last_done = done; });
+  EXPECT_EQ(s.num_files, 5u);
+  EXPECT_EQ(s.num_extracted, 2u);
+  EXPECT_EQ(last_done, 5u);
+  ASSERT_EQ(s.failed.size(), 3u);
+  EXPECT_EQ(s.failed[0].first, "c.jpg");
+  EXPECT_EQ(s.failed[1].first, "d.jpg");
+  EXPECT_NE(s.failed[1].second.find("truncated"), std::string::npos);
+  EXPECT_EQ(s.failed[2].first, "notes.txt");
+  // Name order: b.jpg before sub/a.png.
+  const auto images = db.ReadAllImages();
+  ASSERT_EQ(images.size(), 2u);
+  EXPECT_EQ(images[0].name, "b.jpg");
+  EXPECT_EQ(images[1].name, "sub/a.png");
+  EXPECT_EQ(db.NumKeypoints(images[0].image_id), 300u);
+  EXPECT_EQ(db.ReadDescriptors(images[1].image_id).rows(), 300);
+  // b.jpg: EXIF 24 mm equivalent -> 24 / 36 * 320 px, prior; GPS stored.
+  EXPECT_NEAR(images[0].gps_prior.x(), 46.25, 1e-6);
+  EXPECT_NEAR(images[0].gps_prior.y(), -6.5, 1e-6);
+  EXPECT_NEAR(images[0].gps_prior.z(), 410.0, 1e-6);
+  const Camera cb = *db.ReadCamera(images[0].camera_id);
+  EXPECT_NEAR(cb.fx(), 24.0 / 36.0 * 320, 1e-9);
+  EXPECT_TRUE(db.ReadCameraPriorFocalLength(cb.camera_id));
+  // a.png: no EXIF -> 1.2 * 320, not a prior; its own camera (different focal).
+  const Camera ca = *db.ReadCamera(images[1].camera_id);
+  EXPECT_NE(ca.camera_id, cb.camera_id);
+  EXPECT_NEAR(ca.fx(), 1.2 * 320, 1e-9);
+  EXPECT_NEAR(ca.cx(), 159.5, 1e-12);
+  EXPECT_FALSE(db.ReadCameraPriorFocalLength(ca.camera_id));
+  EXPECT_FALSE(images[1].HasGpsPrior());
+
+  // Second run: nothing new; the bad files are reported again, the cameras reused.
+  const ExtractionSummary again = ExtractFeatures(dir.File("images"), &db, options);
+  EXPECT_EQ(again.num_already_done, 2u);
+  EXPECT_EQ(again.num_extracted, 0u);
+  EXPECT_EQ(again.failed.size(), 3u);
+  EXPECT_EQ(db.NumImages(), 2u);
+  EXPECT_EQ(db.NumCameras(), 2u);
+}
+
+TEST(ExtractFeatures, CameraFileGivesTheCamera) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("images"));
+  for (int i = 0; i < 2; ++i)
+    ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/" + std::to_string(i) + ".png"),
+                                        testing::MakeTexturedImage(200, 150, 30 + i)));
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/big.png"), testing::MakeTexturedImage(240, 150, 40)));
+  std::ofstream(dir.File("cameras.txt")) << "# one camera\n7 OPENCV 200 150 180 181 99.5 74.5 -0.1 0.01 0 0\n";
+  Database db(dir.File("db.db"));
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  options.camera_file = dir.File("cameras.txt");
+  const ExtractionSummary s = ExtractFeatures(dir.File("images"), &db, options);
+  EXPECT_EQ(s.num_extracted, 2u);
+  ASSERT_EQ(s.failed.size(), 1u);  // big.png has another size than the only camera
+  EXPECT_EQ(s.failed[0].first, "big.png");
+  EXPECT_EQ(s.num_cameras_created, 1u);
+  const auto cameras = db.ReadAllCameras();
+  ASSERT_EQ(cameras.size(), 1u);
+  EXPECT_EQ(cameras[0].fy(), 181);
+  EXPECT_EQ(cameras[0].params[kK1], -0.1);
+  for (const auto& image : db.ReadAllImages()) EXPECT_EQ(image.camera_id, cameras[0].camera_id);
+}
+
+TEST(ExtractFeatures, EmptyOrMissingFolderIsInputError) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("empty"));
+  Database db(dir.File("db.db"));
+  EXPECT_THROW(ExtractFeatures(dir.File("empty"), &db, ExtractionOptions()), InputError);
+  EXPECT_THROW(ExtractFeatures(dir.File("missing"), &db, ExtractionOptions()), InputError);
+}
+
+TEST(ListImageFiles, RecursiveSortedWithoutHiddenFiles) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("x/.hidden"));
+  std::filesystem::create_directories(dir.File("x/b"));
+  std::ofstream(dir.File("x/b/2.jpg")) << "";
+  std::ofstream(dir.File("x/1.jpg")) << "";
+  std::ofstream(dir.File("x/.DS_Store")) << "";
+  std::ofstream(dir.File("x/.hidden/3.jpg")) << "";
+  EXPECT_EQ(ListImageFiles(dir.File("x")), (std::vector<std::string>{"1.jpg", "b/2.jpg"}));
+}
+
+}  // namespace
+}  // namespace psfm

@@ -1,0 +1,131 @@
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "features/matcher.h"
+#include "features/sift.h"
+#include "testing/features_images.h"
+
+namespace psfm {
+namespace {
+
+using testing::FeaturesTempDir;
+
+Eigen::Matrix3d TestHomography() {
+  Eigen::Matrix3d H;
+  H << 0.95, -0.1, 30, 0.1, 0.95, -12, 5e-5, 2e-5, 1;
+  return H;
+}
+
+// Images 1, 2 (a textured picture and its homography-warped copy) and 3 (unrelated texture).
+void WriteScene(Database* db) {
+  DatabaseTransaction transaction(db);
+  const camera_t cam = db->WriteCamera(Camera::Pinhole(kInvalidCameraId, 400, 300, 350, 350, 199.5, 149.5));
+  const GrayImage a = testing::MakeTexturedImage(400, 300, 11);
+  const GrayImage images[3] = {a, testing::WarpImage(a, TestHomography(), 400, 300),
+                               testing::MakeTexturedImage(400, 300, 12)};
+  SiftOptions sift;
+  sift.max_num_features = 1000;
+  for (int i = 0; i < 3; ++i) {
+    ImageRecord record;
+    record.name = "img" + std::to_string(i + 1);
+    record.camera_id = cam;
+    const image_t id = db->WriteImage(record);
+    const SiftFeatures f = ExtractSift(images[i], sift);
+    db->WriteKeypoints(id, f.keypoints);
+    db->WriteDescriptors(id, f.descriptors);
+  }
+  transaction.Commit();
+}
+
+TEST(MatchAndVerifyPairs, WarpedPairVerifiedUnrelatedPairNot) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  MatchingOptions options;
+  options.num_threads = 1;
+  std::vector<std::pair<std::string, size_t>> progress;
+  const MatchingSummary s = MatchAndVerifyPairs(&db, {{2, 1}, {1, 3}, {1, 2}}, options,
+                                                [&](const std::string& stage, size_t done, size_t) {
+                                                  progress.emplace_back(stage, done);
+                                                });
+  EXPECT_EQ(s.num_pairs_requested, 2u);  // (2, 1) and (1, 2) are one pair
+  EXPECT_EQ(s.num_pairs_matched, 2u);
+  EXPECT_EQ(s.num_pairs_verified, 1u);
+  ASSERT_FALSE(progress.empty());
+  EXPECT_EQ(progress.back(), std::make_pair(std::string("match"), size_t(2)));
+
+  const auto g = db.ReadTwoViewGeometry(1, 2);
+  ASSERT_TRUE(g.has_value());
+  EXPECT_NE(g->config, TwoViewConfig::kDegenerate);
+  EXPECT_GT(g->inliers.size(), 150u);
+  EXPECT_GE(db.ReadMatches(1, 2).size(), g->inliers.size());
+  // Every inlier agrees with the true homography.
+  const auto k1 = db.ReadKeypoints(1), k2 = db.ReadKeypoints(2);
+  int good = 0;
+  for (const FeatureMatch& m : g->inliers) {
+    const Eigen::Vector3d p = TestHomography() * Eigen::Vector3d(k1[m.idx1].x, k1[m.idx1].y, 1);
+    if (std::hypot(p.x() / p.z() - k2[m.idx2].x, p.y() / p.z() - k2[m.idx2].y) < 4.0) ++good;
+  }
+  EXPECT_GT(good, 0.97 * g->inliers.size());
+  const auto bad = db.ReadTwoViewGeometry(1, 3);
+  ASSERT_TRUE(bad.has_value());
+  EXPECT_EQ(bad->config, TwoViewConfig::kDegenerate);
+  EXPECT_TRUE(bad->inliers.empty());
+  EXPECT_EQ(db.ReadTwoViewGeometryNumInliers().size(), 1u);
+
+  // Resume: everything is already verified.
+  const MatchingSummary again = MatchAndVerifyPairs(&db, {{1, 2}, {3, 1}, {2, 3}}, options);
+  EXPECT_EQ(again.num_pairs_skipped, 2u);
+  EXPECT_EQ(again.num_pairs_matched, 1u);  // only (2, 3) is new
+}
+
+TEST(MatchAndVerifyPairs, SameResultWithOneOrTwoThreadsAndSmallBlocks) {
+  FeaturesTempDir dir;
+  Database db1(dir.File("a.db")), db2(dir.File("b.db"));
+  WriteScene(&db1);
+  WriteScene(&db2);
+  MatchingOptions options;
+  options.num_threads = 1;
+  MatchAndVerifyPairs(&db1, ExhaustivePairs(db1), options);
+  options.num_threads = 2;
+  options.max_images_per_block = 2;  // one pair per block
+  MatchAndVerifyPairs(&db2, ExhaustivePairs(db2), options);
+  for (auto [a, b] : ExhaustivePairs(db1)) {
+    EXPECT_EQ(db1.ReadMatches(a, b), db2.ReadMatches(a, b));
+    EXPECT_EQ(db1.ReadTwoViewGeometry(a, b)->inliers, db2.ReadTwoViewGeometry(a, b)->inliers);
+  }
+}
+
+TEST(MatchAndVerifyPairs, VerifiesStoredRawMatchesWithoutRematching) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  db.WriteMatches(1, 2, {{0, 0}, {1, 1}});  // too few to verify
+  const MatchingSummary s = MatchAndVerifyPairs(&db, {{1, 2}}, MatchingOptions());
+  EXPECT_EQ(s.num_pairs_matched, 0u);
+  EXPECT_EQ(s.num_matches, 2u);
+  EXPECT_EQ(db.ReadTwoViewGeometry(1, 2)->config, TwoViewConfig::kDegenerate);
+}
+
+TEST(MatchAndVerifyPairs, BadPairsAreInputErrors) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  EXPECT_THROW(MatchAndVerifyPairs(&db, {{1, 1}}, MatchingOptions()), InputError);
+  EXPECT_THROW(MatchAndVerifyPairs(&db, {{1, 9}}, MatchingOptions()), InputError);
+  MatchingOptions options;
+  options.max_images_per_block = 1;
+  EXPECT_THROW(MatchAndVerifyPairs(&db, {{1, 2}}, options), InputError);
+}
+
+TEST(ExhaustivePairs, AllPairsInIdOrder) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  EXPECT_EQ(ExhaustivePairs(db), (std::vector<std::pair<image_t, image_t>>{{1, 2}, {1, 3}, {2, 3}}));
+}
+
+}  // namespace
+}  // namespace psfm

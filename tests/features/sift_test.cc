@@ -1,0 +1,113 @@
+#include "features/sift.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "testing/features_images.h"
+
+namespace psfm {
+namespace {
+
+TEST(RootSiftToUint8, HandMadeDescriptorExact) {
+  Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor> sift =
+      Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>::Zero(2, 128);
+  // Row 0: L1 norm 16 -> values 4/16, 9/16, 3/16 -> sqrt 0.5, 0.75, 0.4330 -> *512.
+  sift(0, 0) = 4;
+  sift(0, 1) = 9;
+  sift(0, 2) = 3;
+  // Row 1: a single bin -> sqrt(1) * 512 = 512, clipped to 255. Row sums use |v|.
+  sift(1, 7) = 100;
+  const Descriptors d = RootSiftToUint8(sift);
+  EXPECT_EQ(d(0, 0), 255);  // 256 clipped
+  EXPECT_EQ(d(0, 1), 255);  // 384 clipped
+  EXPECT_EQ(d(0, 2), static_cast<uint8_t>(std::round(512 * std::sqrt(3.0 / 16))));  // 222
+  EXPECT_EQ(d(0, 2), 222);
+  EXPECT_EQ(d(0, 3), 0);
+  EXPECT_EQ(d(1, 7), 255);
+  // A typical spread descriptor: 128 equal bins -> sqrt(1/128) * 512 = 45.25 -> 45.
+  Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor> flat =
+      Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>::Constant(1, 128, 0.3f);
+  const Descriptors f = RootSiftToUint8(flat);
+  for (int c = 0; c < 128; ++c) EXPECT_EQ(f(0, c), 45);
+  // Zero rows stay zero.
+  EXPECT_EQ(RootSiftToUint8(Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>::Zero(1, 128)).sum(), 0);
+}
+
+TEST(ExtractSift, TexturedImageSortedByScale) {
+  const GrayImage image = testing::MakeTexturedImage(480, 360, 1);
+  SiftOptions options;
+  options.max_num_features = 500;
+  const SiftFeatures f = ExtractSift(image, options);
+  ASSERT_EQ(f.keypoints.size(), 500u);
+  ASSERT_EQ(f.descriptors.rows(), 500);
+  for (size_t i = 1; i < f.keypoints.size(); ++i) EXPECT_GE(f.keypoints[i - 1].scale, f.keypoints[i].scale);
+  for (const Keypoint& k : f.keypoints) {
+    EXPECT_GE(k.x, -1);
+    EXPECT_LE(k.x, 480);
+    EXPECT_GE(k.y, -1);
+    EXPECT_LE(k.y, 360);
+  }
+  // RootSIFT rows have L2 norm ~512 before clipping (slightly less after).
+  for (int r = 0; r < 10; ++r) {
+    const double norm = f.descriptors.row(r).cast<double>().norm();
+    EXPECT_GT(norm, 400);
+    EXPECT_LT(norm, 520);
+  }
+  // The cap keeps the largest scales: an uncapped run's first 500 are the same features.
+  options.max_num_features = 100000;
+  const SiftFeatures all = ExtractSift(image, options);
+  ASSERT_GT(all.keypoints.size(), 500u);
+  EXPECT_EQ(all.keypoints[499].scale, f.keypoints[499].scale);
+  EXPECT_EQ(all.keypoints[0].x, f.keypoints[0].x);
+}
+
+TEST(ExtractSift, DownscalingMapsKeypointsBack) {
+  // A 2x upsampled image downscaled back by max_image_size finds the features of the original
+  // at twice the coordinates (pixel-centre convention) and twice the scale.
+  const GrayImage small = testing::MakeTexturedImage(320, 240, 2);
+  const GrayImage big = testing::WarpImage(small, (Eigen::Matrix3d() << 2, 0, 0.5, 0, 2, 0.5, 0, 0, 1).finished(),
+                                           640, 480);
+  SiftOptions options;
+  options.max_num_features = 300;
+  const SiftFeatures ref = ExtractSift(small, options);
+  options.max_image_size = 320;
+  const SiftFeatures down = ExtractSift(big, options);
+  ASSERT_GT(down.keypoints.size(), 100u);
+  int close = 0;
+  for (const Keypoint& k : down.keypoints) {
+    for (const Keypoint& r : ref.keypoints) {
+      if (std::hypot(k.x - (2 * r.x + 0.5), k.y - (2 * r.y + 0.5)) < 1.5 && std::abs(k.scale / r.scale - 2) < 0.2) {
+        ++close;
+        break;
+      }
+    }
+  }
+  EXPECT_GT(close, 0.7 * down.keypoints.size()) << close << " of " << down.keypoints.size();
+  for (const Keypoint& k : down.keypoints) EXPECT_LE(k.x, 640);
+}
+
+TEST(ExtractSift, FlatImageHasNoFeatures) {
+  GrayImage flat;
+  flat.width = 200;
+  flat.height = 100;
+  flat.pixels.assign(200 * 100, 128);
+  const SiftFeatures f = ExtractSift(flat, SiftOptions());
+  EXPECT_TRUE(f.keypoints.empty());
+  EXPECT_EQ(f.descriptors.rows(), 0);
+}
+
+TEST(SiftOptions, CheckNamesField) {
+  SiftOptions options;
+  options.max_num_features = 0;
+  try {
+    options.Check();
+    FAIL();
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("max_num_features"), std::string::npos);
+  }
+}
+
+}  // namespace
+}  // namespace psfm

@@ -1,0 +1,270 @@
+#include "mapper/georeference.h"
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "core/check.h"
+#include "testing/georef_scene.h"
+
+namespace psfm {
+namespace {
+
+const testing::GeorefScene& Scene() {
+  static const testing::GeorefScene scene = [] {
+    const testing::GeorefSceneOptions options;
+    return testing::MakeGeorefScene(GenerateSyntheticBlock(testing::GeorefBlockOptions(options)), options);
+  }();
+  return scene;
+}
+
+std::string InputErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+// Camera centres of the result against the ground truth expressed in the result's frame.
+double MeanCenterErrorM(const GeoreferenceResult& result) {
+  const auto& scene = Scene();
+  double sum = 0;
+  size_t n = 0;
+  for (const auto& [id, image] : scene.block.ground_truth.images) {
+    if (!image.registered) continue;
+    const Eigen::Vector3d gt_local = result.report.frame.ToLocal(ProjectionCenter(image.cam_from_world) + scene.crs_origin);
+    sum += (ProjectionCenter(result.model.images.at(id).cam_from_world) - gt_local).norm();
+    ++n;
+  }
+  return sum / n;
+}
+
+TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
+  const auto& scene = Scene();
+  const double gsd = scene.block.gsd_m;
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceReport& report = result.report;
+  ASSERT_TRUE(report.success) << report.message;
+  EXPECT_EQ(report.mode, "gcp");
+  EXPECT_EQ(report.frame.crs, "EPSG:32632");
+  EXPECT_EQ(report.control_points.size(), 3u);
+  EXPECT_EQ(report.check_points.size(), 6u);
+  EXPECT_EQ(report.check_stats.count, 6u);
+  EXPECT_TRUE(report.ba_run && report.ba.success);
+  EXPECT_LT(report.ba.final_rmse_px, 0.8);
+  EXPECT_NEAR(report.gsd_m, gsd, 0.2 * gsd);  // estimated from the model
+  const Eigen::Vector3d mean_gsd = report.check_stats.mean_abs_m / gsd;
+  EXPECT_LE(mean_gsd.x(), 1.5);
+  EXPECT_LE(mean_gsd.y(), 1.5);
+  EXPECT_LE(mean_gsd.z(), 2.5);
+  EXPECT_LT(MeanCenterErrorM(result), 3 * gsd);
+  RecordProperty("check_mean_abs_gsd_x", std::to_string(mean_gsd.x()));
+  RecordProperty("check_mean_abs_gsd_y", std::to_string(mean_gsd.y()));
+  RecordProperty("check_mean_abs_gsd_z", std::to_string(mean_gsd.z()));
+  std::printf("check points: mean |X| %.2f |Y| %.2f |Z| %.2f GSD, max |X| %.2f |Y| %.2f |Z| %.2f GSD (GSD %.4f m)\n",
+              mean_gsd.x(), mean_gsd.y(), mean_gsd.z(), report.check_stats.max_abs_m.x() / gsd,
+              report.check_stats.max_abs_m.y() / gsd, report.check_stats.max_abs_m.z() / gsd, gsd);
+}
+
+TEST(GeoreferenceWithGcps, InputModelIsNotTouched) {
+  const auto& scene = Scene();
+  const Reconstruction copy = scene.model;
+  GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  for (const auto& [id, image] : copy.images) {
+    EXPECT_EQ(scene.model.images.at(id).cam_from_world.translation, image.cam_from_world.translation);
+  }
+  EXPECT_EQ(scene.model.points3D.size(), copy.points3D.size());
+}
+
+TEST(GeoreferenceWithGcps, SimilarityOnlyIsWorseThanAbsoluteBa) {
+  const auto& scene = Scene();
+  GeoreferenceOptions options;
+  options.run_ba = false;
+  const GeoreferenceResult sim_only = GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), options);
+  ASSERT_TRUE(sim_only.report.success);
+  EXPECT_FALSE(sim_only.report.ba_run);
+  // Still a sensible alignment: check points within a few GSD of the survey.
+  EXPECT_LT(sim_only.report.check_stats.rmse_3d_m, 10 * scene.block.gsd_m);
+}
+
+TEST(GeoreferenceWithGcps, AllControlNoChecks) {
+  const auto& scene = Scene();
+  std::vector<std::string> all;
+  for (const auto& p : scene.gcps.points) all.push_back(p.name);
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, scene.gcps, all, {});
+  ASSERT_TRUE(result.report.success);
+  EXPECT_TRUE(result.report.check_points.empty());
+  EXPECT_EQ(result.report.control_stats.count, all.size());
+  EXPECT_LT(result.report.control_stats.mean_abs_m.maxCoeff(), 1.0 * scene.block.gsd_m);
+}
+
+TEST(GeoreferenceWithGcps, GeographicGcpFileIsConvertedToUtm) {
+  const auto& scene = Scene();
+  GcpList lonlat = scene.gcps;
+  lonlat.crs = "EPSG:4326";
+  CrsTransformer utm("EPSG:32632");
+  for (auto& p : lonlat.points) {
+    const Eigen::Vector3d lla = utm.ToWgs84(p.xyz);
+    p.xyz = Eigen::Vector3d(lla.y(), lla.x(), lla.z());
+  }
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, lonlat, testing::GeorefSpreadControlNames(), {});
+  ASSERT_TRUE(result.report.success);
+  EXPECT_EQ(result.report.frame.crs, "EPSG:32632");
+  EXPECT_LE(result.report.check_stats.mean_abs_m.head<2>().maxCoeff(), 1.5 * scene.block.gsd_m);
+}
+
+TEST(GeoreferenceWithGcps, BadInputNamesThePoint) {
+  const auto& scene = Scene();
+  const Reconstruction& model = scene.model;
+  auto run = [&](const GcpList& gcps, const std::vector<std::string>& control) {
+    return InputErrorOf([&] { GeoreferenceWithGcps(model, gcps, control, {}); });
+  };
+  const std::vector<std::string> control = testing::GeorefSpreadControlNames();
+  EXPECT_NE(run(scene.gcps, {"gcp_1", "gcp_3", "nope"}).find("'nope'"), std::string::npos);
+  EXPECT_NE(run(scene.gcps, {"gcp_1", "gcp_3"}).find("at least 3"), std::string::npos);
+
+  GcpList bad_image = scene.gcps;
+  bad_image.points[4].observations[0].image_name = "missing.jpg";
+  const std::string image_error = run(bad_image, control);
+  EXPECT_NE(image_error.find("'missing.jpg'"), std::string::npos);
+  EXPECT_NE(image_error.find("'gcp_5'"), std::string::npos);
+
+  GcpList one_view = scene.gcps;
+  one_view.points[5].observations.resize(1);
+  const std::string view_error = run(one_view, control);
+  EXPECT_NE(view_error.find("'gcp_6'"), std::string::npos);
+  EXPECT_NE(view_error.find("at least 2"), std::string::npos);
+
+  // An unregistered image does not count.
+  Reconstruction partial = model;
+  GcpList two_views = scene.gcps;
+  two_views.points[6].observations.resize(2);
+  for (auto& [id, image] : partial.images) {
+    if (image.name == two_views.points[6].observations[1].image_name) image.registered = false;
+  }
+  EXPECT_NE(InputErrorOf([&] { GeoreferenceWithGcps(partial, two_views, control, {}); }).find("'gcp_7'"),
+            std::string::npos);
+
+  GcpList bad_crs = scene.gcps;
+  bad_crs.crs = "EPSG:999999";
+  EXPECT_NE(run(bad_crs, control).find("EPSG:999999"), std::string::npos);
+}
+
+TEST(GeoreferenceWithGps, AlignmentWithinGpsNoise) {
+  const auto& scene = Scene();
+  const double sigma_m = 1.0;
+  const auto gps = testing::GeorefSimulatedGps(scene, "EPSG:32632", sigma_m, 3);
+  GeoreferenceOptions options;
+  options.gps_sigma_m = sigma_m;
+  options.gps_crs = "EPSG:32632";
+  const GeoreferenceResult result = GeoreferenceWithGps(scene.model, gps, options);
+  ASSERT_TRUE(result.report.success) << result.report.message;
+  EXPECT_EQ(result.report.mode, "gps");
+  EXPECT_EQ(result.report.cameras.size(), gps.size());
+  EXPECT_EQ(result.report.camera_stats.count, gps.size());  // no outliers at 1 m noise
+  const double center_error = MeanCenterErrorM(result);
+  EXPECT_LT(center_error, sigma_m);
+  // Residuals against the GPS are the GPS noise: mean |N(0, s)| = 0.8 s.
+  EXPECT_GT(result.report.camera_stats.mean_abs_m.minCoeff(), 0.4 * sigma_m);
+  EXPECT_LT(result.report.camera_stats.mean_abs_m.maxCoeff(), 1.3 * sigma_m);
+  std::printf("GPS-only: mean camera-centre error %.3f m (GPS sigma %.1f m)\n", center_error, sigma_m);
+}
+
+TEST(GeoreferenceWithGps, GrossGpsOutliersAreRejected) {
+  const auto& scene = Scene();
+  auto gps = testing::GeorefSimulatedGps(scene, "EPSG:32632", 0.5, 4);
+  auto it = gps.begin();
+  it->second.x() += 0.01;  // ~1 km north
+  GeoreferenceOptions options;
+  options.gps_sigma_m = 0.5;
+  const GeoreferenceResult result = GeoreferenceWithGps(scene.model, gps, options);
+  ASSERT_TRUE(result.report.success);
+  EXPECT_EQ(result.report.frame.crs, "EPSG:32632");  // automatic UTM zone
+  EXPECT_EQ(result.report.camera_stats.count, gps.size() - 1);
+  EXPECT_FALSE(result.report.cameras.front().control);
+  EXPECT_LT(MeanCenterErrorM(result), 0.5);
+}
+
+TEST(GeoreferenceWithGps, TooFewGpsFails) {
+  const auto& scene = Scene();
+  auto gps = testing::GeorefSimulatedGps(scene, "EPSG:32632", 1.0, 3);
+  while (gps.size() > 2) gps.erase(gps.begin());
+  const GeoreferenceResult result = GeoreferenceWithGps(scene.model, gps, {});
+  EXPECT_FALSE(result.report.success);
+  EXPECT_NE(result.report.message.find("at least 3"), std::string::npos);
+}
+
+TEST(ComputeResidualStatistics, HandMadeValues) {
+  std::vector<PointResidual> r(3);
+  r[0].residual_m = {1, -2, 0};
+  r[1].residual_m = {-3, 2, 4};
+  r[2].residual_m = {100, 100, 100};
+  r[0].valid = r[1].valid = true;  // r[2] is not triangulated
+  const ResidualStatistics s = ComputeResidualStatistics(r);
+  EXPECT_EQ(s.count, 2u);
+  EXPECT_EQ(s.max_abs_m, Eigen::Vector3d(3, 2, 4));
+  EXPECT_EQ(s.mean_abs_m, Eigen::Vector3d(2, 2, 2));
+  EXPECT_NEAR(s.std_abs_m.x(), std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(s.std_abs_m.y(), 0.0, 1e-12);
+  EXPECT_NEAR(s.std_abs_m.z(), std::sqrt(8.0), 1e-12);
+  EXPECT_NEAR(s.rmse_3d_m, std::sqrt((5.0 + 29.0) / 2), 1e-12);
+  EXPECT_EQ(ComputeResidualStatistics({}).count, 0u);
+}
+
+TEST(GeoreferenceOptions, CheckNamesField) {
+  GeoreferenceOptions options;
+  options.gcp_sigma_m = -1;
+  EXPECT_NE(InputErrorOf([&] { options.Check(); }).find("gcp_sigma_m"), std::string::npos);
+}
+
+TEST(WriteGeoreferenceOutputs, FilesAndMergedReport) {
+  const auto& scene = Scene();
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  const std::filesystem::path dir = testing::GeorefTempDir("georef_out");
+  {
+    std::ofstream existing(dir / "report.json");
+    existing << "{\"mapper\": {\"num_images\": 3}}";
+  }
+  WriteGeoreferenceOutputs(dir.string(), result);
+  const LocalFrame frame = ReadOffsetFile((dir / "offset.txt").string());
+  EXPECT_EQ(frame.crs, "EPSG:32632");
+  EXPECT_NEAR((frame.offset - result.report.frame.offset).norm(), 0, 1e-6);
+  std::ifstream json_in(dir / "report.json");
+  const nlohmann::json report = nlohmann::json::parse(json_in);
+  EXPECT_EQ(report["mapper"]["num_images"], 3);
+  EXPECT_EQ(report["georef"]["mode"], "gcp");
+  EXPECT_EQ(report["georef"]["check_points"].size(), 6u);
+  EXPECT_EQ(report["georef"]["accuracy"]["check_points"]["count"], 6);
+  std::ifstream csv(dir / "residuals.csv");
+  std::string line;
+  int rows = 0, checks = 0;
+  while (std::getline(csv, line)) {
+    ++rows;
+    checks += line.find(",check,") != std::string::npos;
+  }
+  EXPECT_EQ(rows, 1 + 9);
+  EXPECT_EQ(checks, 6);
+  EXPECT_TRUE(std::filesystem::exists(dir / "accuracy.csv"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "images.txt") || std::filesystem::exists(dir / "images.bin"));
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ReadOffsetFile, MalformedFails) {
+  const std::filesystem::path dir = testing::GeorefTempDir("offset");
+  {
+    std::ofstream out(dir / "offset.txt");
+    out << "EPSG:32632\n1 2\n";
+  }
+  EXPECT_NE(InputErrorOf([&] { ReadOffsetFile((dir / "offset.txt").string()); }).find("offset.txt:2"),
+            std::string::npos);
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace psfm

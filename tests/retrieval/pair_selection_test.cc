@@ -1,0 +1,108 @@
+#include "retrieval/pair_selection.h"
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "core/timer.h"
+#include "testing/retrieval_synthetic.h"
+
+namespace psfm {
+namespace {
+
+double Recall(const ImagePairList& pairs, const std::set<std::pair<image_t, image_t>>& truth) {
+  size_t found = 0;
+  for (const auto& p : pairs) found += truth.count(p);
+  return truth.empty() ? 1.0 : static_cast<double>(found) / truth.size();
+}
+
+// The acceptance of issue 3 on synthetic descriptors: an 8 x 6 grid of footprints (each image
+// overlaps its 8 neighbours), tree trained on the dataset, top-K = 12 per image.
+TEST(RetrievalPairs, RecallsOverlappingPairsOnSyntheticGrid) {
+  const testing::RetrievalScene scene = testing::MakeRetrievalScene({});
+  AutoTreeOptions auto_tree;
+  auto_tree.tree.branching = 8;
+  auto_tree.tree.depth = 4;
+  auto_tree.min_descriptors_per_word = 4;
+  const VocabTree tree = TrainTreeOnSample(scene.descriptors, auto_tree);
+  RetrievalOptions options;
+  options.top_k = 12;
+  options.num_features = 1500;
+  Timer timer;
+  const ImagePairList pairs = RetrievalPairs(tree, scene.image_ids, scene.descriptors, options);
+  const double recall = Recall(pairs, scene.overlapping);
+  RecordProperty("recall", std::to_string(recall));
+  std::printf("grid 8x6: %zu overlapping pairs, %zu retrieved, recall %.3f, %zu words, %.2f s\n",
+              scene.overlapping.size(), pairs.size(), recall, tree.NumWords(), timer.ElapsedSeconds());
+  EXPECT_GE(recall, 0.9);
+  for (const auto& p : pairs) EXPECT_LT(p.first, p.second);
+  EXPECT_TRUE(std::is_sorted(pairs.begin(), pairs.end()));
+  // Same pairs with another thread count.
+  options.num_threads = 1;
+  EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options), pairs);
+}
+
+TEST(RetrievalPairs, TopKAtLeastNMinusOneGivesAllPairs) {
+  testing::RetrievalSceneOptions so;
+  so.grid_cols = 3;
+  so.grid_rows = 2;
+  so.points_per_footprint = 50;
+  const testing::RetrievalScene scene = testing::MakeRetrievalScene(so);
+  const VocabTree tree = TrainTreeOnSample(scene.descriptors, {});
+  RetrievalOptions options;
+  options.top_k = 5;
+  EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options).size(), 15u);
+}
+
+TEST(SelectTopScaleFeatures, KeepsLargestScalesInOrder) {
+  std::vector<Keypoint> kps(5);
+  const float scales[5] = {2, 9, 1, 9, 5};
+  Descriptors d(5, 128);
+  for (int i = 0; i < 5; ++i) {
+    kps[i].scale = scales[i];
+    d.row(i).setConstant(static_cast<uint8_t>(i));
+  }
+  const Descriptors top = SelectTopScaleFeatures(kps, d, 3);
+  ASSERT_EQ(top.rows(), 3);
+  EXPECT_EQ(top(0, 0), 1);  // scale 9, first
+  EXPECT_EQ(top(1, 0), 3);  // scale 9, second
+  EXPECT_EQ(top(2, 0), 4);  // scale 5
+  EXPECT_EQ(SelectTopScaleFeatures(kps, d, 10).rows(), 5);
+}
+
+TEST(AutoTreeDepth, FollowsSampleSize) {
+  AutoTreeOptions o;  // branching 10, max depth 5, 20 descriptors per word
+  EXPECT_EQ(AutoTreeDepth(100, o), 1);
+  EXPECT_EQ(AutoTreeDepth(60000, o), 3);
+  EXPECT_EQ(AutoTreeDepth(100000000, o), 5);
+}
+
+TEST(ExhaustivePairs, AllPairsSorted) {
+  const ImagePairList p = ExhaustivePairs({4, 2, 7});
+  const ImagePairList expected = {{2, 4}, {2, 7}, {4, 7}};
+  EXPECT_EQ(p, expected);
+  EXPECT_TRUE(ExhaustivePairs({3}).empty());
+}
+
+TEST(SequentialPairs, WindowByNameOrder) {
+  std::vector<ImageRecord> images(4);
+  const char* names[4] = {"c.jpg", "a.jpg", "d.jpg", "b.jpg"};
+  for (int i = 0; i < 4; ++i) {
+    images[i].image_id = static_cast<image_t>(i + 1);
+    images[i].name = names[i];
+  }
+  // order a(2) b(4) c(1) d(3); overlap 2: a-b a-c b-c b-d c-d
+  const ImagePairList p = SequentialPairs(images, 2);
+  const ImagePairList expected = {{1, 2}, {1, 3}, {1, 4}, {2, 4}, {3, 4}};
+  EXPECT_EQ(p, expected);
+  EXPECT_THROW(SequentialPairs(images, 0), InputError);
+}
+
+TEST(NormalizePairs, OrientsSortsDeduplicates) {
+  ImagePairList p = {{3, 1}, {1, 3}, {2, 2}, {1, 2}};
+  NormalizePairs(&p);
+  const ImagePairList expected = {{1, 2}, {1, 3}};
+  EXPECT_EQ(p, expected);
+}
+
+}  // namespace
+}  // namespace psfm

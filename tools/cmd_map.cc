@@ -1,0 +1,216 @@
+// `psfm map`: incremental reconstruction from a workspace database (COLMAP schema) alone.
+// Writes DIR/<k>/ (COLMAP binary + text model, points.ply) for every model and DIR/stats.json;
+// everything is written into DIR.partial and renamed over DIR at the end, so a failure leaves
+// earlier output intact.
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/check.h"
+#include "features/database.h"
+#include "mapper/colmap_io.h"
+#include "mapper/incremental_mapper.h"
+#include "mapper/mapper_input.h"
+#include "mapper/ply.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct MapCommandOptions {
+  std::string database_path;
+  std::string output_dir;
+  std::string image_list_path;  // optional: one image name per line
+  std::string image_dir;        // optional: colours the points
+  IncrementalMapperOptions mapper;
+};
+
+// Image ids of the names listed in the file (blank lines and '#' comments skipped).
+std::vector<image_t> ReadImageList(const std::string& path, const Database& database) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the image list");
+  std::map<std::string, image_t> ids;
+  for (const ImageRecord& r : database.ReadAllImages()) ids[r.name] = r.image_id;
+  std::vector<image_t> out;
+  std::string line;
+  for (int n = 1; std::getline(in, line); ++n) {
+    while (!line.empty() && (line.back() == '\r' || line.back() == ' ')) line.pop_back();
+    if (line.empty() || line[0] == '#') continue;
+    auto it = ids.find(line);
+    if (it == ids.end()) throw InputError(path + ":" + std::to_string(n) + ": image '" + line + "' is not in the database");
+    out.push_back(it->second);
+  }
+  if (out.empty()) throw InputError(path + ": the image list is empty");
+  return out;
+}
+
+// Mean colour of every point over its observations in the images found under image_dir.
+void ColorPoints(const std::string& image_dir, Reconstruction* model) {
+  std::unordered_map<point3D_t, Eigen::Vector3d> sum;
+  std::unordered_map<point3D_t, int> count;
+  for (const auto& [id, image] : model->images) {
+    const cv::Mat bgr = cv::imread((fs::path(image_dir) / image.name).string(), cv::IMREAD_COLOR);
+    if (bgr.empty()) {
+      Warn("cannot read " + (fs::path(image_dir) / image.name).string() + " for point colours");
+      continue;
+    }
+    for (const Point2D& p : image.points2D) {
+      if (!p.HasPoint3D()) continue;
+      const int x = static_cast<int>(std::lround(p.xy.x())), y = static_cast<int>(std::lround(p.xy.y()));
+      if (x < 0 || y < 0 || x >= bgr.cols || y >= bgr.rows) continue;
+      const cv::Vec3b c = bgr.at<cv::Vec3b>(y, x);
+      auto& s = sum[p.point3D_id];
+      s += Eigen::Vector3d(c[2], c[1], c[0]);
+      ++count[p.point3D_id];
+    }
+  }
+  for (auto& [id, point] : model->points3D) {
+    auto it = count.find(id);
+    if (it == count.end()) continue;
+    point.color = (sum[id] / it->second).array().round().cast<uint8_t>();
+  }
+}
+
+nlohmann::json StatsJson(const MapperResult& result, size_t num_input_images, double load_s) {
+  nlohmann::json j;
+  j["num_input_images"] = num_input_images;
+  j["num_models"] = result.models.size();
+  size_t registered = 0;
+  for (const Reconstruction& m : result.models) registered += m.images.size();
+  j["num_registered_images"] = registered;
+  for (const Reconstruction& m : result.models) {
+    Reconstruction copy = m;
+    nlohmann::json mj;
+    mj["num_registered_images"] = m.images.size();
+    mj["num_points3D"] = m.points3D.size();
+    mj["num_observations"] = NumObservations(m);
+    mj["mean_track_length"] = MeanTrackLength(m);
+    mj["mean_reprojection_error_px"] = UpdateReprojectionErrors(&copy);
+    j["models"].push_back(mj);
+  }
+  const MapperStats& s = result.stats;
+  j["time_s"] = {{"load", load_s},
+                 {"registration", s.time_registration_s},
+                 {"triangulation", s.time_triangulation_s},
+                 {"local_ba", s.time_local_ba_s},
+                 {"global_ba", s.time_global_ba_s},
+                 {"mapper_total", s.time_total_s}};
+  j["num_local_ba"] = s.num_local_ba;
+  j["num_global_ba"] = s.num_global_ba;
+  j["num_registration_failures"] = s.num_registration_failures;
+  j["num_initial_pair_trials"] = s.num_initial_pair_trials;
+  j["num_points_merged"] = s.num_points_merged;
+  j["num_observations_filtered"] = s.num_points_filtered;
+  nlohmann::json un = nlohmann::json::object();
+  for (const auto& [id, reason] : result.unregistered) un[std::to_string(id)] = reason;
+  j["unregistered"] = un;
+  return j;
+}
+
+// Writes every model and stats.json into `dir` (created).
+void WriteOutputs(const MapCommandOptions& o, MapperResult* result, const nlohmann::json& stats, const fs::path& dir) {
+  fs::create_directories(dir);
+  for (size_t k = 0; k < result->models.size(); ++k) {
+    Reconstruction& model = result->models[k];
+    if (!o.image_dir.empty()) ColorPoints(o.image_dir, &model);
+    const fs::path model_dir = dir / std::to_string(k);
+    fs::create_directories(model_dir / "text");
+    WriteColmapModel(model, model_dir.string(), ColmapFormat::kBinary);
+    WriteColmapModel(model, (model_dir / "text").string(), ColmapFormat::kText);
+    WritePly(model, (model_dir / "points.ply").string());
+  }
+  std::ofstream out(dir / "stats.json");
+  out << stats.dump(2) << "\n";
+  if (!out) throw InputError((dir / "stats.json").string() + ": write failed");
+}
+
+// Replaces `final_dir` by `partial` (the old output is removed only after the rename).
+void CommitOutput(const fs::path& partial, const fs::path& final_dir) {
+  const fs::path old = final_dir.string() + ".old-" + std::to_string(getpid());
+  if (fs::exists(final_dir)) fs::rename(final_dir, old);
+  fs::rename(partial, final_dir);
+  if (fs::exists(old)) fs::remove_all(old);
+}
+
+int RunMap(const MapCommandOptions& o) {
+  o.mapper.Check();
+  if (!fs::exists(o.database_path)) throw InputError(o.database_path + ": database not found");
+  Timer load_timer;
+  Database database(o.database_path, /*must_exist=*/true);
+  std::vector<image_t> ids;
+  if (!o.image_list_path.empty()) ids = ReadImageList(o.image_list_path, database);
+  const MapperInput input = LoadMapperInput(database, ids, o.mapper.min_num_matches);
+  const double load_s = load_timer.ElapsedSeconds();
+  Info("map: " + std::to_string(input.images.size()) + " images, " + std::to_string(input.pairs.size()) +
+       " verified pairs loaded in " + std::to_string(load_s) + " s");
+  if (input.images.empty()) throw InputError(o.database_path + ": no images to reconstruct");
+  if (input.pairs.empty()) {
+    std::cerr << "psfm map: error: too few matches: no image pair of " << o.database_path << " has "
+              << o.mapper.min_num_matches << " or more verified matches\n";
+    return 1;
+  }
+  MapperResult result = RunIncrementalMapper(input, o.mapper, MakeProgress());
+  if (result.models.empty()) {
+    std::cerr << "psfm map: error: no model could be reconstructed (no initial pair with "
+              << o.mapper.init_min_num_inliers << " inliers and " << o.mapper.init_min_tri_angle_deg
+              << " deg triangulation angle); output left unchanged\n";
+    return 1;
+  }
+  const nlohmann::json stats = StatsJson(result, input.images.size(), load_s);
+  const fs::path final_dir = fs::absolute(o.output_dir).lexically_normal();
+  const fs::path partial = final_dir.string() + ".partial";
+  fs::remove_all(partial);
+  try {
+    WriteOutputs(o, &result, stats, partial);
+    CommitOutput(partial, final_dir);
+  } catch (...) {
+    fs::remove_all(partial);
+    throw;
+  }
+  for (size_t k = 0; k < result.models.size(); ++k)
+    Info("map: model " + std::to_string(k) + ": " + std::to_string(result.models[k].images.size()) + " images, " +
+         std::to_string(result.models[k].points3D.size()) + " points");
+  Info("map: " + std::to_string(result.unregistered.size()) + " images unregistered (reasons in stats.json); " +
+       "total " + std::to_string(result.stats.time_total_s) + " s -> " + final_dir.string());
+  return 0;
+}
+
+const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a workspace database", [](CLI::App& app) {
+  auto o = std::make_shared<MapCommandOptions>();
+  app.add_option("--database", o->database_path, "Workspace database (COLMAP schema)")->required();
+  app.add_option("--output", o->output_dir, "Output folder: <k>/ per model (COLMAP binary, text/, points.ply), stats.json")
+      ->required();
+  app.add_option("--image-list", o->image_list_path, "Reconstruct only the images named in this file (one per line)");
+  app.add_option("--images", o->image_dir, "Image folder, only used to colour the points");
+  app.add_option("--threads", o->mapper.num_threads, "Threads for bundle adjustment (<= 0: all cores)");
+  app.add_option("--seed", o->mapper.seed, "Seed of every RANSAC stream");
+  app.add_option("--min-num-matches", o->mapper.min_num_matches, "Ignore pairs with fewer verified matches");
+  app.add_option("--init-min-num-inliers", o->mapper.init_min_num_inliers, "Initial pair: minimum relative-pose inliers");
+  app.add_option("--init-min-tri-angle", o->mapper.init_min_tri_angle_deg,
+                 "Initial pair: minimum median triangulation angle, degrees");
+  app.add_option("--abs-pose-max-error", o->mapper.abs_pose_max_error_px, "Registration RANSAC threshold, pixels");
+  app.add_option("--abs-pose-min-num-inliers", o->mapper.abs_pose_min_num_inliers, "Registration: minimum inliers");
+  app.add_option("--global-ba-growth", o->mapper.global_ba_growth,
+                 "Global BA each time the model grows by this fraction");
+  app.add_option("--local-ba-images", o->mapper.local_ba_num_images, "Images in the local BA window");
+  app.add_flag("--refine-intrinsics", o->mapper.ba.refine_intrinsics, "Refine camera intrinsics in BA (fixed by default)");
+  auto single = std::make_shared<bool>(false);
+  app.add_flag("--single-model", *single, "Stop after the first model instead of reconstructing every component");
+  return [o, single]() {
+    o->mapper.multiple_models = !*single;
+    return RunMap(*o);
+  };
+}});
+
+}  // namespace
+}  // namespace psfm::cli
