@@ -75,10 +75,15 @@ psfm_library(psfm_synth synth PUBLIC psfm_mapper psfm_features
 # The psfm command-line program: tools/psfm_main.cc + one tools/cmd_*.cc per subcommand
 # ---------------------------------------------------------------------------
 file(GLOB PSFM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cc)
-add_executable(psfm ${PSFM_CLI_SOURCES})
-target_include_directories(psfm PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(psfm PRIVATE psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
+list(REMOVE_ITEM PSFM_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
+# An object library, so that the static command registrations are never dropped by the linker
+# and tests/tools can link the same code.
+add_library(psfm_cli OBJECT ${PSFM_CLI_SOURCES})
+target_include_directories(psfm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(psfm_cli PUBLIC psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
                       PkgConfig::PROJ TBB::tbb opencv_imgcodecs opencv_imgproc)
+add_executable(psfm ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
+target_link_libraries(psfm PRIVATE psfm_cli)
 
 # ---------------------------------------------------------------------------
 # Tests: tests/<layer>/<file>_test.cc, one executable per file, registered with ctest
@@ -123,7 +128,7 @@ if(PSFM_BUILD_TESTS)
   set(test_prefixes_synth geometry features mapper georef synth render)
   set(test_libs_parallel psfm_parallel psfm_synth)
   set(test_prefixes_parallel ${PSFM_TESTING_PREFIXES})
-  set(test_libs_tools psfm_parallel psfm_synth)
+  set(test_libs_tools psfm_cli psfm_parallel psfm_synth)
   set(test_prefixes_tools ${PSFM_TESTING_PREFIXES})
 
   file(GLOB_RECURSE PSFM_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*_test.cc)

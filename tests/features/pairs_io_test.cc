@@ -19,7 +19,7 @@ TEST(ParseImagePairs, KeepsOrderDropsDuplicates) {
 
 TEST(ParseImagePairs, ErrorsNameSourceAndLine) {
   const std::map<std::string, image_t> ids = {{"a.jpg", 1}, {"b.jpg", 2}};
-  for (const std::string& text : {"a.jpg b.jpg\na.jpg\n", "a.jpg b.jpg\nx.jpg a.jpg\n", "a.jpg b.jpg c\n",
+  for (const char* text : {"a.jpg b.jpg\na.jpg\n", "a.jpg b.jpg\nx.jpg a.jpg\n", "a.jpg b.jpg c\n",
                                   "b.jpg b.jpg\n"}) {
     std::istringstream in(text);
     try {
