@@ -15,6 +15,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/check.h"
+#include "core/timer.h"
 #include "features/database.h"
 #include "mapper/colmap_io.h"
 #include "mapper/incremental_mapper.h"

@@ -149,6 +149,7 @@ void DrawAxes(const Chart& chart, const Frame& f, std::ostringstream& svg) {
 void DrawSeries(const Chart& chart, const Frame& f, std::ostringstream& svg) {
   size_t num_bar_series = 0;
   for (const auto& s : chart.series) num_bar_series += s.style == SeriesStyle::kBar;
+  if (!chart.group_bars) num_bar_series = 1;
   const double group_width = 0.8, bar_width = group_width / std::max<size_t>(1, num_bar_series);
   size_t bar_index = 0;
   svg << "<g clip-path=\"url(#plot-area)\">\n";
@@ -156,7 +157,7 @@ void DrawSeries(const Chart& chart, const Frame& f, std::ostringstream& svg) {
     const Series& s = chart.series[si];
     const std::string color = ColorOf(s, si);
     if (s.style == SeriesStyle::kBar) {
-      const double shift = -0.5 * group_width + (bar_index++ + 0.5) * bar_width;
+      const double shift = chart.group_bars ? -0.5 * group_width + (bar_index++ + 0.5) * bar_width : 0.0;
       for (size_t i = 0; i < s.y.size(); ++i) {
         if (!std::isfinite(s.y[i])) continue;
         const double xa = f.Px(XOf(s, i) + shift - 0.5 * bar_width), xb = f.Px(XOf(s, i) + shift + 0.5 * bar_width);

@@ -39,6 +39,7 @@ struct Chart {
   std::vector<std::string> categories;  // x tick labels at 0, 1, 2, ... (bar charts); empty: numeric x ticks
   std::vector<Series> series;
   std::vector<ReferenceLine> reference_lines;
+  bool group_bars = true;               // bar series side by side per x; false: full-width bars at their x
   std::optional<double> y_min, y_max;   // axis range; default: data range with 5% margin (bars include 0)
   int width_px = 720;                   // SVG canvas size, pixels
   int height_px = 420;

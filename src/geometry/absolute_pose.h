@@ -21,6 +21,10 @@ struct AbsolutePoseReport {
 
 // bearings[i] (unit vector, camera frame) observes points_world[i]. options.max_error is an
 // angular error in radians (pixel threshold / focal length in pixels).
+// Residual: the angle between bearing and the direction to the point (points behind the camera
+// are never inliers). RANSAC over P3P samples (EPnP refits on the inliers), RefineAbsolutePose
+// on the inliers (loss scale max_error), then the final inlier mask. success needs at least
+// max(options.min_num_inliers, 4) final inliers and inlier points that are not collinear.
 AbsolutePoseReport EstimateAbsolutePose(const std::vector<Eigen::Vector3d>& bearings,
                                         const std::vector<Eigen::Vector3d>& points_world,
                                         const RansacOptions& options);

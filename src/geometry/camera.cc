@@ -91,6 +91,12 @@ Camera CameraFromColmap(camera_t id, const std::string& model, int width, int he
     s << "camera " << id << ": model " << model << " needs " << expected << " parameters, got " << p.size();
     throw InputError(s.str());
   }
+  for (size_t i = 0; i < p.size(); ++i)
+    if (!std::isfinite(p[i]))
+      throw InputError("camera " + std::to_string(id) + ": model " + model + " parameter " + std::to_string(i) +
+                       " is not finite");
+  if (!(p[0] > 0) || ((model == "PINHOLE" || model == "OPENCV" || model == "FULL_OPENCV") && !(p[1] > 0)))
+    throw InputError("camera " + std::to_string(id) + ": model " + model + " focal length must be > 0");
   Camera c;
   c.camera_id = id;
   c.width = width;

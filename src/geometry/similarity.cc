@@ -25,6 +25,7 @@ bool NonCollinear(const std::vector<Eigen::Vector3d>& points, const std::vector<
   return eig(2) > 0 && eig(1) > 1e-10 * eig(2);
 }
 
+// Umeyama (1991) least-squares similarity, the minimizer of the MSE e^2 of paper Eq. 7.
 std::optional<Sim3d> UmeyamaOnIndices(const std::vector<Eigen::Vector3d>& src, const std::vector<Eigen::Vector3d>& dst,
                                       const std::vector<size_t>* indices) {
   if (!NonCollinear(src, indices) || !NonCollinear(dst, indices)) return std::nullopt;

@@ -138,11 +138,22 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
     double* camera_params = rec->cameras.at(image.camera_id).params.data();
     cameras_used.insert(image.camera_id);
     const Eigen::Vector2d& xy = image.points2D[r.point2D_idx].xy;
+    const bool fixed_camera = !options_.refine_intrinsics;
     if (r.constant_pose) {
       constant_used.insert(r.image_id);
-      problem.AddResidualBlock(
-          ReprojectionErrorConstantPoseCost::Create(image.cam_from_world.rotation, image.cam_from_world.translation, xy),
-          loss, point.xyz.data(), camera_params);
+      const Rigid3d& pose = image.cam_from_world;
+      if (fixed_camera) {
+        problem.AddResidualBlock(
+            ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
+            loss, point.xyz.data());
+      } else {
+        problem.AddResidualBlock(ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy), loss,
+                                 point.xyz.data(), camera_params);
+      }
+    } else if (fixed_camera) {
+      problem.AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
+                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
+                               point.xyz.data());
     } else {
       problem.AddResidualBlock(ReprojectionErrorCost::Create(xy), loss, image.cam_from_world.rotation.coeffs().data(),
                                image.cam_from_world.translation.data(), point.xyz.data(), camera_params);
@@ -153,10 +164,7 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
     double* q = rec->images.at(id).cam_from_world.rotation.coeffs().data();
     if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
   }
-  for (camera_t id : cameras_used) {
-    double* params = rec->cameras.at(id).params.data();
-    if (!options_.refine_intrinsics) problem.SetParameterBlockConstant(params);
-  }
+  // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block.
   for (point3D_t id : config.constant_points) {
     auto it = rec->points3D.find(id);
     if (it != rec->points3D.end() && problem.HasParameterBlock(it->second.xyz.data()))
@@ -166,17 +174,9 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
 
   ceres::Solver::Options solver_options;
   SetSolverOptions(config.variable_images.size(), &solver_options, &summary);
-  auto* ordering = new ceres::ParameterBlockOrdering;
-  for (point3D_t id : point_ids) ordering->AddElementToGroup(rec->points3D.at(id).xyz.data(), 0);
-  for (image_t id : config.variable_images) {
-    Rigid3d& pose = rec->images.at(id).cam_from_world;
-    if (problem.HasParameterBlock(pose.rotation.coeffs().data())) {
-      ordering->AddElementToGroup(pose.rotation.coeffs().data(), 1);
-      ordering->AddElementToGroup(pose.translation.data(), 1);
-    }
-  }
-  for (camera_t id : cameras_used) ordering->AddElementToGroup(rec->cameras.at(id).params.data(), 1);
-  solver_options.linear_solver_ordering.reset(ordering);
+  // No explicit elimination ordering: Ceres' own Schur ordering follows the (deterministic)
+  // insertion order, whereas a ParameterBlockOrdering is keyed by address and would make the
+  // floating-point summation order, hence the last bits, vary from run to run.
 
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &problem, &ceres_summary);

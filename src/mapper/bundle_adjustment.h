@@ -20,7 +20,7 @@ struct BundleAdjustmentOptions {
   LossType loss = LossType::kCauchy;
   double loss_scale_px = 1.0;        // robust-loss scale, pixels
   bool refine_intrinsics = false;    // intrinsics fixed by default (the paper)
-  int max_iterations = 100;
+  int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
   double function_tolerance = 1e-6;
   BASolver solver = BASolver::kAuto;  // auto: sparse Schur (SuiteSparse) below
   int sparse_max_images = 1000;       // ... this many variable images, iterative Schur above

@@ -73,6 +73,58 @@ struct ReprojectionErrorConstantPoseCost {
   Eigen::Vector2d observed_;
 };
 
+// ReprojectionErrorCost with the intrinsics held inside the functor (fixed-intrinsics BA, the
+// default): autodiff then differentiates 10 instead of 19 parameters, about twice as fast.
+// Parameter blocks: quaternion (x, y, z, w), translation (3), point (3).
+struct ReprojectionErrorFixedCameraCost {
+  ReprojectionErrorFixedCameraCost(const double* camera_params, const Eigen::Vector2d& observed)
+      : observed_(observed) {
+    for (int i = 0; i < kNumBrownParams; ++i) params_[i] = camera_params[i];
+  }
+
+  template <typename T>
+  bool operator()(const T* const quat_xyzw, const T* const translation, const T* const point, T* residual) const {
+    T params[kNumBrownParams];
+    for (int i = 0; i < kNumBrownParams; ++i) params[i] = T(params_[i]);
+    return ReprojectionErrorCost(observed_)(quat_xyzw, translation, point, params, residual);
+  }
+
+  static ceres::CostFunction* Create(const double* camera_params, const Eigen::Vector2d& observed) {
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorFixedCameraCost, 2, 4, 3, 3>(
+        new ReprojectionErrorFixedCameraCost(camera_params, observed));
+  }
+
+ private:
+  double params_[kNumBrownParams];
+  Eigen::Vector2d observed_;
+};
+
+// ReprojectionErrorConstantPoseCost with fixed intrinsics. Parameter block: point (3).
+struct ReprojectionErrorConstantPoseFixedCameraCost {
+  ReprojectionErrorConstantPoseFixedCameraCost(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
+                                               const double* camera_params, const Eigen::Vector2d& observed)
+      : cost_(rotation, translation, observed) {
+    for (int i = 0; i < kNumBrownParams; ++i) params_[i] = camera_params[i];
+  }
+
+  template <typename T>
+  bool operator()(const T* const point, T* residual) const {
+    T params[kNumBrownParams];
+    for (int i = 0; i < kNumBrownParams; ++i) params[i] = T(params_[i]);
+    return cost_(point, params, residual);
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
+                                     const double* camera_params, const Eigen::Vector2d& observed) {
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorConstantPoseFixedCameraCost, 2, 3>(
+        new ReprojectionErrorConstantPoseFixedCameraCost(rotation, translation, camera_params, observed));
+  }
+
+ private:
+  ReprojectionErrorConstantPoseCost cost_;
+  double params_[kNumBrownParams];
+};
+
 // Position prior: residual = (point - target) / sigma per axis (GCP control points, GPS
 // camera-centre priors). Parameter block: point (3).
 struct PositionPriorCost {

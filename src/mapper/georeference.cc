@@ -14,9 +14,6 @@
 
 #include "core/check.h"
 #include "geometry/similarity.h"
-#if __has_include("mapper/colmap_io.h")
-#include "mapper/colmap_io.h"
-#endif
 
 namespace psfm {
 namespace {
@@ -363,17 +360,6 @@ nlohmann::json ResidualsJson(const std::vector<PointResidual>& list, const Geore
   return out;
 }
 
-// TEMPORARY until mapper/colmap_io.h lands.
-void WriteGeoreferencedModel(const Reconstruction& model, const std::string& dir) {
-#if __has_include("mapper/colmap_io.h")
-  WriteColmapModel(model, dir);
-#else
-  (void)model;
-  (void)dir;
-  throw InputError("COLMAP model writer not built yet");
-#endif
-}
-
 std::ofstream OpenForWriting(const std::string& path) {
   std::ofstream out(path);
   if (!out) throw InputError("cannot write '" + path + "'");
@@ -489,12 +475,12 @@ std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
   return j.dump(2);
 }
 
-void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result) {
+void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result, ColmapFormat format) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) throw InputError("cannot create output folder '" + dir + "': " + ec.message());
   const std::filesystem::path root(dir);
-  WriteGeoreferencedModel(result.model, root.string());
+  WriteColmapModel(result.model, root.string(), format);
   WriteOffsetFile(result.report.frame, (root / "offset.txt").string());
   WriteResidualsCsv(result.report, (root / "residuals.csv").string());
   WriteAccuracyCsv(result.report, (root / "accuracy.csv").string());

@@ -21,6 +21,7 @@
 #include "geometry/rigid.h"
 #include "geometry/triangulation.h"
 #include "mapper/absolute_ba.h"
+#include "mapper/colmap_io.h"
 #include "mapper/coordinates.h"
 #include "mapper/gcp.h"
 #include "mapper/scene.h"
@@ -108,7 +109,7 @@ GeoreferenceResult GeoreferenceWithGps(const Reconstruction& rec,
 // median depth of its 3D points over the mean focal length, then the median over images.
 double EstimateGsd(const Reconstruction& rec);
 
-// ---- Outputs (the model itself is written by colmap_io.h's WriteColmapModel) ----
+// ---- Outputs ----
 
 // offset.txt: the CRS definition on the first line, then the offset "x y z" (metres), so
 // CRS = local + offset. ReadOffsetFile throws InputError naming the file when malformed.
@@ -122,9 +123,9 @@ void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path
 void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path);
 // The report as JSON text (the "georef" section of report.json).
 std::string GeoreferenceReportJson(const GeoreferenceReport& report);
-// Writes into dir (created if missing): the model in COLMAP format (CRS - offset
+// Writes into dir (created if missing): the model in COLMAP format (colmap_io.h; CRS - offset
 // coordinates), offset.txt, residuals.csv, accuracy.csv and report.json, whose "georef" key
 // is replaced when the file exists already (other keys are kept). InputError on I/O failure.
-void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result);
+void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& result, ColmapFormat format);
 
 }  // namespace psfm

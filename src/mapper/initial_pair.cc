@@ -108,6 +108,8 @@ bool TryInitialPair(image_t a, image_t b, const IncrementalMapperOptions& option
   RegisterImagePose(s, a, poses[0]);
   RegisterImagePose(s, b, poses[1]);
   for (const auto& [m, xyz] : points) {
+    // An outlier match can reuse a feature: the first match of a feature wins.
+    if (s->rec.images.at(a).points2D[m.idx1].HasPoint3D() || s->rec.images.at(b).points2D[m.idx2].HasPoint3D()) continue;
     if (ReprojectionErrorPx(*s, a, m.idx1, xyz) > options.tri_max_error_px ||
         ReprojectionErrorPx(*s, b, m.idx2, xyz) > options.tri_max_error_px)
       continue;

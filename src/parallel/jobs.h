@@ -6,6 +6,7 @@
 // output folder:
 //   <output_dir>/sparse/<k>/{cameras,images,points3D}.bin   model k (largest first), COLMAP binary
 //   <output_dir>/job.json                                   done-marker: spec + result summary
+// (the pipeline also writes the spec alone next to the folder, as <output_dir>.spec.json)
 // The folder is written under a temporary name and renamed into place, so job.json exists only
 // for complete jobs, and a re-run with the same spec reuses the folder (JobResult::reused).
 // Distribution over MPI (or any batch runner) needs no redesign: rank 0 writes the specs, each
@@ -14,6 +15,7 @@
 #pragma once
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 

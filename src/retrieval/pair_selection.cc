@@ -145,7 +145,7 @@ VocabTree TrainTreeOnSample(const std::vector<Descriptors>& descriptors, const A
         descriptors[image].row(static_cast<Eigen::Index>(chosen[s] - offsets[image])).cast<float>();
   }
   VocabTreeOptions tree_options = options.tree;
-  tree_options.depth = AutoTreeDepth(chosen.size(), options);
+  if (options.adapt_depth) tree_options.depth = AutoTreeDepth(chosen.size(), options);
   return VocabTree::Train(sample, tree_options, progress);
 }
 

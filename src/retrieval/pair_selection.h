@@ -32,6 +32,7 @@ struct AutoTreeOptions {
   VocabTreeOptions tree;                  // branching, iterations, seed; depth is the maximum depth
   size_t max_descriptors = 500000;        // descriptors sampled for training (uniformly, seeded), >= 1
   double min_descriptors_per_word = 20;   // depth is reduced until words <= samples / this, > 0
+  bool adapt_depth = true;                // false: keep tree.depth whatever the sample size
   void Check() const;
 };
 

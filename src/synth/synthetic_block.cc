@@ -169,7 +169,8 @@ struct Observation {
   Eigen::Vector2d xy;  // noisy pixel
 };
 
-// Visible, noisy observations of one image, thinned to about points_per_image.
+// Visible, noisy observations of one image: in-frustum front-facing candidates, tested for
+// occlusion in random order until points_per_image are visible.
 std::vector<Observation> ObserveImage(const SyntheticBlockOptions& o, const Terrain& terrain, const Camera& cam,
                                       const Rigid3d& cam_from_world, const std::vector<SurfacePoint>& pts,
                                       const PointIndex& index, Rng* rng) {
@@ -190,24 +191,27 @@ std::vector<Observation> ObserveImage(const SyntheticBlockOptions& o, const Terr
         Eigen::Vector2d uv;
         if (!ProjectToImage(cam, pc, &uv)) continue;
         if (uv.x() < 0 || uv.y() < 0 || uv.x() > cam.width - 1 || uv.y() > cam.height - 1) continue;
-        const Eigen::Vector3d ray = sp.xyz - center;
-        if (sp.normal.dot(ray) >= 0) continue;  // back face
-        const auto hit = terrain.IntersectRay(center, ray);
-        if (!hit || (*hit - center).norm() < ray.norm() - kOcclusionTolM) continue;
+        if (sp.normal.dot(sp.xyz - center) >= 0) continue;  // back face
         obs.push_back({id, uv});
       }
     }
   }
-  const double keep = obs.size() > static_cast<size_t>(o.points_per_image)
-                          ? static_cast<double>(o.points_per_image) / obs.size() : 1.0;
+  // Occlusion tests in random order until points_per_image visible points are found (the
+  // thinning of dense oblique views happens before the expensive ray casts).
+  for (size_t k = obs.size(); k > 1; --k) std::swap(obs[k - 1], obs[(*rng)() % k]);
   std::vector<Observation> kept;
-  kept.reserve(std::min(obs.size(), static_cast<size_t>(o.points_per_image) + 64));
+  kept.reserve(std::min(obs.size(), static_cast<size_t>(o.points_per_image)));
   for (const Observation& ob : obs) {
-    if (keep < 1 && Uniform01(rng) >= keep) continue;
+    if (kept.size() >= static_cast<size_t>(o.points_per_image)) break;
+    const Eigen::Vector3d ray = pts[ob.point].xyz - center;
+    const auto hit = terrain.IntersectRay(center, ray);
+    if (!hit || (*hit - center).norm() < ray.norm() - kOcclusionTolM) continue;
     const Eigen::Vector2d noisy = ob.xy + o.noise_px * Eigen::Vector2d(Gaussian(rng), Gaussian(rng));
     if (noisy.x() < 0 || noisy.y() < 0 || noisy.x() > cam.width - 1 || noisy.y() > cam.height - 1) continue;
     kept.push_back({ob.point, noisy});
   }
+  // Back to index order so that keypoint shuffling alone decides the keypoint order.
+  std::sort(kept.begin(), kept.end(), [](const Observation& a, const Observation& b) { return a.point < b.point; });
   return kept;
 }
 

@@ -140,6 +140,8 @@ TEST(CameraColmap, InexactModelsThrow) {
   EXPECT_THROW(CameraFromColmap(1, "FULL_OPENCV", 10, 10, {1, 1, 5, 5, 0, 0, 0, 0, 0, 0.1, 0, 0}), InputError);
   EXPECT_THROW(CameraFromColmap(1, "NO_SUCH_MODEL", 10, 10, {1}), InputError);
   EXPECT_THROW(CameraFromColmap(1, "PINHOLE", 10, 10, {1, 1, 5}), InputError);  // wrong count
+  EXPECT_THROW(CameraFromColmap(1, "PINHOLE", 10, 10, {1, 0, 5, 5}), InputError);  // fy = 0
+  EXPECT_THROW(CameraFromColmap(1, "SIMPLE_RADIAL", 10, 10, {1, 5, 5, NAN}), InputError);
   try {
     CameraFromColmap(7, "FULL_OPENCV", 10, 10, {1, 1, 5, 5, 0, 0, 0, 0, 0, 0, 0.2, 0});
     FAIL();

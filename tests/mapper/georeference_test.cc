@@ -22,6 +22,13 @@ const testing::GeorefScene& Scene() {
   return scene;
 }
 
+// The main run (3 spread control points, default options), shared by several tests.
+const GeoreferenceResult& MainResult() {
+  static const GeoreferenceResult result =
+      GeoreferenceWithGcps(Scene().model, Scene().gcps, testing::GeorefSpreadControlNames(), {});
+  return result;
+}
+
 std::string InputErrorOf(const std::function<void()>& fn) {
   try {
     fn();
@@ -48,7 +55,7 @@ double MeanCenterErrorM(const GeoreferenceResult& result) {
 TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
   const auto& scene = Scene();
   const double gsd = scene.block.gsd_m;
-  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceResult& result = MainResult();
   const GeoreferenceReport& report = result.report;
   ASSERT_TRUE(report.success) << report.message;
   EXPECT_EQ(report.mode, "gcp");
@@ -75,14 +82,20 @@ TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
 TEST(GeoreferenceWithGcps, InputModelIsNotTouched) {
   const auto& scene = Scene();
   const Reconstruction copy = scene.model;
-  GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceOptions options = [] {
+    GeoreferenceOptions o;
+    o.run_ba = false;  // the BA is where the copy matters; the similarity touches everything too
+    return o;
+  }();
+  GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), options);
+  ASSERT_TRUE(MainResult().report.success);  // the BA run on the same input
   for (const auto& [id, image] : copy.images) {
     EXPECT_EQ(scene.model.images.at(id).cam_from_world.translation, image.cam_from_world.translation);
   }
   EXPECT_EQ(scene.model.points3D.size(), copy.points3D.size());
 }
 
-TEST(GeoreferenceWithGcps, SimilarityOnlyIsWorseThanAbsoluteBa) {
+TEST(GeoreferenceWithGcps, SimilarityOnlyIsLessAccurateThanAbsoluteBa) {
   const auto& scene = Scene();
   GeoreferenceOptions options;
   options.run_ba = false;
@@ -91,6 +104,7 @@ TEST(GeoreferenceWithGcps, SimilarityOnlyIsWorseThanAbsoluteBa) {
   EXPECT_FALSE(sim_only.report.ba_run);
   // Still a sensible alignment: check points within a few GSD of the survey.
   EXPECT_LT(sim_only.report.check_stats.rmse_3d_m, 10 * scene.block.gsd_m);
+  EXPECT_GT(sim_only.report.check_stats.rmse_3d_m, MainResult().report.check_stats.rmse_3d_m);
 }
 
 TEST(GeoreferenceWithGcps, AllControlNoChecks) {
@@ -224,14 +238,13 @@ TEST(GeoreferenceOptions, CheckNamesField) {
 }
 
 TEST(WriteGeoreferenceOutputs, FilesAndMergedReport) {
-  const auto& scene = Scene();
-  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceResult& result = MainResult();
   const std::filesystem::path dir = testing::GeorefTempDir("georef_out");
   {
     std::ofstream existing(dir / "report.json");
     existing << "{\"mapper\": {\"num_images\": 3}}";
   }
-  WriteGeoreferenceOutputs(dir.string(), result);
+  WriteGeoreferenceOutputs(dir.string(), result, ColmapFormat::kText);
   const LocalFrame frame = ReadOffsetFile((dir / "offset.txt").string());
   EXPECT_EQ(frame.crs, "EPSG:32632");
   EXPECT_NEAR((frame.offset - result.report.frame.offset).norm(), 0, 1e-6);
@@ -251,7 +264,12 @@ TEST(WriteGeoreferenceOutputs, FilesAndMergedReport) {
   EXPECT_EQ(rows, 1 + 9);
   EXPECT_EQ(checks, 6);
   EXPECT_TRUE(std::filesystem::exists(dir / "accuracy.csv"));
-  EXPECT_TRUE(std::filesystem::exists(dir / "images.txt") || std::filesystem::exists(dir / "images.bin"));
+  // The model is in CRS - offset coordinates: it reads back with the same camera centres.
+  const Reconstruction model = ReadColmapModel(dir.string());
+  for (const auto& [id, image] : result.model.images) {
+    EXPECT_NEAR((ProjectionCenter(model.images.at(id).cam_from_world) - ProjectionCenter(image.cam_from_world)).norm(),
+                0, 1e-9);
+  }
   std::filesystem::remove_all(dir);
 }
 

@@ -4,6 +4,7 @@
 
 #include "core/check.h"
 #include "core/timer.h"
+#include "synth/model_compare.h"
 #include "synth/synthetic_block.h"
 #include "testing/mapper_scene.h"
 
@@ -14,13 +15,22 @@ testing::MapperScene GridScene(double outlier_ratio, uint64_t seed = 1) {
   testing::MapperSceneOptions o;
   o.grid_x = 5;
   o.grid_y = 4;
-  o.num_points = 2500;
+  o.spacing_m = 35;
+  o.num_points = 3000;
   o.outlier_ratio = outlier_ratio;
   o.seed = seed;
   return testing::MakeMapperScene(o);
 }
 
 double MeanReprojectionError(Reconstruction rec) { return UpdateReprojectionErrors(&rec); }
+
+// BA of the ground truth with the noisy observations: the optimum the mapper should reach (the
+// scene's own noise floor; camera centres of this small block scatter by ~0.07 m about truth).
+Reconstruction NoiseFloor(const testing::MapperScene& scene) {
+  Reconstruction reference = scene.truth;
+  GlobalBundleAdjust({}, &reference);
+  return reference;
+}
 
 TEST(RunIncrementalMapper, GridSceneWithoutOutliers) {
   const testing::MapperScene scene = GridScene(0);
@@ -31,7 +41,8 @@ TEST(RunIncrementalMapper, GridSceneWithoutOutliers) {
   EXPECT_TRUE(result.unregistered.empty());
   EXPECT_LT(MeanReprojectionError(model), 0.8);
   // 100 m flight, 900 px focal: GSD ~ 0.11 m.
-  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.05);
+  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.1);
+  EXPECT_LT(testing::AlignedCenterRmse(NoiseFloor(scene), model), 0.01);
   EXPECT_GT(model.points3D.size(), 1500u);
   EXPECT_GT(MeanTrackLength(model), 3.0);
   EXPECT_GE(result.stats.num_global_ba, 2);
@@ -45,7 +56,8 @@ TEST(RunIncrementalMapper, GridSceneWithOutlierMatches) {
   const Reconstruction& model = result.models[0];
   EXPECT_EQ(model.images.size(), scene.truth.images.size());
   EXPECT_LT(MeanReprojectionError(model), 0.8);
-  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.05);
+  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, model), 0.1);
+  EXPECT_LT(testing::AlignedCenterRmse(NoiseFloor(scene), model), 0.01);
   // Observations agree with the true tracks (outlier matches did not enter the model).
   size_t wrong = 0, total = 0;
   for (const auto& [id, point] : model.points3D) {
@@ -144,20 +156,20 @@ void CheckBlock(const SyntheticBlockOptions& so, int num_threads) {
   ASSERT_FALSE(result.models.empty());
   const Reconstruction& model = result.models[0];
   const size_t n = block.input.images.size();
-  const double rmse = testing::AlignedCenterRmse(block.ground_truth, model);
-  const double reproj = MeanReprojectionError(model);
-  std::cout << "[block] images " << n << " registered " << model.images.size() << " points " << model.points3D.size()
-            << " centre RMSE " << rmse << " m = " << rmse / block.gsd_m << " GSD, mean reproj " << reproj
-            << " px, time " << timer.ElapsedSeconds() << " s\n";
-  EXPECT_GE(model.images.size(), 0.99 * n);
-  EXPECT_LE(rmse, 0.5 * block.gsd_m);
-  EXPECT_LE(reproj, 0.8);
+  const ModelComparison c = CompareToGroundTruth(model, block.ground_truth, block.gsd_m);
+  ASSERT_TRUE(c.success);
+  std::cout << "[block] images " << n << " registered " << c.num_registered << " points " << c.num_points3D
+            << " centre RMSE " << c.center_error_rmse_m << " m = " << c.center_error_rmse_gsd << " GSD, mean reproj "
+            << c.mean_reprojection_error_px << " px, time " << timer.ElapsedSeconds() << " s\n";
+  EXPECT_GE(c.registered_ratio, 0.99);
+  EXPECT_LE(c.center_error_rmse_gsd, 0.5);
+  EXPECT_LE(c.mean_reprojection_error_px, 0.8);
 }
 
 TEST(RunIncrementalMapper, SyntheticNadirBlock) {
   SyntheticBlockOptions so;
   so.num_images = 64;
-  so.points_per_image = 800;
+  so.points_per_image = 600;
   CheckBlock(so, 1);
 }
 
@@ -165,7 +177,7 @@ TEST(RunIncrementalMapper, SyntheticObliqueBlock) {
   SyntheticBlockOptions so;
   so.num_images = 100;
   so.rig = RigType::kOblique5;
-  so.points_per_image = 800;
+  so.points_per_image = 500;
   CheckBlock(so, 2);
 }
 

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
+#include <unistd.h>
+
 #include "core/check.h"
 #include "core/timer.h"
 #include "testing/retrieval_synthetic.h"
@@ -39,6 +43,36 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnSyntheticGrid) {
   // Same pairs with another thread count.
   options.num_threads = 1;
   EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options), pairs);
+}
+
+// The database driver: features read from SQLite, top-scale selection, tree trained on the fly.
+TEST(SelectRetrievalPairs, TrainsTreeOnDatabaseAndRecallsOverlaps) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("psfm_pair_selection_test_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const testing::RetrievalScene scene = testing::MakeRetrievalScene({});
+  Database db((dir / "db.sqlite").string());
+  const camera_t cam = db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 1600, 1600, 1000, 1000, 800, 800));
+  for (size_t i = 0; i < scene.image_ids.size(); ++i) {
+    ImageRecord r;
+    r.image_id = scene.image_ids[i];
+    r.name = "img" + std::to_string(i) + ".jpg";
+    r.camera_id = cam;
+    ASSERT_EQ(db.WriteImage(r), scene.image_ids[i]);
+    db.WriteKeypoints(r.image_id, scene.keypoints[i]);
+    db.WriteDescriptors(r.image_id, scene.descriptors[i]);
+  }
+  RetrievalOptions options;
+  options.top_k = 12;
+  AutoTreeOptions auto_tree;
+  auto_tree.tree.branching = 8;
+  auto_tree.min_descriptors_per_word = 4;
+  const RetrievalReport report = SelectRetrievalPairs(db, nullptr, options, auto_tree);
+  EXPECT_TRUE(report.trained_tree);
+  EXPECT_EQ(report.num_images, scene.image_ids.size());
+  EXPECT_GT(report.num_words, 100u);
+  EXPECT_GE(Recall(report.pairs, scene.overlapping), 0.9);
+  fs::remove_all(dir);
 }
 
 TEST(RetrievalPairs, TopKAtLeastNMinusOneGivesAllPairs) {

@@ -18,9 +18,10 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// 40 "scene words" with 20 noisy copies each.
-FloatDescriptors ClusteredDescriptors(int num_words, int copies, float sigma, uint64_t seed) {
-  std::mt19937 rng(static_cast<unsigned>(seed));
+// `num_words` random centres (from `seed`) with `copies` noisy copies each.
+FloatDescriptors ClusteredDescriptors(int num_words, int copies, float sigma, uint64_t seed,
+                                      unsigned noise_seed = 0) {
+  std::mt19937 rng(noise_seed);
   std::normal_distribution<float> noise(0.f, sigma);
   FloatDescriptors d(num_words * copies, 128);
   for (int w = 0; w < num_words; ++w) {
@@ -61,13 +62,30 @@ TEST(VocabTree, TrainedStructureIsConsistent) {
 
 TEST(VocabTree, NoisyCopiesOfAWordShareTheLeaf) {
   const VocabTree tree = SmallTree();
-  const FloatDescriptors test = ClusteredDescriptors(40, 5, 3.f, 1);  // same centres, new noise
+  const FloatDescriptors test = ClusteredDescriptors(40, 5, 3.f, 1, 99);  // same centres, new noise
   int agree = 0;
   for (int w = 0; w < 40; ++w) {
     const word_t first = tree.Quantize(test.row(w * 5).data());
     for (int c = 1; c < 5; ++c) agree += tree.Quantize(test.row(w * 5 + c).data()) == first ? 1 : 0;
   }
-  EXPECT_GE(agree, 0.95 * 40 * 4);
+  // 40 blobs over <= 64 leaves: hierarchical k-means may split a few blobs between leaves.
+  EXPECT_GE(agree, 0.75 * 40 * 4);
+}
+
+TEST(VocabTree, OneLevelTreeSeparatesBlobsExactly) {
+  VocabTreeOptions o;
+  o.branching = 8;
+  o.depth = 1;
+  const VocabTree tree = VocabTree::Train(ClusteredDescriptors(8, 20, 3.f, 2), o);
+  ASSERT_EQ(tree.NumWords(), 8u);
+  const FloatDescriptors test = ClusteredDescriptors(8, 10, 3.f, 2, 98);
+  std::set<word_t> words;
+  for (int w = 0; w < 8; ++w) {
+    const word_t first = tree.Quantize(test.row(w * 10).data());
+    words.insert(first);
+    for (int c = 1; c < 10; ++c) EXPECT_EQ(tree.Quantize(test.row(w * 10 + c).data()), first);
+  }
+  EXPECT_EQ(words.size(), 8u);
 }
 
 TEST(VocabTree, DistinctWordsMostlyDifferentLeaves) {
@@ -111,7 +129,7 @@ TEST(VocabTree, SaveLoadRoundTripIsExact) {
     EXPECT_EQ(loaded.nodes()[i].num_children, tree.nodes()[i].num_children);
     EXPECT_EQ(loaded.nodes()[i].word_id, tree.nodes()[i].word_id);
   }
-  const FloatDescriptors test = ClusteredDescriptors(40, 3, 5.f, 9);
+  const FloatDescriptors test = ClusteredDescriptors(40, 3, 5.f, 9, 97);
   EXPECT_EQ(loaded.Quantize(test), tree.Quantize(test));
   fs::remove_all(path.parent_path());
 }

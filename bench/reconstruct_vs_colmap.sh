@@ -1,0 +1,72 @@
+#!/usr/bin/env bash
+# Issue 5 benchmark: `psfm reconstruct` (parallel: WCDS + clusters + merging) vs
+# `psfm reconstruct --mode incremental` vs COLMAP 3.8 `colmap mapper`, on the same synthetic
+# track-level block database, in one invocation. For each block prints wall time, peak memory
+# (/usr/bin/time -v), registered images, 3D points, mean reprojection error and ground-truth
+# errors (psfm compare), and the time ratios.
+#
+#   bench/reconstruct_vs_colmap.sh [BLOCKS] [WORK_DIR]
+#   BLOCKS: space-separated rig:images list, default "nadir:1000 oblique:750" (the issue's sizes);
+#   e.g. bench/reconstruct_vs_colmap.sh "nadir:250" /tmp/rb    (a quick first run)
+# Env: PSFM (default build/psfm), THREADS (default 2), CLUSTER_SIZE (default 100), SKIP_COLMAP=1.
+# All three keep the intrinsics fixed (the paper's setting).
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/bench/common.sh"
+BLOCKS=${1:-"nadir:1000 oblique:750"}
+WORK=${2:-$(mktemp -d)}
+PSFM=${PSFM:-$ROOT/build/psfm}
+THREADS=${THREADS:-2}
+CLUSTER_SIZE=${CLUSTER_SIZE:-100}
+export QT_QPA_PLATFORM=offscreen
+
+for block in $BLOCKS; do
+  RIG=${block%%:*}; N=${block##*:}
+  W=$WORK/${RIG}_$N
+  rm -rf "$W"; mkdir -p "$W/colmap_model" "$W/empty_images"
+  "$PSFM" synth-block --output "$W/block" --images "$N" --rig "$RIG" --seed 1 > "$W/synth.log"
+  DB=$W/block/database.db
+  GT=$W/block/ground_truth
+  GSD=$(python3 -c "import json; print(json.load(open('$W/block/block.json'))['gsd_m'])")
+  run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
+    --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1
+  run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
+    --mode incremental --threads "$THREADS" --seed 1
+  "$PSFM" compare --model "$W/parallel/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/par_cmp.json" > /dev/null
+  "$PSFM" compare --model "$W/incremental/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/inc_cmp.json" > /dev/null
+  WALL_COL=0; RSS_COL=0
+  if [[ "${SKIP_COLMAP:-0}" != 1 ]]; then
+    cp "$DB" "$W/colmap.db"
+    run_timed COL "$W/colmap.log" colmap mapper --database_path "$W/colmap.db" --image_path "$W/empty_images" \
+      --output_path "$W/colmap_model" --Mapper.num_threads "$THREADS" \
+      --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0
+    "$PSFM" compare --model "$W/colmap_model/0" --ground-truth "$GT" --gsd "$GSD" --output "$W/col_cmp.json" > /dev/null
+  fi
+  python3 - "$W" "$RIG" "$N" "$WALL_PAR" "$RSS_PAR" "$WALL_INC" "$RSS_INC" "$WALL_COL" "$RSS_COL" <<'PY'
+import json, os, sys
+w, rig, n, wp, rp, wi, ri, wc, rc = sys.argv[1:]
+def load(name):
+    path = f"{w}/{name}_cmp.json"
+    return json.load(open(path)) if os.path.exists(path) else {}
+cmp = [load("par"), load("inc"), load("col")]
+rep = json.load(open(f"{w}/parallel/report.json"))
+rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]
+for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),
+                   ("mean_reprojection_error_px", "mean reproj. error [px]"),
+                   ("center_error_rmse_m", "centre RMSE [m]"), ("center_error_rmse_gsd", "centre RMSE [GSD]"),
+                   ("center_error_max_m", "centre max error [m]"),
+                   ("rotation_error_median_deg", "rotation error median [deg]")]:
+    rows.append((label,) + tuple(c.get(key, "n/a") for c in cmp))
+print(f"\nblock: {rig}, {n} images (work dir {w}); WCDS {rep['wcds']['size']} images "
+      f"({100*rep['wcds']['ratio']:.1f}%), {rep['clusters']['count']} clusters, "
+      f"{len(rep['missing_images'])} images missing in the parallel model")
+print(f"{'':30s} {'psfm parallel':>14s} {'psfm incr.':>14s} {'COLMAP 3.8':>14s}")
+for label, *vals in rows:
+    print(f"{label:30s} " + " ".join(f"{v:>14.4g}" if isinstance(v, float) else f"{str(v):>14s}" for v in vals))
+for s in rep["stages"]:
+    print(f"  parallel stage {s['name']:14s} {s['time_s']:8.2f} s  {s['peak_memory_mb']:8.1f} MB  {s['summary']}")
+if float(wp) > 0:
+    print(f"time ratio incremental/parallel: {float(wi)/float(wp):.2f}"
+          + (f", COLMAP/parallel: {float(wc)/float(wp):.2f}" if float(wc) > 0 else ""))
+PY
+done

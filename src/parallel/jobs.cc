@@ -1,0 +1,166 @@
+#include "parallel/jobs.h"
+
+#include <atomic>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/check.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+#include "features/database.h"
+#include "mapper/colmap_io.h"
+#include "parallel/run_report.h"
+
+namespace fs = std::filesystem;
+
+namespace psfm {
+namespace {
+
+constexpr const char* kDoneMarker = "job.json";
+
+// The part of a spec that decides the result (the folder may move).
+nlohmann::json SpecKey(const ReconstructionJob& job) {
+  nlohmann::json key = JobToJson(job);
+  key.erase("output_dir");
+  return key;
+}
+
+JobResult ResultFromJson(const nlohmann::json& j) {
+  JobResult r;
+  r.name = j.value("name", "");
+  r.success = j.value("success", false);
+  r.message = j.value("message", "");
+  r.num_images = j.value("num_images", size_t{0});
+  r.num_registered = j.value("num_registered", size_t{0});
+  r.num_points3D = j.value("num_points3D", size_t{0});
+  r.num_models = j.value("num_models", size_t{0});
+  r.time_s = j.value("time_s", 0.0);
+  r.peak_memory_bytes = j.value("peak_memory_bytes", size_t{0});
+  if (j.contains("stats")) {
+    const auto& s = j.at("stats");
+    r.stats.time_registration_s = s.value("time_registration_s", 0.0);
+    r.stats.time_triangulation_s = s.value("time_triangulation_s", 0.0);
+    r.stats.time_local_ba_s = s.value("time_local_ba_s", 0.0);
+    r.stats.time_global_ba_s = s.value("time_global_ba_s", 0.0);
+    r.stats.time_total_s = s.value("time_total_s", 0.0);
+    r.stats.num_local_ba = s.value("num_local_ba", 0);
+    r.stats.num_global_ba = s.value("num_global_ba", 0);
+  }
+  if (j.contains("unregistered"))
+    for (const auto& [id, why] : j.at("unregistered").items())
+      r.unregistered[static_cast<image_t>(std::stoul(id))] = why.get<std::string>();
+  return r;
+}
+
+std::vector<Reconstruction> ReadModels(const fs::path& sparse_dir, size_t num_models) {
+  std::vector<Reconstruction> models;
+  for (size_t k = 0; k < num_models; ++k) models.push_back(ReadColmapModel((sparse_dir / std::to_string(k)).string()));
+  return models;
+}
+
+void FillModelCounts(JobResult* r) {
+  r->num_models = r->models.size();
+  r->success = !r->models.empty();
+  r->num_registered = r->success ? NumRegisteredImages(r->models[0]) : 0;
+  r->num_points3D = r->success ? r->models[0].points3D.size() : 0;
+}
+
+// Writes models and done-marker under a temporary name, then renames the folder into place.
+void WriteJobFolder(const ReconstructionJob& job, const std::vector<Reconstruction>& models, const JobResult& result) {
+  const fs::path final_dir(job.output_dir);
+  const fs::path tmp_dir = final_dir.string() + ".tmp";
+  fs::remove_all(tmp_dir);
+  fs::create_directories(tmp_dir / "sparse");
+  for (size_t k = 0; k < models.size(); ++k)
+    WriteColmapModel(models[k], (tmp_dir / "sparse" / std::to_string(k)).string(), ColmapFormat::kBinary);
+  nlohmann::json marker = {{"spec", JobToJson(job)}, {"result", JobResultToJson(result)}};
+  WriteTextFileAtomic((tmp_dir / kDoneMarker).string(), marker.dump(2));
+  fs::remove_all(final_dir);
+  fs::rename(tmp_dir, final_dir);
+}
+
+}  // namespace
+
+void ReconstructionJob::Check() const {
+  if (name.empty()) throw InputError("job.name is empty");
+  if (database_path.empty()) throw InputError("job " + name + ": database_path is empty");
+  if (output_dir.empty()) throw InputError("job " + name + ": output_dir is empty");
+  mapper.Check();
+}
+
+std::optional<JobResult> LoadJobResult(const ReconstructionJob& job) {
+  const fs::path marker = fs::path(job.output_dir) / kDoneMarker;
+  if (!fs::exists(marker)) return std::nullopt;
+  nlohmann::json j;
+  try {
+    std::ifstream in(marker);
+    in >> j;
+  } catch (const std::exception&) {
+    return std::nullopt;  // unreadable marker: redo the job
+  }
+  if (!j.contains("spec") || !j.contains("result")) return std::nullopt;
+  ReconstructionJob stored = JobFromJson(j.at("spec"));
+  if (SpecKey(stored) != SpecKey(job)) return std::nullopt;
+  JobResult result = ResultFromJson(j.at("result"));
+  result.reused = true;
+  result.model_dir = (fs::path(job.output_dir) / "sparse").string();
+  result.models = ReadModels(result.model_dir, result.num_models);
+  FillModelCounts(&result);
+  result.message = "reused finished job (" + result.message + ")";
+  return result;
+}
+
+JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallback& progress) {
+  job.Check();
+  if (std::optional<JobResult> done = LoadJobResult(job)) return *done;
+  Timer timer;
+  JobResult result;
+  result.name = job.name;
+  result.num_images = job.image_ids.size();
+  MapperResult mapped;
+  {
+    const Database database(job.database_path, /*must_exist=*/true);
+    const MapperInput input = LoadMapperInput(database, job.image_ids, job.mapper.min_num_matches);
+    mapped = RunIncrementalMapper(input, job.mapper, progress);
+  }
+  result.unregistered = mapped.unregistered;
+  result.stats = mapped.stats;
+  result.models = std::move(mapped.models);
+  FillModelCounts(&result);
+  std::ostringstream msg;
+  if (result.success)
+    msg << result.num_registered << "/" << result.num_images << " images, " << result.num_points3D << " points in "
+        << result.num_models << " model(s)";
+  else
+    msg << "no model (" << result.unregistered.size() << " images unregistered)";
+  result.message = msg.str();
+  result.time_s = timer.ElapsedSeconds();
+  result.peak_memory_bytes = PeakMemoryBytes();
+  result.model_dir = (fs::path(job.output_dir) / "sparse").string();
+  WriteJobFolder(job, result.models, result);
+  // Continue with the models as stored, so a fresh run and a resumed run merge identical data.
+  result.models = ReadModels(result.model_dir, result.num_models);
+  return result;
+}
+
+std::vector<JobResult> RunReconstructionJobs(const std::vector<ReconstructionJob>& jobs, int num_threads,
+                                             const ProgressCallback& progress) {
+  std::vector<JobResult> results(jobs.size());
+  std::atomic<size_t> done{0};
+  ReportProgress(progress, "jobs", 0, jobs.size());
+  ParallelFor(0, jobs.size(), num_threads, [&](size_t i) {
+    try {
+      results[i] = RunReconstructionJob(jobs[i]);
+    } catch (const std::exception& e) {
+      results[i] = JobResult();
+      results[i].name = jobs[i].name;
+      results[i].num_images = jobs[i].image_ids.size();
+      results[i].message = std::string("job failed: ") + e.what();
+    }
+    ReportProgress(progress, "jobs", ++done, jobs.size());
+  });
+  return results;
+}
+
+}  // namespace psfm

@@ -1,0 +1,280 @@
+#include "parallel/pipeline.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <sstream>
+
+#include "core/check.h"
+#include "core/random.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+#include "mapper/colmap_io.h"
+#include "mapper/ply.h"
+
+namespace fs = std::filesystem;
+
+namespace psfm {
+namespace {
+
+// Times one stage and measures its peak memory on its own.
+class Stage {
+ public:
+  Stage(const std::string& name, PipelineReport* report) : report_(report) {
+    record_.name = name;
+    ResetPeakMemory();
+  }
+  void Finish(const std::string& summary, bool skipped = false) {
+    record_.time_s = timer_.ElapsedSeconds();
+    record_.peak_memory_bytes = PeakMemoryBytes();
+    record_.summary = summary;
+    record_.skipped = skipped;
+    report_->stages.push_back(record_);
+  }
+
+ private:
+  PipelineReport* report_;
+  StageRecord record_;
+  Timer timer_;
+};
+
+std::string DatabasePath(const PipelineOptions& o) {
+  return o.database_path.empty() ? (fs::path(o.output_dir) / "database.db").string() : o.database_path;
+}
+
+// extract -> pairs -> match, or nothing when the database already has verified matches and no
+// image folder is given.
+void PrepareDatabase(const PipelineOptions& o, Database* db, PipelineReport* report, const ProgressCallback& progress) {
+  if (o.image_dir.empty()) {
+    if (db->NumImages() == 0) throw InputError(db->path() + ": no images in the database and no --images folder");
+    if (db->ReadTwoViewGeometryNumInliers().empty())
+      throw InputError(db->path() + ": no verified matches in the database and no --images folder");
+    for (const char* name : {"extract", "pairs", "match"}) Stage(name, report).Finish("existing database", true);
+    return;
+  }
+  ExtractionOptions extraction = o.extraction;
+  extraction.num_threads = o.num_threads;
+  Stage extract("extract", report);
+  const ExtractionSummary ex = ExtractFeatures(o.image_dir, db, extraction, progress);
+  extract.Finish(std::to_string(ex.num_extracted) + " extracted, " + std::to_string(ex.num_already_done) +
+                 " already in the database, " + std::to_string(ex.failed.size()) + " failed");
+  Stage pairs("pairs", report);
+  RetrievalOptions retrieval = o.retrieval;
+  retrieval.num_threads = o.num_threads;
+  const RetrievalReport rr = SelectRetrievalPairs(*db, nullptr, retrieval, o.auto_tree, progress);
+  pairs.Finish(std::to_string(rr.pairs.size()) + " pairs by vocabulary-tree retrieval");
+  Stage match("match", report);
+  MatchingOptions matching = o.matching;
+  matching.num_threads = o.num_threads;
+  const MatchingSummary ms = MatchAndVerifyPairs(db, rr.pairs, matching, progress);
+  match.Finish(std::to_string(ms.num_pairs_verified) + " verified pairs, " + std::to_string(ms.num_pairs_skipped) +
+               " already verified");
+}
+
+ReconstructionJob MakeJob(const PipelineOptions& o, const std::string& name, std::vector<image_t> ids,
+                          size_t index, int inner_threads) {
+  ReconstructionJob job;
+  job.name = name;
+  job.database_path = fs::absolute(DatabasePath(o)).string();
+  std::sort(ids.begin(), ids.end());
+  job.image_ids = std::move(ids);
+  job.mapper = o.mapper;
+  job.mapper.seed = DeriveSeed(o.seed, index);
+  job.mapper.num_threads = inner_threads;
+  job.mapper.ba.num_threads = inner_threads;
+  job.output_dir = (fs::path(o.output_dir) / "jobs" / name).string();
+  return job;
+}
+
+std::vector<image_t> ImageIdsOf(const MatchGraph& graph, const std::vector<int>& vertices) {
+  std::vector<image_t> ids;
+  for (int v : vertices) ids.push_back(graph.vertices[v].image_id);
+  return ids;
+}
+
+// WCDS + clusters -> job specs (job 0 = the WCDS model); writes wcds.json and clusters.json.
+std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const MatchGraph& graph,
+                                                PipelineReport* report) {
+  Stage stage("wcds_clusters", report);
+  const WcdsResult wcds = ExtractWcds(graph, o.wcds);
+  const ClusteringResult clusters = NormalizedCutClustering(graph, o.clustering);
+  WriteTextFileAtomic((fs::path(o.output_dir) / "wcds.json").string(), WcdsToJson(graph, wcds, o.wcds).dump(2));
+  WriteTextFileAtomic((fs::path(o.output_dir) / "clusters.json").string(),
+                      ClustersToJson(graph, clusters, o.clustering).dump(2));
+  report->wcds_size = wcds.image_ids.size();
+  report->wcds_ratio = wcds.selected_ratio;
+  std::vector<ReconstructionJob> jobs;
+  jobs.push_back(MakeJob(o, "wcds", wcds.image_ids, 0, 1));
+  for (size_t c = 0; c < clusters.clusters.size(); ++c) {
+    char name[32];
+    std::snprintf(name, sizeof(name), "cluster_%03zu", c);
+    jobs.push_back(MakeJob(o, name, ImageIdsOf(graph, clusters.clusters[c]), c + 1, 1));
+    report->cluster_sizes.push_back(clusters.clusters[c].size());
+  }
+  std::ostringstream s;
+  s << "WCDS " << wcds.image_ids.size() << " images (" << 100 * wcds.selected_ratio << "%), "
+    << clusters.clusters.size() << " clusters";
+  stage.Finish(s.str());
+  return jobs;
+}
+
+// Splits the job models into M's start (the WCDS job's largest model) and merge candidates.
+void CollectModels(std::vector<JobResult>* jobs, Reconstruction* global, std::vector<ClusterModel>* clusters,
+                   std::map<image_t, std::string>* reasons) {
+  for (JobResult& job : *jobs) {
+    for (size_t k = 0; k < job.models.size(); ++k) {
+      if (job.name == "wcds" && k == 0) {
+        *global = std::move(job.models[k]);
+        continue;
+      }
+      clusters->push_back({k == 0 ? job.name : job.name + "/" + std::to_string(k), std::move(job.models[k])});
+    }
+    job.models.clear();
+    if (job.name == "wcds") continue;  // cluster jobs cover every image: their reasons count
+    for (const auto& [id, why] : job.unregistered) (*reasons)[id] = job.name + ": " + why;
+    if (!job.success)
+      for (const auto& [id, why] : job.unregistered) (*reasons)[id] = job.name + " failed (" + job.message + ")";
+  }
+}
+
+void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
+                     std::vector<ReconstructionJob> jobs, Reconstruction* model, PipelineReport* report,
+                     const ProgressCallback& progress) {
+  Stage run("jobs", report);
+  for (const ReconstructionJob& job : jobs)
+    WriteTextFileAtomic(job.output_dir + ".spec.json", JobToJson(job).dump(2));
+  report->jobs = RunReconstructionJobs(jobs, o.num_threads, progress);
+  size_t ok = 0;
+  for (const JobResult& j : report->jobs) {
+    ok += j.success;
+    report->num_jobs_reused += j.reused;
+  }
+  run.Finish(std::to_string(ok) + "/" + std::to_string(jobs.size()) + " jobs with a model, " +
+             std::to_string(report->num_jobs_reused) + " reused");
+  Stage merge("merge", report);
+  Reconstruction global;
+  std::vector<ClusterModel> clusters;
+  std::map<image_t, std::string> reasons;
+  CollectModels(&report->jobs, &global, &clusters, &reasons);
+  const std::vector<image_t> expected = ImageIdsOf(graph, [&] {
+    std::vector<int> all(graph.NumVertices());
+    for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
+    return all;
+  }());
+  for (size_t v = 0; v < graph.NumVertices(); ++v)
+    if (graph.adjacency[v].empty()) reasons[graph.vertices[v].image_id] = "no edge in the match graph";
+  MergeOptions merge_options = o.merge;
+  merge_options.ba.num_threads = o.num_threads;
+  const DatabaseMatchSource source(&db, o.mapper.min_num_matches);
+  report->merge = MergeClusters(source, std::move(global), std::move(clusters), expected, reasons, merge_options,
+                                model, progress);
+  report->missing = report->merge.missing;
+  merge.Finish(std::to_string(report->merge.merges.size()) + " merges, " +
+               std::to_string(report->merge.unmerged.size()) + " unmerged, " +
+               std::to_string(report->merge.register_remaining.registered.size()) + " resected");
+}
+
+void RunIncremental(const PipelineOptions& o, const MatchGraph& graph, Reconstruction* model, PipelineReport* report,
+                    const ProgressCallback& progress) {
+  Stage stage("jobs", report);
+  std::vector<int> all(graph.NumVertices());
+  for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
+  const ReconstructionJob job = MakeJob(o, "incremental", ImageIdsOf(graph, all), 0, ResolveThreads(o.num_threads));
+  report->jobs = RunReconstructionJobs({job}, 1, progress);
+  JobResult& result = report->jobs[0];
+  report->num_jobs_reused = result.reused;
+  if (!result.models.empty()) *model = std::move(result.models[0]);
+  result.models.clear();
+  for (image_t id : job.image_ids) {
+    auto it = model->images.find(id);
+    if (it != model->images.end() && it->second.registered) continue;
+    auto why = result.unregistered.find(id);
+    report->missing[id] = why != result.unregistered.end() ? why->second : "not in the largest model";
+  }
+  stage.Finish(result.message);
+}
+
+void WriteOutputs(const PipelineOptions& o, const Reconstruction& model, PipelineReport* report) {
+  Stage stage("outputs", report);
+  const fs::path out(o.output_dir);
+  const fs::path sparse = out / "sparse";
+  const fs::path tmp = out / "sparse.tmp";
+  fs::remove_all(tmp);
+  WriteColmapModel(model, tmp.string(), ColmapFormat::kBoth);
+  fs::remove_all(sparse);
+  fs::rename(tmp, sparse);
+  const fs::path ply_tmp = out / "model.ply.tmp";
+  WritePly(model, ply_tmp.string());
+  fs::rename(ply_tmp, out / "model.ply");
+  stage.Finish("sparse/ (binary + text), model.ply");
+}
+
+}  // namespace
+
+void PipelineOptions::Check() const {
+  if (output_dir.empty()) throw InputError("--output is required");
+  if (image_dir.empty() && database_path.empty()) throw InputError("give --images or --database");
+  if (!image_dir.empty() && !fs::is_directory(image_dir)) throw InputError("--images: no folder " + image_dir);
+  if (image_dir.empty() && !fs::exists(database_path)) throw InputError("--database: no file " + database_path);
+  graph.Check();
+  wcds.Check();
+  mapper.Check();
+  clustering.Check();
+  merge.Check();
+  if (!image_dir.empty()) {
+    extraction.Check();
+    retrieval.Check();
+    matching.Check();
+  }
+}
+
+PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstruction* model,
+                                         const ProgressCallback& progress) {
+  o.Check();
+  PSFM_CHECK(model != nullptr);
+  Timer total;
+  PipelineReport report;
+  fs::create_directories(o.output_dir);
+  Database db(DatabasePath(o), /*must_exist=*/o.image_dir.empty());
+  PrepareDatabase(o, &db, &report, progress);
+  Stage graph_stage("graph", &report);
+  MatchGraphOptions graph_options = o.graph;
+  graph_options.num_threads = o.num_threads;
+  const MatchGraph graph = LoadMatchGraph(db, graph_options, progress);
+  WriteTextFileAtomic((fs::path(o.output_dir) / "match_graph.json").string(), MatchGraphToJson(graph).dump(1));
+  graph_stage.Finish(std::to_string(graph.NumVertices()) + " images, " + std::to_string(graph.edges.size()) + " edges");
+  report.num_images = graph.NumVertices();
+  *model = Reconstruction();
+  if (o.mode == ReconstructMode::kIncremental) {
+    RunIncremental(o, graph, model, &report, progress);
+  } else {
+    RunJobsAndMerge(o, db, graph, PlanParallelJobs(o, graph, &report), model, &report, progress);
+  }
+  WriteOutputs(o, *model, &report);
+  report.metrics = ComputeModelMetrics(*model, report.num_images, total.ElapsedSeconds());
+  report.success = report.metrics.num_registered > 0;
+  std::ostringstream s;
+  s << report.metrics.num_registered << "/" << report.num_images << " images registered, "
+    << report.metrics.num_points3D << " points, " << report.metrics.mean_reprojection_error_px << " px";
+  report.message = s.str();
+  WriteTextFileAtomic((fs::path(o.output_dir) / "report.json").string(), report.ToJson().dump(2));
+  return report;
+}
+
+nlohmann::json PipelineReport::ToJson() const {
+  nlohmann::json j;
+  j["success"] = success;
+  j["message"] = message;
+  j["stages"] = nlohmann::json::array();
+  for (const StageRecord& s : stages) j["stages"].push_back(StageToJson(s));
+  j["table2"] = MetricsToJson(metrics);
+  j["wcds"] = {{"size", wcds_size}, {"ratio", wcds_ratio}};
+  j["clusters"] = {{"count", cluster_sizes.size()}, {"sizes", cluster_sizes}};
+  j["jobs"] = nlohmann::json::array();
+  for (const JobResult& r : jobs) j["jobs"].push_back(JobResultToJson(r));
+  j["jobs_reused"] = num_jobs_reused;
+  if (!merge.merges.empty() || !merge.unmerged.empty() || merge.success) j["merge"] = MergeReportToJson(merge);
+  j["missing_images"] = MissingToJson(missing);
+  return j;
+}
+
+}  // namespace psfm

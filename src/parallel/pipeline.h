@@ -1,0 +1,71 @@
+// `psfm reconstruct` as a library call (Algorithm 1 end to end): extract -> pairs -> match ->
+// match graph -> WCDS + normalized-cut clusters -> parallel jobs -> merge -> final BA -> outputs.
+// A thin driver: every stage is one call into the features, retrieval, parallel and mapper
+// libraries; this file only sequences them, times them and writes the outputs:
+//   <output>/sparse/ (COLMAP binary + text), model.ply, match_graph.json, wcds.json,
+//   clusters.json, report.json, jobs/<name>/ (one folder per job, see jobs.h)
+// With an existing database (ours or COLMAP's) that already holds verified matches, the stages
+// before the graph are skipped when no image folder is given.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "core/progress.h"
+#include "features/extraction.h"
+#include "features/matcher.h"
+#include "mapper/incremental_mapper.h"
+#include "parallel/jobs.h"
+#include "parallel/match_graph.h"
+#include "parallel/merging.h"
+#include "parallel/normalized_cut.h"
+#include "parallel/run_report.h"
+#include "parallel/wcds.h"
+#include "retrieval/pair_selection.h"
+
+namespace psfm {
+
+enum class ReconstructMode { kParallel, kIncremental };
+
+struct PipelineOptions {
+  std::string image_dir;      // images (optional when the database already has matches)
+  std::string output_dir;     // created; all outputs go here
+  std::string database_path;  // empty: <output_dir>/database.db
+  ReconstructMode mode = ReconstructMode::kParallel;
+  int num_threads = 0;        // jobs in parallel, and threads of single-job stages; <= 0: all cores
+  uint64_t seed = 0;          // every random stream derives from it
+  ExtractionOptions extraction;
+  RetrievalOptions retrieval;
+  AutoTreeOptions auto_tree;
+  MatchingOptions matching;
+  MatchGraphOptions graph;            // min_num_inliers (paper: 50), edge_weight_ratio R_ew
+  WcdsOptions wcds;                   // vertex_weight_ratio R_vw
+  NormalizedCutOptions clustering;    // cluster_size
+  IncrementalMapperOptions mapper;    // per job; seed and num_threads are set per job
+  MergeOptions merge;
+  void Check() const;                 // throws InputError naming the bad field
+};
+
+struct PipelineReport {
+  bool success = false;
+  std::string message;
+  std::vector<StageRecord> stages;
+  size_t num_images = 0;
+  size_t wcds_size = 0;
+  double wcds_ratio = 0;
+  std::vector<size_t> cluster_sizes;
+  std::vector<JobResult> jobs;         // models dropped after merging
+  MergeReport merge;
+  ModelMetrics metrics;                // Table 2 figures of the final model
+  std::map<image_t, std::string> missing;  // image -> reason
+  size_t num_jobs_reused = 0;
+  nlohmann::json ToJson() const;       // the content of report.json
+};
+
+// Runs the pipeline; *model receives the final model. Bad input throws InputError.
+PipelineReport RunReconstructionPipeline(const PipelineOptions& options, Reconstruction* model,
+                                         const ProgressCallback& progress = {});
+
+}  // namespace psfm

@@ -1,0 +1,95 @@
+#include "parallel/run_report.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include "core/check.h"
+
+namespace fs = std::filesystem;
+
+namespace psfm {
+
+void WriteTextFileAtomic(const std::string& path, const std::string& contents) {
+  const fs::path target(path);
+  if (target.has_parent_path()) fs::create_directories(target.parent_path());
+  const fs::path tmp = target.string() + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    if (!out) throw InputError("cannot write " + tmp.string());
+    out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
+    if (!out) throw InputError("cannot write " + tmp.string());
+  }
+  fs::rename(tmp, target);
+}
+
+ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, double time_s) {
+  ModelMetrics m;
+  m.time_s = time_s;
+  Reconstruction copy = rec;
+  m.mean_reprojection_error_px = UpdateReprojectionErrors(&copy);
+  m.num_images = num_images;
+  m.num_registered = NumRegisteredImages(rec);
+  m.num_points3D = rec.points3D.size();
+  m.num_observations = NumObservations(rec);
+  m.mean_track_length = MeanTrackLength(rec);
+  return m;
+}
+
+nlohmann::json StageToJson(const StageRecord& s) {
+  return {{"name", s.name}, {"time_s", s.time_s}, {"peak_memory_bytes", s.peak_memory_bytes},
+          {"peak_memory_mb", s.peak_memory_bytes / 1048576.0}, {"skipped", s.skipped}, {"summary", s.summary}};
+}
+
+nlohmann::json MetricsToJson(const ModelMetrics& m) {
+  return {{"time_s", m.time_s},
+          {"mean_reprojection_error_px", m.mean_reprojection_error_px},
+          {"num_images", m.num_images},
+          {"num_registered", m.num_registered},
+          {"registered_ratio", m.num_images == 0 ? 0.0 : double(m.num_registered) / m.num_images},
+          {"num_points3D", m.num_points3D},
+          {"num_observations", m.num_observations},
+          {"mean_track_length", m.mean_track_length}};
+}
+
+nlohmann::json MergeReportToJson(const MergeReport& r) {
+  nlohmann::json merges = nlohmann::json::array();
+  for (const MergeStep& s : r.merges)
+    merges.push_back({{"cluster", s.name},
+                      {"common_points", s.num_common_points},
+                      {"inliers", s.num_inliers},
+                      {"rms_error_px", s.rms_error_px},
+                      {"scale", s.ref_from_source.scale},
+                      {"new_images", s.fuse.num_new_images},
+                      {"fused_points", s.fuse.num_merged_points},
+                      {"new_points", s.fuse.num_new_points}});
+  nlohmann::json unmerged = nlohmann::json::object();
+  for (const auto& [name, why] : r.unmerged) unmerged[name] = why;
+  return {{"success", r.success},
+          {"message", r.message},
+          {"merges", merges},
+          {"unmerged", unmerged},
+          {"resected_images", r.register_remaining.registered},
+          {"resection_new_points", r.register_remaining.num_new_points},
+          {"final_ba",
+           {{"success", r.final_ba.success},
+            {"initial_rmse_px", r.final_ba.initial_rmse_px},
+            {"final_rmse_px", r.final_ba.final_rmse_px},
+            {"iterations", r.final_ba.num_iterations},
+            {"time_s", r.final_ba.time_s}}},
+          {"common_point_queries", r.num_common_point_queries},
+          {"matches_loaded", r.num_matches_loaded},
+          {"time_s", r.time_s},
+          {"time_common_points_s", r.time_common_points_s},
+          {"time_alignment_s", r.time_alignment_s},
+          {"peak_memory_bytes", r.peak_memory_bytes}};
+}
+
+nlohmann::json MissingToJson(const std::map<image_t, std::string>& missing) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& [id, why] : missing) out.push_back({{"image_id", id}, {"reason", why}});
+  return out;
+}
+
+}  // namespace psfm

@@ -1,0 +1,49 @@
+// Outputs of `psfm reconstruct`: atomic file writes and the JSON of every
+// report the pipeline assembles into report.json (stage times and peak memory, WCDS, clusters,
+// jobs, merges, the paper's Table 2 metrics, missing images).
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "mapper/scene.h"
+#include "parallel/jobs.h"
+#include "parallel/merging.h"
+
+namespace psfm {
+
+// Writes `contents` to `path` through a temporary file in the same folder and a rename, so a
+// reader sees either the old file or the complete new one. Throws InputError if unwritable.
+void WriteTextFileAtomic(const std::string& path, const std::string& contents);
+
+// One pipeline stage's record.
+struct StageRecord {
+  std::string name;              // extract, pairs, match, graph, wcds_clusters, jobs, merge, outputs, ...
+  double time_s = 0;             // wall time
+  size_t peak_memory_bytes = 0;  // process peak RSS during the stage (VmHWM after a reset)
+  bool skipped = false;          // nothing to do (e.g. features already in the database)
+  std::string summary;           // one line for the log
+};
+
+// The paper's Table 2 figures for one model.
+struct ModelMetrics {
+  double time_s = 0;                  // end-to-end wall time of the run
+  double mean_reprojection_error_px = 0;
+  size_t num_images = 0;              // images in the block
+  size_t num_registered = 0;          // registered in the final model
+  size_t num_points3D = 0;
+  size_t num_observations = 0;
+  double mean_track_length = 0;
+};
+
+ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, double time_s);
+
+nlohmann::json StageToJson(const StageRecord& stage);
+nlohmann::json MetricsToJson(const ModelMetrics& metrics);
+nlohmann::json MergeReportToJson(const MergeReport& report);
+nlohmann::json MissingToJson(const std::map<image_t, std::string>& missing);
+
+}  // namespace psfm

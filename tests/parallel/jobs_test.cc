@@ -1,0 +1,123 @@
+#include "parallel/jobs.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "core/check.h"
+#include "testing/parallel_scene.h"
+#include "testing/parallel_workspace.h"
+
+namespace psfm {
+namespace {
+
+namespace fs = std::filesystem;
+
+class JobsTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SyntheticBlockOptions options;
+    options.num_images = 30;
+    options.points_per_image = 600;
+    options.seed = 11;
+    workspace_ = new testing::ParallelWorkspace(testing::MakeParallelWorkspace(options, "jobs"));
+  }
+  static void TearDownTestSuite() {
+    testing::RemoveParallelWorkspace(*workspace_);
+    delete workspace_;
+  }
+  static ReconstructionJob Job(const std::string& name, std::vector<image_t> ids) {
+    ReconstructionJob job;
+    job.name = name;
+    job.database_path = workspace_->database_path;
+    job.image_ids = std::move(ids);
+    job.mapper.seed = 5;
+    job.output_dir = workspace_->dir + "/jobs/" + name;
+    return job;
+  }
+  static std::vector<image_t> AllIds() {
+    std::vector<image_t> ids;
+    for (const auto& kv : workspace_->block.input.images) ids.push_back(kv.first);
+    return ids;
+  }
+  static testing::ParallelWorkspace* workspace_;
+};
+testing::ParallelWorkspace* JobsTest::workspace_ = nullptr;
+
+TEST_F(JobsTest, RunsWritesAndResumes) {
+  const ReconstructionJob job = Job("all", AllIds());
+  const JobResult first = RunReconstructionJob(job);
+  ASSERT_TRUE(first.success) << first.message;
+  EXPECT_FALSE(first.reused);
+  EXPECT_GE(first.num_registered, AllIds().size() - 1);
+  EXPECT_TRUE(fs::exists(fs::path(job.output_dir) / "job.json"));
+  EXPECT_TRUE(fs::exists(fs::path(job.output_dir) / "sparse" / "0" / "images.bin"));
+  EXPECT_FALSE(fs::exists(job.output_dir + ".tmp"));
+
+  const JobResult second = RunReconstructionJob(job);
+  EXPECT_TRUE(second.reused);
+  EXPECT_NE(second.message.find("reused"), std::string::npos);
+  ASSERT_EQ(second.models.size(), first.models.size());
+  EXPECT_EQ(testing::MaxCenterDistance(first.models[0], second.models[0]), 0.0);
+  EXPECT_EQ(second.models[0].points3D.size(), first.models[0].points3D.size());
+
+  // A different spec in the same folder is not reused.
+  ReconstructionJob other = job;
+  other.mapper.seed = 6;
+  EXPECT_FALSE(LoadJobResult(other).has_value());
+}
+
+TEST_F(JobsTest, FailedJobDoesNotStopOthers) {
+  std::vector<image_t> ids = AllIds();
+  ReconstructionJob good = Job("good", {ids.begin(), ids.begin() + ids.size() / 2});
+  ReconstructionJob missing_db = Job("missing_db", ids);
+  missing_db.database_path = workspace_->dir + "/no_such.db";
+  ReconstructionJob lonely = Job("lonely", {ids.front()});  // one image: no model
+  const std::vector<JobResult> results = RunReconstructionJobs({good, missing_db, lonely}, 2);
+  ASSERT_EQ(results.size(), 3u);
+  EXPECT_TRUE(results[0].success) << results[0].message;
+  EXPECT_FALSE(results[1].success);
+  EXPECT_NE(results[1].message.find("job failed"), std::string::npos);
+  EXPECT_FALSE(results[2].success);
+  EXPECT_EQ(results[2].name, "lonely");
+}
+
+TEST_F(JobsTest, SameResultForAnyThreadCount) {
+  std::vector<image_t> ids = AllIds();
+  std::vector<ReconstructionJob> a, b;
+  for (int k = 0; k < 2; ++k) {
+    std::vector<image_t> half(ids.begin() + k * ids.size() / 2, ids.begin() + (k + 1) * ids.size() / 2);
+    a.push_back(Job("t1_" + std::to_string(k), half));
+    b.push_back(Job("t2_" + std::to_string(k), half));
+  }
+  const std::vector<JobResult> one = RunReconstructionJobs(a, 1);
+  const std::vector<JobResult> two = RunReconstructionJobs(b, 2);
+  for (int k = 0; k < 2; ++k) {
+    ASSERT_EQ(one[k].models.size(), two[k].models.size());
+    ASSERT_FALSE(one[k].models.empty());
+    EXPECT_EQ(testing::MaxCenterDistance(one[k].models[0], two[k].models[0]), 0.0);
+    EXPECT_EQ(one[k].num_points3D, two[k].num_points3D);
+  }
+}
+
+TEST(JobJson, RoundTrip) {
+  ReconstructionJob job;
+  job.name = "cluster_001";
+  job.database_path = "/data/db.sqlite";
+  job.image_ids = {3, 1, 7};
+  job.output_dir = "/out/jobs/cluster_001";
+  job.mapper.seed = 42;
+  job.mapper.init_min_num_inliers = 77;
+  job.mapper.ba.loss = LossType::kHuber;
+  const ReconstructionJob back = JobFromJson(JobToJson(job));
+  EXPECT_EQ(back.name, job.name);
+  EXPECT_EQ(back.image_ids, job.image_ids);
+  EXPECT_EQ(back.mapper.seed, 42u);
+  EXPECT_EQ(back.mapper.init_min_num_inliers, 77);
+  EXPECT_EQ(back.mapper.ba.loss, LossType::kHuber);
+  EXPECT_EQ(JobToJson(back), JobToJson(job));
+  EXPECT_THROW(JobFromJson(nlohmann::json{{"name", "x"}}), InputError);
+}
+
+}  // namespace
+}  // namespace psfm

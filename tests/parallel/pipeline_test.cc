@@ -1,0 +1,106 @@
+// End to end from a database (extract / match skipped): a ~150-image nadir block with clusters
+// of at most 40 images, against ground truth and against --mode incremental; thread-count
+// independence and resume.
+#include "parallel/pipeline.h"
+
+#include <filesystem>
+
+#include <gtest/gtest.h>
+
+#include "synth/model_compare.h"
+#include "testing/parallel_scene.h"
+#include "testing/parallel_workspace.h"
+
+namespace psfm {
+namespace {
+
+namespace fs = std::filesystem;
+
+class PipelineTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    SyntheticBlockOptions options;
+    options.num_images = 150;
+    options.points_per_image = 800;
+    options.seed = 21;
+    workspace_ = new testing::ParallelWorkspace(testing::MakeParallelWorkspace(options, "pipeline"));
+    parallel_ = new PipelineReport(RunReconstructionPipeline(Options("par2", 2), &parallel_model_));
+  }
+  static void TearDownTestSuite() {
+    testing::RemoveParallelWorkspace(*workspace_);
+    delete workspace_;
+    delete parallel_;
+  }
+  static PipelineOptions Options(const std::string& out, int threads) {
+    PipelineOptions o;
+    o.database_path = workspace_->database_path;
+    o.output_dir = workspace_->dir + "/" + out;
+    o.clustering.cluster_size = 40;
+    o.num_threads = threads;
+    o.seed = 7;
+    return o;
+  }
+  static ModelComparison Compare(const Reconstruction& model) {
+    return CompareToGroundTruth(model, workspace_->block.ground_truth, workspace_->block.gsd_m);
+  }
+  static testing::ParallelWorkspace* workspace_;
+  static PipelineReport* parallel_;
+  static Reconstruction parallel_model_;
+};
+testing::ParallelWorkspace* PipelineTest::workspace_ = nullptr;
+PipelineReport* PipelineTest::parallel_ = nullptr;
+Reconstruction PipelineTest::parallel_model_;
+
+TEST_F(PipelineTest, ParallelRegistersAllAndMatchesIncrementalAccuracy) {
+  const PipelineReport& r = *parallel_;
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_GE(r.cluster_sizes.size(), 4u);
+  for (size_t size : r.cluster_sizes) EXPECT_LE(size, 40u);
+  EXPECT_GT(r.wcds_size, 0u);
+  EXPECT_LT(r.wcds_ratio, 0.8);
+  EXPECT_GE(r.merge.merges.size(), r.cluster_sizes.size() - 1);
+  const ModelComparison par = Compare(parallel_model_);
+  ASSERT_TRUE(par.success);
+  EXPECT_GE(par.registered_ratio, 0.99) << r.missing.size() << " missing";
+  EXPECT_LT(par.center_error_rmse_gsd, 10.0);
+  std::printf("parallel: %zu/%zu registered, centre RMSE %.4f m (%.2f GSD), %.3f px, %.1f s\n", par.num_registered,
+              par.num_ground_truth_images, par.center_error_rmse_m, par.center_error_rmse_gsd,
+              par.mean_reprojection_error_px, r.metrics.time_s);
+
+  PipelineOptions inc_options = Options("inc", 2);
+  inc_options.mode = ReconstructMode::kIncremental;
+  Reconstruction inc_model;
+  const PipelineReport inc = RunReconstructionPipeline(inc_options, &inc_model);
+  ASSERT_TRUE(inc.success) << inc.message;
+  const ModelComparison ic = Compare(inc_model);
+  ASSERT_TRUE(ic.success);
+  std::printf("incremental: %zu/%zu registered, centre RMSE %.4f m (%.2f GSD), %.3f px, %.1f s\n", ic.num_registered,
+              ic.num_ground_truth_images, ic.center_error_rmse_m, ic.center_error_rmse_gsd,
+              ic.mean_reprojection_error_px, inc.metrics.time_s);
+  EXPECT_LE(par.center_error_rmse_m, 1.2 * ic.center_error_rmse_m + 0.05 * workspace_->block.gsd_m);
+
+  for (const char* file : {"sparse/cameras.bin", "sparse/images.txt", "model.ply", "match_graph.json", "wcds.json",
+                           "clusters.json", "report.json", "jobs/wcds/job.json", "jobs/cluster_000/job.json"})
+    EXPECT_TRUE(fs::exists(fs::path(Options("par2", 2).output_dir) / file)) << file;
+}
+
+TEST_F(PipelineTest, OneAndTwoThreadsGiveTheSameModel) {
+  Reconstruction one;
+  const PipelineReport r = RunReconstructionPipeline(Options("par1", 1), &one);
+  ASSERT_TRUE(r.success);
+  EXPECT_EQ(NumRegisteredImages(one), NumRegisteredImages(parallel_model_));
+  EXPECT_EQ(one.points3D.size(), parallel_model_.points3D.size());
+  EXPECT_LT(testing::MaxCenterDistance(one, parallel_model_), 1e-6 * workspace_->block.gsd_m * 1000);
+}
+
+TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
+  Reconstruction again;
+  const PipelineReport r = RunReconstructionPipeline(Options("par2", 2), &again);
+  ASSERT_TRUE(r.success);
+  EXPECT_EQ(r.num_jobs_reused, r.jobs.size());
+  EXPECT_EQ(NumRegisteredImages(again), NumRegisteredImages(parallel_model_));
+  EXPECT_LT(testing::MaxCenterDistance(again, parallel_model_), 1e-6 * workspace_->block.gsd_m * 1000);
+}
+
+}  // namespace
+}  // namespace psfm

@@ -1,0 +1,82 @@
+// `psfm compare`: aligns a reconstructed COLMAP model to a ground-truth model (robust similarity
+// on camera centres, images matched by name) and reports registered images, camera-centre error
+// (median / RMSE in metres and GSD), rotation error and mean reprojection error. Prints a
+// summary and writes the figures as JSON. See synth/model_compare.h.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/check.h"
+#include "mapper/colmap_io.h"
+#include "synth/model_compare.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CompareCommandOptions {
+  std::string model_dir;
+  std::string ground_truth_dir;
+  std::string output_path;  // default: <model>/comparison.json
+  double gsd_m = 0;         // 0: read from <ground-truth>/synth_block.json
+  ModelCompareOptions compare;
+};
+
+double ResolveGsd(const CompareCommandOptions& o) {
+  if (o.gsd_m > 0) return o.gsd_m;
+  const fs::path meta = fs::path(o.ground_truth_dir) / "synth_block.json";
+  std::ifstream in(meta);
+  if (!in) throw InputError("--gsd not given and " + meta.string() + " not found");
+  try {
+    return nlohmann::json::parse(in).at("gsd_m").get<double>();
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(meta.string() + ": no gsd_m (" + e.what() + ")");
+  }
+}
+
+int Run(const CompareCommandOptions& o) {
+  const double gsd = ResolveGsd(o);
+  const Reconstruction estimate = ReadColmapModel(o.model_dir);
+  const Reconstruction truth = ReadColmapModel(o.ground_truth_dir);
+  const ModelComparison c = CompareToGroundTruth(estimate, truth, gsd, o.compare);
+  const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / "comparison.json").string() : o.output_path;
+  std::ofstream file(out);
+  if (!file) throw InputError("cannot write '" + out + "'");
+  file << ModelComparisonToJson(c) << "\n";
+  std::printf("compare: %zu / %zu images registered (%.1f%%), %zu alignment inliers%s\n", c.num_registered,
+              c.num_ground_truth_images, 100 * c.registered_ratio, c.num_alignment_inliers,
+              c.success ? "" : " -- alignment FAILED");
+  if (c.success) {
+    std::printf("compare: camera centre error median %.4f m (%.2f GSD), RMSE %.4f m (%.2f GSD), max %.4f m\n",
+                c.center_error_median_m, c.center_error_median_gsd, c.center_error_rmse_m, c.center_error_rmse_gsd,
+                c.center_error_max_m);
+    std::printf("compare: rotation error median %.4f deg, max %.4f deg\n", c.rotation_error_median_deg,
+                c.rotation_error_max_deg);
+  }
+  std::printf("compare: %zu points, mean track length %.2f, mean reprojection error %.3f px; JSON in %s\n",
+              c.num_points3D, c.mean_track_length, c.mean_reprojection_error_px, out.c_str());
+  return c.success ? 0 : 1;
+}
+
+const RegisterCommand kRegisterCompare(
+    {"compare", "Compare a reconstruction with a ground-truth model", [](CLI::App& app) {
+       auto o = std::make_shared<CompareCommandOptions>();
+       app.add_option("--model", o->model_dir, "Reconstructed COLMAP model folder (.bin or .txt)")->required();
+       app.add_option("--ground-truth", o->ground_truth_dir, "Ground-truth COLMAP model folder")->required();
+       app.add_option("--gsd", o->gsd_m,
+                      "Ground sampling distance of the ground truth (m/pixel); default: from synth_block.json");
+       app.add_option("--output", o->output_path, "JSON output file (default: <model>/comparison.json)");
+       app.add_option("--max-alignment-error-gsd", o->compare.max_alignment_error_gsd,
+                      "Alignment inlier threshold on camera-centre distance (GSD units)");
+       app.add_option("--seed", o->compare.ransac.seed, "Seed of the alignment RANSAC");
+       return [o]() { return Run(*o); };
+     }});
+
+}  // namespace
+}  // namespace psfm::cli

@@ -1,0 +1,59 @@
+// `psfm extract`: SIFT (RootSIFT) features of every image of a folder into the workspace
+// database. Re-running skips the images already done; bad files are listed and skipped.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "core/check.h"
+#include "features/database.h"
+#include "features/extraction.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+struct ExtractCommandOptions {
+  std::string image_dir;
+  std::string database_path;
+  ExtractionOptions extraction;
+};
+
+int RunExtract(const ExtractCommandOptions& o) {
+  o.extraction.Check();
+  Database database(o.database_path);
+  const ExtractionSummary s = ExtractFeatures(o.image_dir, &database, o.extraction, MakeProgress());
+  for (const auto& [name, reason] : s.failed) Warn("skipped " + name + ": " + reason);
+  char line[512];
+  std::snprintf(line, sizeof(line),
+                "extract: %zu files, %zu images extracted (%zu features, %.0f per image), %zu already in the "
+                "database, %zu skipped, %zu new cameras, %.1f s (%.2f images/s)",
+                s.num_files, s.num_extracted, s.num_features,
+                s.num_extracted > 0 ? static_cast<double>(s.num_features) / s.num_extracted : 0.0,
+                s.num_already_done, s.failed.size(), s.num_cameras_created, s.seconds,
+                s.seconds > 0 ? s.num_extracted / s.seconds : 0.0);
+  std::printf("%s\n", line);
+  // Nothing usable at all is a failure; some bad files among good ones are not.
+  return s.num_extracted + s.num_already_done > 0 ? 0 : 1;
+}
+
+const RegisterCommand kRegisterExtract({"extract", "Extract SIFT features of an image folder into a database",
+                                        [](CLI::App& app) {
+  auto o = std::make_shared<ExtractCommandOptions>();
+  app.add_option("--images", o->image_dir, "Image folder (searched recursively; names are relative paths)")
+      ->required();
+  app.add_option("--database", o->database_path, "Workspace database (COLMAP schema), created if missing")
+      ->required();
+  app.add_option("--camera", o->extraction.camera_file,
+                 "COLMAP cameras.txt with the calibrated camera(s); default: EXIF focal length, else 1.2 x max side");
+  app.add_option("--max-features", o->extraction.sift.max_num_features,
+                 "Features kept per image (the largest scales)")
+      ->capture_default_str();
+  app.add_option("--max-image-size", o->extraction.sift.max_image_size,
+                 "Downscale images whose larger side exceeds this many pixels before detection")
+      ->capture_default_str();
+  app.add_option("--threads", o->extraction.num_threads, "Worker threads (<= 0: all cores)")->capture_default_str();
+  return [o]() { return RunExtract(*o); };
+}});
+
+}  // namespace
+}  // namespace psfm::cli

@@ -1,0 +1,78 @@
+// `psfm match`: putative matching (FLANN, ratio test, mutual check) and geometric verification
+// of a pair list, into the workspace database. Re-running skips the pairs already verified.
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "core/check.h"
+#include "features/database.h"
+#include "features/matcher.h"
+#include "features/pairs_io.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+constexpr size_t kMaxExhaustiveImages = 50;
+
+struct MatchCommandOptions {
+  std::string database_path;
+  std::string pairs_path;
+  MatchingOptions matching;
+};
+
+int RunMatch(const MatchCommandOptions& o) {
+  o.matching.Check();
+  Database database(o.database_path, /*must_exist=*/true);
+  ImagePairList pairs;
+  if (!o.pairs_path.empty()) {
+    pairs = ReadImagePairsFile(o.pairs_path, database);
+  } else {
+    const size_t n = database.NumImages();
+    if (n > kMaxExhaustiveImages)
+      throw InputError("database " + o.database_path + " has " + std::to_string(n) + " images: exhaustive matching " +
+                       "is only done up to " + std::to_string(kMaxExhaustiveImages) +
+                       "; run `psfm pairs --database DB --output pairs.txt` and pass --pairs pairs.txt");
+    pairs = ExhaustivePairs(database);
+    Info("match: no --pairs given, matching all " + std::to_string(pairs.size()) + " pairs of " +
+         std::to_string(n) + " images");
+  }
+  const MatchingSummary s = MatchAndVerifyPairs(&database, pairs, o.matching, MakeProgress());
+  const size_t processed = s.num_pairs_requested - s.num_pairs_skipped;
+  std::printf(
+      "match: %zu pairs (%zu already verified), %zu processed: %zu verified with >= %d inliers, %zu putative "
+      "matches, %zu inliers (%.0f per verified pair), %.1f s (%.2f pairs/s)\n",
+      s.num_pairs_requested, s.num_pairs_skipped, processed, s.num_pairs_verified,
+      o.matching.verification.min_num_inliers, s.num_matches, s.num_inliers,
+      s.num_pairs_verified > 0 ? static_cast<double>(s.num_inliers) / s.num_pairs_verified : 0.0, s.seconds,
+      s.seconds > 0 ? processed / s.seconds : 0.0);
+  return 0;
+}
+
+const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify image pairs of a database",
+                                      [](CLI::App& app) {
+  auto o = std::make_shared<MatchCommandOptions>();
+  app.add_option("--database", o->database_path, "Workspace database with features (psfm extract)")->required();
+  app.add_option("--pairs", o->pairs_path,
+                 "Pair list, one \"name1 name2\" line per pair (psfm pairs); default: all pairs if <= 50 images");
+  app.add_option("--threads", o->matching.num_threads, "Worker threads (<= 0: all cores)")->capture_default_str();
+  app.add_option("--ratio", o->matching.matching.max_ratio, "Lowe ratio test: max nearest / second-nearest distance")
+      ->capture_default_str();
+  app.add_option("--max-distance", o->matching.matching.max_distance,
+                 "Max descriptor distance (L2 between unit-norm RootSIFT)")
+      ->capture_default_str();
+  app.add_option("--min-inliers", o->matching.verification.min_num_inliers,
+                 "Verified pairs need at least this many inliers")
+      ->capture_default_str();
+  app.add_option("--max-error-px", o->matching.verification.max_error_px, "Verification inlier threshold, pixels")
+      ->capture_default_str();
+  app.add_option("--seed", o->matching.verification.seed, "Seed of the RANSAC and k-d tree streams")
+      ->capture_default_str();
+  return [o]() {
+    o->matching.matching.seed = o->matching.verification.seed;
+    return RunMatch(*o);
+  };
+}});
+
+}  // namespace
+}  // namespace psfm::cli

@@ -1,0 +1,90 @@
+// `psfm pairs`: selects the image pairs to match (retrieval/pair_selection.h) — vocabulary-tree
+// retrieval (default; a tree is trained on the dataset itself when --vocab-tree is not given),
+// exhaustive or sequential — and writes them as "name1 name2" lines (features/pairs_io.h).
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/check.h"
+#include "core/timer.h"
+#include "features/database.h"
+#include "features/pairs_io.h"
+#include "retrieval/pair_selection.h"
+#include "retrieval/vocab_tree.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+struct PairsCommandOptions {
+  std::string database_path;
+  std::string output_path;
+  std::string method = "retrieval";  // retrieval | exhaustive | sequential
+  std::string vocab_tree_path;       // empty: train on the dataset
+  int overlap = 10;                  // sequential window, images
+  RetrievalOptions retrieval;
+  AutoTreeOptions auto_tree;
+};
+
+int Run(const PairsCommandOptions& o) {
+  Timer timer;
+  Database db(o.database_path, /*must_exist=*/true);
+  ImagePairList pairs;
+  std::string detail;
+  if (o.method == "exhaustive") {
+    std::vector<image_t> ids;
+    for (const ImageRecord& r : db.ReadAllImages()) ids.push_back(r.image_id);
+    pairs = ExhaustivePairs(ids);
+  } else if (o.method == "sequential") {
+    pairs = SequentialPairs(db.ReadAllImages(), o.overlap);
+    detail = ", overlap " + std::to_string(o.overlap);
+  } else if (o.method == "retrieval") {
+    o.retrieval.Check();
+    o.auto_tree.Check();
+    std::optional<VocabTree> tree;
+    if (!o.vocab_tree_path.empty()) tree = VocabTree::Read(o.vocab_tree_path);
+    const RetrievalReport report =
+        SelectRetrievalPairs(db, tree ? &*tree : nullptr, o.retrieval, o.auto_tree, MakeProgress());
+    pairs = report.pairs;
+    detail = ", top-k " + std::to_string(o.retrieval.top_k) + ", " + std::to_string(report.num_words) + " words" +
+             (report.trained_tree ? " (tree trained on this dataset)" : "");
+  } else {
+    throw InputError("--method must be retrieval, exhaustive or sequential, not '" + o.method + "'");
+  }
+  WriteImagePairsFile(o.output_path, pairs, db);
+  std::printf("pairs: %zu pairs for %zu images (%s%s) in %.1f s -> %s\n", pairs.size(), db.NumImages(),
+              o.method.c_str(), detail.c_str(), timer.ElapsedSeconds(), o.output_path.c_str());
+  return 0;
+}
+
+const RegisterCommand kRegisterPairs(
+    {"pairs", "Select image pairs to match (retrieval, exhaustive or sequential)", [](CLI::App& app) {
+       auto o = std::make_shared<PairsCommandOptions>();
+       app.add_option("--database", o->database_path, "Workspace database with features")->required();
+       app.add_option("--output", o->output_path, "Pair list to write (\"name1 name2\" per line)")->required();
+       app.add_option("--method", o->method, "retrieval | exhaustive | sequential")
+           ->check(CLI::IsMember({"retrieval", "exhaustive", "sequential"}))
+           ->capture_default_str();
+       app.add_option("--vocab-tree", o->vocab_tree_path,
+                      "Vocabulary tree file from `psfm vocab-train` (default: train one on this dataset)");
+       app.add_option("--top-k", o->retrieval.top_k, "Images retrieved per query image (capped by N - 1)")
+           ->capture_default_str();
+       app.add_option("--num-features", o->retrieval.num_features,
+                      "Largest-scale features per image used for retrieval")
+           ->capture_default_str();
+       app.add_option("--overlap", o->overlap, "Sequential method: pair each image with the next N by name")
+           ->capture_default_str();
+       app.add_option("--max-descriptors", o->auto_tree.max_descriptors,
+                      "Descriptors sampled to train the tree when --vocab-tree is not given")
+           ->capture_default_str();
+       app.add_option("--seed", o->auto_tree.tree.seed, "Seed of the automatic tree training")->capture_default_str();
+       app.add_option("--threads", o->retrieval.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
+       return [o]() {
+         o->auto_tree.tree.num_threads = o->retrieval.num_threads;
+         return Run(*o);
+       };
+     }});
+
+}  // namespace
+}  // namespace psfm::cli

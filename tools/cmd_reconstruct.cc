@@ -1,0 +1,130 @@
+// `psfm reconstruct`: the whole parallel SfM pipeline of the paper (Algorithm 1) from images or
+// from an existing database, or (--mode incremental) the plain incremental mapper on all images.
+// `--job SPEC.json` runs one reconstruction job of a previous plan (jobs.h): the unit a batch or
+// MPI runner distributes.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/check.h"
+#include "mapper/gcp.h"
+#include "mapper/georeference.h"
+#include "parallel/pipeline.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct ReconstructCommandOptions {
+  PipelineOptions pipeline;
+  std::string mode = "parallel";
+  std::string gcp_path;
+  std::string control_path;
+  std::string job_spec_path;
+};
+
+int RunJobSpec(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the job spec");
+  nlohmann::json spec;
+  try {
+    in >> spec;
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(path + ": " + e.what());
+  }
+  const JobResult r = RunReconstructionJob(JobFromJson(spec), MakeProgress());
+  std::printf("job %s: %s -> %s\n", r.name.c_str(), r.message.c_str(), r.model_dir.c_str());
+  return r.success ? 0 : 1;
+}
+
+void PrintSummary(const PipelineReport& report) {
+  std::printf("%-14s %10s %12s  %s\n", "stage", "time (s)", "peak (MB)", "summary");
+  for (const StageRecord& s : report.stages)
+    std::printf("%-14s %10.2f %12.1f  %s\n", s.name.c_str(), s.time_s, s.peak_memory_bytes / 1048576.0,
+                s.summary.c_str());
+  for (const MergeStep& m : report.merge.merges)
+    Verbose("merged " + m.name + ": " + std::to_string(m.num_common_points) + " common points, " +
+            std::to_string(m.num_inliers) + " inliers, " + std::to_string(m.rms_error_px) + " px RMS");
+  for (const auto& [name, why] : report.merge.unmerged) Warn("not merged: " + name + ": " + why);
+  for (const auto& [id, why] : report.missing) Verbose("missing image " + std::to_string(id) + ": " + why);
+  const ModelMetrics& m = report.metrics;
+  std::printf("time %.1f s | registered %zu/%zu | points %zu | mean reprojection error %.3f px | missing %zu\n",
+              m.time_s, m.num_registered, m.num_images, m.num_points3D, m.mean_reprojection_error_px,
+              report.missing.size());
+  if (report.num_jobs_reused > 0) std::printf("reused %zu finished job(s)\n", report.num_jobs_reused);
+}
+
+int Georeference(const ReconstructCommandOptions& o, const Reconstruction& model) {
+  const GcpList gcps = ReadGcpList(o.gcp_path);
+  std::vector<std::string> control;
+  if (!o.control_path.empty()) {
+    control = ReadControlList(o.control_path);
+  } else {
+    for (const auto& p : gcps.points) control.push_back(p.name);
+  }
+  const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, GeoreferenceOptions());
+  if (!result.report.success) {
+    std::fprintf(stderr, "psfm reconstruct: geo-referencing failed: %s\n", result.report.message.c_str());
+    return 1;
+  }
+  const std::string dir = (fs::path(o.pipeline.output_dir) / "georef").string();
+  WriteGeoreferenceOutputs(dir, result, ColmapFormat::kBinary);
+  std::printf("geo-referenced model in %s (check points: %zu, 3D RMSE %.3f m)\n", dir.c_str(),
+              result.report.check_stats.count, result.report.check_stats.rmse_3d_m);
+  return 0;
+}
+
+int Run(ReconstructCommandOptions& o) {
+  if (!o.job_spec_path.empty()) return RunJobSpec(o.job_spec_path);
+  if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
+  else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
+  else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
+  if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
+  Reconstruction model;
+  const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress());
+  PrintSummary(report);
+  if (!report.success) {
+    std::fprintf(stderr, "psfm reconstruct: no model could be reconstructed\n");
+    return 1;
+  }
+  if (!o.gcp_path.empty()) return Georeference(o, model);
+  return 0;
+}
+
+const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",
+                                 [](CLI::App& app) {
+  auto o = std::make_shared<ReconstructCommandOptions>();
+  PipelineOptions& p = o->pipeline;
+  app.add_option("--images", p.image_dir, "Image folder (optional with a --database that has verified matches)");
+  app.add_option("--output", p.output_dir,
+                 "Output folder: sparse/, model.ply, match_graph.json, wcds.json, clusters.json, report.json, jobs/");
+  app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; default <output>/database.db)");
+  app.add_option("--camera", p.extraction.camera_file, "COLMAP cameras.txt with the calibrated camera(s)");
+  app.add_option("--mode", o->mode, "parallel (WCDS + clusters + merging) or incremental (one mapper on all images)")
+      ->check(CLI::IsMember({"parallel", "incremental"}));
+  app.add_option("--cluster-size", p.clustering.cluster_size, "Maximum images per normalized-cut cluster");
+  app.add_option("--vertex-weight-ratio", p.wcds.vertex_weight_ratio, "R_vw of Eq. 5 (1 = MCDS), in [0, 1]");
+  app.add_option("--edge-weight-ratio", p.graph.edge_weight_ratio, "R_ew of Eq. 2, in [0, 1]");
+  app.add_option("--min-inliers", p.graph.min_num_inliers, "Match-graph edges need this many verified inliers");
+  app.add_option("--top-k", p.retrieval.top_k, "Images retrieved per query image (vocabulary tree)");
+  app.add_option("--threads", p.num_threads, "Parallel jobs and threads of single-job stages (<= 0: all cores)");
+  app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
+  app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
+                 "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
+  app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
+  app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
+  app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit; for batch/MPI runners");
+  return [o]() {
+    if (o->job_spec_path.empty() && o->pipeline.output_dir.empty()) throw InputError("--output is required");
+    return Run(*o);
+  };
+}});
+
+}  // namespace
+}  // namespace psfm::cli

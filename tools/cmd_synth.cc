@@ -1,0 +1,100 @@
+// `psfm synth`: renders a synthetic UAV survey (images, camera file, ground truth, GCPs in
+// OpenDroneMap format, simulated GPS in EXIF) into a new directory. See synth/survey.h.
+#include <cstdio>
+#include <map>
+#include <memory>
+#include <string>
+
+#include "core/check.h"
+#include "synth/survey.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+struct SynthCommandOptions {
+  std::string output_dir;
+  std::string rig = "nadir";
+  bool overwrite = false;
+  bool no_distortion = false;
+  bool no_exif = false;
+  double texel_m = 0;  // 0: from the GSD
+  SurveyOptions survey;
+};
+
+int RunSynth(SynthCommandOptions o) {
+  const std::map<std::string, RigType> rigs = {{"nadir", RigType::kNadir}, {"oblique", RigType::kOblique5}};
+  if (!rigs.count(o.rig)) throw InputError("--rig must be nadir or oblique, got \"" + o.rig + "\"");
+  o.survey.flight.rig = rigs.at(o.rig);
+  o.survey.distortion = !o.no_distortion;
+  o.survey.write_exif_gps = !o.no_exif;
+  if (o.texel_m > 0) {
+    o.survey.auto_texel = false;
+    o.survey.render.texel_m = o.texel_m;
+  }
+  o.survey.Check();
+  const SurveyReport r = WriteSurvey(o.survey, o.output_dir, o.overwrite, MakeProgress());
+  char line[768];
+  std::snprintf(line, sizeof(line),
+                "synth: %d images (%s rig, %dx%d) in %s, GSD %.1f cm, texture %.1f cm/texel, terrain "
+                "[%.0f, %.0f] x [%.0f, %.0f] m, %d GCPs with %d image observations; scene %.1f s, render+write "
+                "%.1f s (%.2f s/image), total %.1f s",
+                r.num_images, o.rig.c_str(), o.survey.flight.image_width, o.survey.flight.image_height,
+                r.output_dir.c_str(), 100 * r.gsd_m, 100 * r.texel_m, r.terrain_extent_m[0], r.terrain_extent_m[2],
+                r.terrain_extent_m[1], r.terrain_extent_m[3], r.num_gcps, r.num_gcp_observations, r.bake_seconds,
+                r.render_seconds, r.num_images > 0 ? r.render_seconds / r.num_images : 0.0, r.total_seconds);
+  std::printf("%s\n", line);
+  return r.success ? 0 : 1;
+}
+
+const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey with ground truth and GCPs",
+                                      [](CLI::App& app) {
+  auto o = std::make_shared<SynthCommandOptions>();
+  SurveyOptions& s = o->survey;
+  app.add_option("--output", o->output_dir,
+                 "New survey directory (images/, cameras.txt, gcp_list.txt, control.txt, ground_truth/)")
+      ->required();
+  app.add_option("--rig", o->rig, "Camera rig: nadir (one camera) or oblique (nadir + four 45 deg cameras)")
+      ->capture_default_str();
+  app.add_option("--images", s.num_images, "Approximate number of images (rounded to full strips)")
+      ->capture_default_str();
+  app.add_option("--width", s.flight.image_width, "Image width, pixels")->capture_default_str();
+  app.add_option("--height", s.flight.image_height, "Image height, pixels")->capture_default_str();
+  app.add_option("--focal-px", s.flight.focal_px, "Focal length, pixels")->capture_default_str();
+  app.add_option("--height-m", s.flight.flight_height_m, "Flight height above the mean ground, metres")
+      ->capture_default_str();
+  app.add_option("--overlap-forward", s.flight.forward_overlap, "Forward overlap of nadir footprints (0..1)")
+      ->capture_default_str();
+  app.add_option("--overlap-side", s.flight.side_overlap, "Side overlap of nadir footprints (0..1)")
+      ->capture_default_str();
+  app.add_option("--pose-jitter-deg", s.flight.pose_jitter_deg, "Std dev of the attitude jitter, degrees")
+      ->capture_default_str();
+  app.add_option("--gcps", s.num_gcps, "Ground control targets painted into the scene")->capture_default_str();
+  app.add_option("--control", s.num_control, "GCPs listed as control points in control.txt (rest: check points)")
+      ->capture_default_str();
+  app.add_option("--gps-sigma-m", s.gps_sigma_horizontal_m, "Std dev of the simulated GPS noise east/north, metres")
+      ->capture_default_str();
+  app.add_option("--relief-m", s.terrain.relief_m, "Peak-to-peak height of the terrain relief, metres")
+      ->capture_default_str();
+  app.add_option("--building-density", s.terrain.building_density, "Fraction of the area covered by buildings")
+      ->capture_default_str();
+  app.add_option("--max-building-height-m", s.terrain.max_building_height_m, "Tallest building, metres")
+      ->capture_default_str();
+  app.add_option("--noise-dn", s.render.noise_sigma_dn, "Std dev of the sensor noise, 8-bit digital numbers")
+      ->capture_default_str();
+  app.add_option("--texel-m", o->texel_m, "Baked texture resolution, metres (default: 0.8 x GSD)");
+  app.add_option("--format", s.image_format, "Image format: jpg (with EXIF GPS) or png")->capture_default_str();
+  app.add_option("--quality", s.jpeg_quality, "JPEG quality (1..100)")->capture_default_str();
+  app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras (no Brown distortion)");
+  app.add_flag("--no-exif", o->no_exif, "Do not write EXIF GPS / focal length into the JPEGs");
+  app.add_option("--seed", s.seed, "Seed of the flight jitter, GCP placement, GPS and sensor noise")
+      ->capture_default_str();
+  app.add_option("--terrain-seed", s.terrain.seed, "Seed of the terrain (relief, buildings, texture)")
+      ->capture_default_str();
+  app.add_option("--threads", s.num_threads, "Images rendered in parallel (<= 0: all cores)")->capture_default_str();
+  app.add_flag("--overwrite", o->overwrite, "Replace a non-empty output directory");
+  return [o]() { return RunSynth(*o); };
+}});
+
+}  // namespace
+}  // namespace psfm::cli

@@ -1,0 +1,107 @@
+// `psfm synth-block`: a synthetic UAV block at track level (no images): writes DIR/database.db
+// (cameras, images, keypoints, descriptors, matches with outliers, two-view geometries),
+// DIR/ground_truth/ (COLMAP binary + text model, points.ply, synth_block.json with the GSD and
+// the generator figures). See synth/synthetic_block.h.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "core/check.h"
+#include "core/timer.h"
+#include "features/database.h"
+#include "mapper/colmap_io.h"
+#include "mapper/ply.h"
+#include "synth/synthetic_block.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+namespace fs = std::filesystem;
+
+struct SynthBlockCommandOptions {
+  std::string output_dir;
+  std::string rig = "nadir";
+  bool no_distortion = false;
+  bool overwrite = false;
+  SyntheticBlockOptions block;
+};
+
+nlohmann::json StatsJson(const SyntheticBlock& b) {
+  const SyntheticBlockStats& s = b.stats;
+  return {{"gsd_m", b.gsd_m},
+          {"num_images", s.num_images},
+          {"num_points3D", s.num_points3D},
+          {"num_observations", s.num_observations},
+          {"num_keypoints", s.num_keypoints},
+          {"num_pairs", s.num_pairs},
+          {"num_true_matches", s.num_true_matches},
+          {"num_outlier_matches", s.num_outlier_matches},
+          {"generation_seconds", s.seconds},
+          {"rig", b.options.rig == RigType::kOblique5 ? "oblique" : "nadir"},
+          {"flight_height_m", b.options.flight_height_m},
+          {"noise_px", b.options.noise_px},
+          {"outlier_ratio", b.options.outlier_ratio},
+          {"seed", b.options.seed}};
+}
+
+int Run(SynthBlockCommandOptions& o) {
+  if (o.rig == "oblique") o.block.rig = RigType::kOblique5;
+  else if (o.rig == "nadir") o.block.rig = RigType::kNadir;
+  else throw InputError("--rig must be 'nadir' or 'oblique', got '" + o.rig + "'");
+  o.block.distortion = !o.no_distortion;
+  o.block.Check();
+  const fs::path out(o.output_dir);
+  const fs::path db_path = out / "database.db";
+  if (fs::exists(db_path)) {
+    if (!o.overwrite) throw InputError(db_path.string() + " exists (pass --overwrite to replace it)");
+    fs::remove(db_path);
+  }
+  fs::create_directories(out);
+  Timer timer;
+  const SyntheticBlock block = GenerateSyntheticBlock(o.block);
+  const double gen_s = timer.ElapsedSeconds();
+  {
+    Database db(db_path.string());
+    WriteSyntheticBlockToDatabase(block, &db);
+  }
+  const fs::path gt = out / "ground_truth";
+  WriteColmapModel(block.ground_truth, gt.string(), ColmapFormat::kBoth);
+  WritePly(block.ground_truth, (gt / "points.ply").string());
+  std::ofstream(gt / "synth_block.json") << StatsJson(block).dump(2) << "\n";
+  const SyntheticBlockStats& s = block.stats;
+  std::printf("synth-block: %zu images (%s rig), %zu points, %zu observations, %zu pairs (%zu true + %zu outlier matches)\n",
+              s.num_images, o.rig.c_str(), s.num_points3D, s.num_observations, s.num_pairs, s.num_true_matches,
+              s.num_outlier_matches);
+  std::printf("synth-block: GSD %.2f cm, generated in %.1f s, written in %.1f s to %s\n", 100 * block.gsd_m, gen_s,
+              timer.ElapsedSeconds() - gen_s, out.string().c_str());
+  return 0;
+}
+
+const RegisterCommand kRegisterSynthBlock(
+    {"synth-block", "Generate a synthetic UAV block (tracks, no images) with ground truth", [](CLI::App& app) {
+       auto o = std::make_shared<SynthBlockCommandOptions>();
+       app.add_option("--output", o->output_dir, "Output folder: database.db and ground_truth/ (COLMAP model)")
+           ->required();
+       app.add_option("--images", o->block.num_images, "Approximate number of images (rounded to full strips)");
+       app.add_option("--rig", o->rig, "Camera rig: nadir (one camera) or oblique (nadir + four 45° cameras)");
+       app.add_option("--noise-px", o->block.noise_px, "Std dev of the Gaussian noise on observations (pixels)");
+       app.add_option("--outlier-ratio", o->block.outlier_ratio, "Fraction of wrong matches in every pair (0..0.9)");
+       app.add_option("--points-per-image", o->block.points_per_image, "Approximate visible 3D points per image");
+       app.add_option("--height", o->block.flight_height_m, "Flight height above mean ground (m)");
+       app.add_option("--forward-overlap", o->block.forward_overlap, "Along-strip overlap (0..1)");
+       app.add_option("--side-overlap", o->block.side_overlap, "Across-strip overlap (0..1)");
+       app.add_option("--min-pair-matches", o->block.min_pair_matches, "Drop pairs sharing fewer true points");
+       app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras without Brown distortion");
+       app.add_option("--threads", o->block.num_threads, "Worker threads (<= 0: all cores)");
+       app.add_option("--seed", o->block.seed, "Seed of the generator (same seed, same block)");
+       app.add_flag("--overwrite", o->overwrite, "Replace an existing database.db in the output folder");
+       return [o]() { return Run(*o); };
+     }});
+
+}  // namespace
+}  // namespace psfm::cli

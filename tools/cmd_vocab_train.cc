@@ -1,0 +1,75 @@
+// `psfm vocab-train`: trains a vocabulary tree (hierarchical k-means, retrieval/vocab_tree.h) on
+// a seeded sample of the top-scale descriptors of a database's images, sets the idf weights
+// from those images, and writes the versioned binary tree file.
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "core/check.h"
+#include "core/timer.h"
+#include "features/database.h"
+#include "retrieval/pair_selection.h"
+#include "retrieval/vocab_tree.h"
+#include "tools/command.h"
+
+namespace psfm::cli {
+namespace {
+
+struct VocabTrainCommandOptions {
+  std::string database_path;
+  std::string output_path;
+  int num_features = 1500;  // top-scale features per image
+  AutoTreeOptions train;
+};
+
+int Run(VocabTrainCommandOptions o) {
+  o.train.adapt_depth = false;
+  o.train.Check();
+  if (o.num_features < 1) throw InputError("--num-features must be >= 1");
+  Timer timer;
+  const ProgressCallback progress = MakeProgress();
+  Database db(o.database_path, /*must_exist=*/true);
+  std::vector<Descriptors> descriptors;
+  const std::vector<ImageRecord> images = db.ReadAllImages();
+  for (size_t i = 0; i < images.size(); ++i) {
+    ReportProgress(progress, "Read features", i + 1, images.size());
+    const image_t id = images[i].image_id;
+    if (!db.ExistsDescriptors(id) || !db.ExistsKeypoints(id)) continue;
+    descriptors.push_back(SelectTopScaleFeatures(db.ReadKeypoints(id), db.ReadDescriptors(id), o.num_features));
+  }
+  if (descriptors.empty()) throw InputError("database '" + o.database_path + "' has no image with features");
+  VocabTree tree = TrainTreeOnSample(descriptors, o.train, progress);
+  std::vector<std::vector<word_t>> words;
+  for (const Descriptors& d : descriptors) words.push_back(tree.Quantize(d));
+  tree.ComputeIdf(words);
+  tree.Write(o.output_path);
+  std::printf("vocab-train: %zu words (%zu nodes, branching %d, depth %d) from %zu images in %.1f s -> %s\n",
+              tree.NumWords(), tree.NumNodes(), tree.branching(), tree.depth(), descriptors.size(),
+              timer.ElapsedSeconds(), o.output_path.c_str());
+  return 0;
+}
+
+const RegisterCommand kRegisterVocabTrain(
+    {"vocab-train", "Train a vocabulary tree on a database's descriptors", [](CLI::App& app) {
+       auto o = std::make_shared<VocabTrainCommandOptions>();
+       app.add_option("--database", o->database_path, "Workspace database (SQLite, COLMAP schema)")->required();
+       app.add_option("--output", o->output_path, "Vocabulary tree file to write")->required();
+       app.add_option("--branching", o->train.tree.branching, "Children per node (k of the k-means)")
+           ->capture_default_str();
+       app.add_option("--depth", o->train.tree.depth, "Levels below the root (words <= branching^depth)")
+           ->capture_default_str();
+       app.add_option("--max-descriptors", o->train.max_descriptors,
+                      "Descriptors sampled (uniformly, seeded) for training")
+           ->capture_default_str();
+       app.add_option("--num-features", o->num_features, "Largest-scale features per image used for training")
+           ->capture_default_str();
+       app.add_option("--max-iterations", o->train.tree.max_iterations, "Lloyd iterations per k-means")
+           ->capture_default_str();
+       app.add_option("--seed", o->train.tree.seed, "Random seed (sampling and k-means++)")->capture_default_str();
+       app.add_option("--threads", o->train.tree.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
+       return [o]() { return Run(*o); };
+     }});
+
+}  // namespace
+}  // namespace psfm::cli
