@@ -60,7 +60,7 @@ void WriteGcpListTxt(const GcpList& gcps, const fs::path& path) {
   char buf[512];
   for (const auto& p : gcps.points)
     for (const auto& o : p.observations) {
-      std::snprintf(buf, sizeof(buf), "%.6f %.6f %.6f %.9f %.9f %s %s\n", p.xyz.x(), p.xyz.y(), p.xyz.z(), o.xy.x(),
+      std::snprintf(buf, sizeof(buf), "%.8f %.8f %.8f %.9f %.9f %s %s\n", p.xyz.x(), p.xyz.y(), p.xyz.z(), o.xy.x(),
                     o.xy.y(), o.image_name.c_str(), p.name.c_str());
       out << buf;
     }

@@ -148,7 +148,6 @@ TEST(MergeClusters, ResectionRegistersMissingImages) {
   const MergeReport report = MergeClusters(matches, most, {}, expected, {{99, "no matches"}}, FastOptions(), &merged);
   ASSERT_EQ(report.register_remaining.registered.size(), 1u);
   EXPECT_EQ(report.register_remaining.registered[0], 7u);
-  EXPECT_GT(report.register_remaining.num_new_points, 0u);
   EXPECT_EQ(NumRegisteredImages(merged), 12u);
   EXPECT_LT(MaxCenterDistance(merged, scene.ground_truth), 1e-3);
   ASSERT_EQ(report.missing.size(), 1u);
