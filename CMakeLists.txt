@@ -19,6 +19,10 @@ set(PSFM_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,unde
 add_compile_options(-Wall -Wextra)
 if(PSFM_SANITIZE)
   add_compile_options(-fsanitize=${PSFM_SANITIZE} -fno-omit-frame-pointer -g)
+  # Eigen stops trusting malloc alignment under ASan; Debian's OpenGV was built without that
+  # assumption change, so Eigen containers crossing the library boundary would be freed
+  # inconsistently. Keep the same allocation path on both sides.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_link_options(-fsanitize=${PSFM_SANITIZE})
 endif()
 

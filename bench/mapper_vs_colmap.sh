@@ -22,7 +22,7 @@ mkdir -p "$WORK/colmap_model" "$WORK/empty_images"
 "$PSFM" synth-block --output "$WORK/block" --images "$N" --rig "$RIG" --seed 1
 DB=$WORK/block/database.db
 GT=$WORK/block/ground_truth
-GSD=$(python3 -c "import json; print(json.load(open('$WORK/block/block.json'))['gsd_m'])")
+GSD=$(python3 -c "import json; print(json.load(open('$WORK/block/ground_truth/synth_block.json'))['gsd_m'])")
 
 run_timed PSFM "$WORK/psfm_map.log" "$PSFM" map --database "$DB" --output "$WORK/psfm_model" --threads "$THREADS"
 cp "$DB" "$WORK/colmap.db"
@@ -30,17 +30,17 @@ run_timed COLMAP "$WORK/colmap_map.log" colmap mapper --database_path "$WORK/col
   --image_path "$WORK/empty_images" --output_path "$WORK/colmap_model" --Mapper.num_threads "$THREADS" \
   --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0
 
-"$PSFM" compare --model "$WORK/psfm_model/0" --ground-truth "$GT" --gsd "$GSD" --json "$WORK/psfm_cmp.json" > /dev/null
-"$PSFM" compare --model "$WORK/colmap_model/0" --ground-truth "$GT" --gsd "$GSD" --json "$WORK/colmap_cmp.json" > /dev/null
+"$PSFM" compare --model "$WORK/psfm_model/0" --ground-truth "$GT" --gsd "$GSD" --output "$WORK/psfm_cmp.json" > /dev/null
+"$PSFM" compare --model "$WORK/colmap_model/0" --ground-truth "$GT" --gsd "$GSD" --output "$WORK/colmap_cmp.json" > /dev/null
 
 python3 - "$WORK" "$WALL_PSFM" "$RSS_PSFM" "$WALL_COLMAP" "$RSS_COLMAP" "$RIG" "$N" <<'PY'
 import json, sys
 work, wp, rp, wc, rc, rig, n = sys.argv[1:]
 p = json.load(open(f"{work}/psfm_cmp.json")); c = json.load(open(f"{work}/colmap_cmp.json"))
 rows = [("wall time [s]", wp, wc), ("peak memory [MiB]", rp, rc)]
-for key, label in [("registered_images", "registered images"), ("num_points3D", "3D points"),
+for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),
                    ("mean_reprojection_error_px", "mean reproj. error [px]"),
-                   ("center_rmse_m", "centre RMSE [m]"), ("center_rmse_gsd", "centre RMSE [GSD]"),
+                   ("center_error_rmse_m", "centre RMSE [m]"), ("center_error_rmse_gsd", "centre RMSE [GSD]"),
                    ("rotation_error_median_deg", "rotation error median [deg]")]:
     rows.append((label, p.get(key, "n/a"), c.get(key, "n/a")))
 print(f"\nblock: {rig}, {n} images (work dir {work})")

@@ -19,7 +19,7 @@ using nlohmann::json;
 
 namespace {
 
-const char* const kClusterPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
+const char* const kClusterPalette[] = {"#1f77b4", "#aec7e8", "#2ca02c", "#ff7f0e", "#9467bd", "#8c564b",
                                        "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#393b79", "#637939"};
 constexpr int kClusterPaletteSize = 12;
 
@@ -138,7 +138,7 @@ std::string DrawMatchGraph(const ReportInputs& in, int mode) {
       r = 4.5;
     } else if (mode == 1) {
       auto it = cluster_of.find(id);
-      fill = it == cluster_of.end() ? "#000" : kClusterPalette[it->second % kClusterPaletteSize];
+      fill = it == cluster_of.end() ? "#bbbbbb" : kClusterPalette[it->second % kClusterPaletteSize];
     }
     s << "<circle cx=\"" << Fmt(view.X(p.x()), 1) << "\" cy=\"" << Fmt(view.Y(p.y()), 1) << "\" r=\"" << r
       << "\" fill=\"" << fill << "\" stroke=\"#222\" stroke-width=\"0.4\"><title>image " << id << "</title></circle>";
@@ -349,7 +349,7 @@ ReportInputs LoadReportInputs(const std::string& output_dir) {
   const json clusters = ReadJsonIfPresent(dir / "clusters.json");
   if (clusters.is_object() && clusters.contains("clusters"))
     for (const auto& c : clusters["clusters"]) in.clusters.push_back(c.value("image_ids", std::vector<image_t>{}));
-  for (const fs::path sparse : {dir / "sparse", dir / "sparse" / "0", dir}) {
+  for (const fs::path& sparse : {dir / "sparse", dir / "sparse" / "0", dir}) {
     if (fs::exists(sparse / "images.bin") || fs::exists(sparse / "images.txt")) {
       in.model = ReadColmapModel(sparse.string());
       break;

@@ -134,7 +134,7 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
   const int threads = ResolveThreads(options.num_threads);
   const size_t chunk = static_cast<size_t>(std::max(2, 2 * threads));
   size_t done = 0;
-  ReportProgress(progress, "extract", 0, todo.size());
+  if (!todo.empty()) ReportProgress(progress, "extract", 0, todo.size());
   for (size_t begin = 0; begin < todo.size(); begin += chunk) {
     const size_t end = std::min(todo.size(), begin + chunk);
     std::vector<ImageResult> results(end - begin);

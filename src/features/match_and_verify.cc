@@ -135,7 +135,7 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
   for (const ImageRecord& image : database->ReadAllImages()) camera_of[image.image_id] = image.camera_id;
   const int threads = ResolveThreads(options.num_threads);
   std::atomic<size_t> done{0};
-  ReportProgress(progress, "match", 0, tasks.size());
+  if (!tasks.empty()) ReportProgress(progress, "match", 0, tasks.size());
 
   for (const auto& [begin, end] : MakeBlocks(tasks, options.max_images_per_block)) {
     // Load the block's features on this thread (the database is single-threaded).

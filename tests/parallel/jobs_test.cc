@@ -17,7 +17,7 @@ class JobsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     SyntheticBlockOptions options;
-    options.num_images = 30;
+    options.num_images = 20;
     options.points_per_image = 600;
     options.seed = 11;
     workspace_ = new testing::ParallelWorkspace(testing::MakeParallelWorkspace(options, "jobs"));

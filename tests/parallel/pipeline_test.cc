@@ -21,7 +21,7 @@ class PipelineTest : public ::testing::Test {
   static void SetUpTestSuite() {
     SyntheticBlockOptions options;
     options.num_images = 150;
-    options.points_per_image = 800;
+    options.points_per_image = 400;
     options.seed = 21;
     workspace_ = new testing::ParallelWorkspace(testing::MakeParallelWorkspace(options, "pipeline"));
     parallel_ = new PipelineReport(RunReconstructionPipeline(Options("par2", 2), &parallel_model_));

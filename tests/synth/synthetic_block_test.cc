@@ -3,6 +3,8 @@
 #include <filesystem>
 #include <set>
 
+#include <unistd.h>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -143,6 +145,35 @@ TEST(GenerateSyntheticBlock, ThousandImageObliqueBlock) {
   EXPECT_LT(block.stats.seconds, 60);
   std::cout << "1000-image oblique block: " << block.stats.num_images << " images, " << block.stats.num_points3D
             << " points, " << block.stats.num_pairs << " pairs, " << block.stats.seconds << " s\n";
+}
+
+TEST(WriteSyntheticBlockToDatabase, RoundTripsThroughDatabase) {
+  SyntheticBlockOptions o = SmallOptions();
+  o.num_images = 20;
+  const SyntheticBlock block = GenerateSyntheticBlock(o);
+  const std::filesystem::path dir =
+      std::filesystem::temp_directory_path() / ("psfm_synth_db_test_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  {
+    Database db((dir / "database.db").string());
+    WriteSyntheticBlockToDatabase(block, &db);
+  }
+  Database db((dir / "database.db").string(), true);
+  EXPECT_EQ(db.NumImages(), block.ground_truth.images.size());
+  for (const auto& [id, im] : block.ground_truth.images) {
+    const auto kps = db.ReadKeypoints(id);
+    ASSERT_EQ(kps.size(), im.points2D.size());
+    EXPECT_FLOAT_EQ(kps[0].x, static_cast<float>(im.points2D[0].xy.x()));
+    EXPECT_EQ(db.ReadDescriptors(id).rows(), static_cast<Eigen::Index>(im.points2D.size()));
+  }
+  const MapperPair& pair = block.input.pairs.front();
+  EXPECT_EQ(db.ReadMatches(pair.image_id1, pair.image_id2), pair.matches);
+  const auto geom = db.ReadTwoViewGeometry(pair.image_id1, pair.image_id2);
+  ASSERT_TRUE(geom.has_value());
+  EXPECT_EQ(geom->config, TwoViewConfig::kCalibrated);
+  EXPECT_EQ(geom->inliers, pair.matches);
+  std::filesystem::remove_all(dir);
 }
 
 TEST(SyntheticBlockOptions, CheckNamesField) {

@@ -41,7 +41,7 @@ ReportInputs MakeInputs() {
     for (image_t id = 1; id <= 4; ++id) {
       Image& im = in.model.images[id];
       Eigen::Vector2d uv;
-      ASSERT_TRUE(ProjectToImage(in.model.cameras[1], im.cam_from_world * X, &uv)) << "setup";
+      if (!ProjectToImage(in.model.cameras[1], im.cam_from_world * X, &uv)) ADD_FAILURE() << "setup";
       im.points2D[k].xy = uv + Eigen::Vector2d(0.05 * k, 0);
       track.push_back({id, static_cast<point2D_t>(k)});
     }

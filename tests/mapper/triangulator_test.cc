@@ -1,0 +1,89 @@
+#include "mapper/triangulator.h"
+
+#include <gtest/gtest.h>
+
+#include "testing/mapper_scene.h"
+
+namespace psfm {
+namespace {
+
+struct Fixture {
+  testing::MapperScene scene;
+  CorrespondenceGraph graph;
+  MapperState state;
+  explicit Fixture(double outlier_ratio)
+      : scene(MakeScene(outlier_ratio)), graph(scene.input), state(MakeState()) {
+    for (const auto& [id, image] : scene.truth.images) RegisterImagePose(&state, id, image.cam_from_world);
+  }
+  static testing::MapperScene MakeScene(double outlier_ratio) {
+    testing::MapperSceneOptions o;
+    o.num_points = 500;
+    o.outlier_ratio = outlier_ratio;
+    return testing::MakeMapperScene(o);
+  }
+  MapperState MakeState() {
+    return MakeMapperState(scene.input, graph, {}, ComputeNormalizedFeatures(scene.input, graph, 1));
+  }
+  // Distance of every model point to the true point of its first observation, metres.
+  double MaxPointError() const {
+    double worst = 0;
+    for (const auto& [id, p] : state.rec.points3D) {
+      const TrackElement& el = p.track[0];
+      const point3D_t truth = scene.truth.images.at(el.image_id).points2D[el.point2D_idx].point3D_id;
+      worst = std::max(worst, (scene.truth.points3D.at(truth).xyz - p.xyz).norm());
+    }
+    return worst;
+  }
+};
+
+TEST(TriangulateImage, CreatesThenContinuesPoints) {
+  Fixture f(0);
+  const TriangulationReport r1 = TriangulateImage(1, {}, &f.state);
+  EXPECT_GE(r1.num_created, 0.95 * f.graph.NumObservations(1));  // every matched feature of the corner image
+  EXPECT_EQ(r1.num_continued, 0u);
+  EXPECT_LT(f.MaxPointError(), 1.0);
+  // Image 2's features matched to those points continue them instead of creating new ones.
+  const size_t before = f.state.rec.points3D.size();
+  const TriangulationReport r2 = TriangulateImage(2, {}, &f.state);
+  EXPECT_EQ(f.state.rec.points3D.size(), before + r2.num_created);
+  // Counters: image 5 sees the points of images 1 and 2 through its matches.
+  EXPECT_GT(f.state.num_visible[f.graph.ImageIndex(5)], 100);
+}
+
+TEST(TriangulateImage, RejectsOutlierMatches) {
+  Fixture f(0.15);
+  RetriangulateAll({}, &f.state);
+  size_t wrong = 0, total = 0;
+  for (const auto& [id, p] : f.state.rec.points3D) {
+    std::map<point3D_t, int> votes;
+    for (const TrackElement& el : p.track) ++votes[f.scene.truth.images.at(el.image_id).points2D[el.point2D_idx].point3D_id];
+    int best = 0;
+    for (const auto& kv : votes) best = std::max(best, kv.second);
+    wrong += p.track.size() - best;
+    total += p.track.size();
+  }
+  EXPECT_GT(total, 2000u);
+  EXPECT_LT(static_cast<double>(wrong) / total, 0.01);
+}
+
+TEST(CompleteAndMergeTracks, MergesSplitPoints) {
+  Fixture f(0);
+  RetriangulateAll({}, &f.state);
+  // Split one long track into two points, then let the merger join them again.
+  point3D_t pid = kInvalidPoint3DId;
+  for (const auto& [id, p] : f.state.rec.points3D)
+    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
+  ASSERT_NE(pid, kInvalidPoint3DId);
+  const Point3D original = f.state.rec.points3D.at(pid);
+  DeletePoint(&f.state, pid);
+  const std::vector<TrackElement> a(original.track.begin(), original.track.begin() + 3);
+  const std::vector<TrackElement> b(original.track.begin() + 3, original.track.end());
+  const point3D_t pa = AddPointWithTrack(&f.state, original.xyz, a);
+  AddPointWithTrack(&f.state, original.xyz, b);
+  const TriangulationReport r = CompleteAndMergeTracks({pa}, {}, &f.state);
+  EXPECT_EQ(r.num_merged, 1u);
+  EXPECT_EQ(f.state.rec.points3D.at(pa).track.size(), original.track.size());
+}
+
+}  // namespace
+}  // namespace psfm
