@@ -6,10 +6,10 @@
 // x(t) = C + t R^T b, C = ProjectionCenter(cam_from_world) -> first hit with the surface
 // (ground height field, box buildings' roofs and walls) -> albedo -> shading -> 8-bit RGB.
 //
-// Speed: the scene is cached once per renderer: ground heights on a fine grid (bilinear),
-// buildings in a per-cell index, and the albedo of ground and roofs baked into an
-// orthographic texture with a mip-map. Rays are marched coarse to fine (every 8th pixel
-// from the top of the scene, the others from just above their neighbours' hits).
+// Speed: the scene is cached once per renderer: ground heights on a fine grid (bilinear), and
+// the albedo of ground and roofs baked into an orthographic texture with a mip-map. The ground
+// hit is a safeguarded Newton solve started from the previous pixel's hit; buildings are found
+// by a 2D DDA over the terrain's building grid; bearings are cached per camera.
 // Anti-aliasing: the texture is filtered by the pixel footprint (anisotropic, several
 // trilinear taps along the footprint's major axis), so the high-frequency albedo does not
 // alias and looks the same from every view; walls take the mean of 4 albedo samples over
