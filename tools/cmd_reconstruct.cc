@@ -15,6 +15,7 @@
 #include "mapper/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
+#include "tools/report_html.h"
 
 namespace psfm::cli {
 namespace {
@@ -93,8 +94,10 @@ int Run(ReconstructCommandOptions& o) {
     std::fprintf(stderr, "psfm reconstruct: no model could be reconstructed\n");
     return 1;
   }
-  if (!o.gcp_path.empty()) return Georeference(o, model);
-  return 0;
+  const int rc = o.gcp_path.empty() ? 0 : Georeference(o, model);
+  report::ReportInputs inputs = report::LoadReportInputs(o.pipeline.output_dir);
+  Info("report: " + report::WriteReportHtml(o.pipeline.output_dir, inputs));
+  return rc;
 }
 
 const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",

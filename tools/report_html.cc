@@ -56,8 +56,10 @@ json ReadJsonIfPresent(const fs::path& path) {
 // Value of run[key] (or run["summary"][key]) as a display string, "n/a" when absent.
 std::string RunValue(const json& run, const std::string& key, int decimals = 3) {
   const json* v = nullptr;
-  if (run.is_object() && run.contains(key)) v = &run[key];
-  else if (run.is_object() && run.contains("summary") && run["summary"].contains(key)) v = &run["summary"][key];
+  if (!run.is_object()) return "n/a";
+  if (run.contains(key)) v = &run[key];
+  for (const char* group : {"table2", "summary"})
+    if (v == nullptr && run.contains(group) && run[group].is_object() && run[group].contains(key)) v = &run[group][key];
   if (v == nullptr || v->is_null()) return "n/a";
   if (v->is_number_integer()) return std::to_string(v->get<long long>());
   if (v->is_number()) return Fmt(v->get<double>(), decimals);
@@ -252,9 +254,9 @@ std::string CheckPointCharts(const json& run) {
     c.y_label = "residual (m)";
     plot::Series s{std::string("d") + axes[a], plot::SeriesStyle::kBar, {}, {}, colors[a]};
     for (const auto& cp : (*g)["check_points"]) {
+      if (!cp.contains("residual_m")) continue;  // not triangulated
       c.categories.push_back(cp.value("name", std::string("?")));
-      const std::string key = std::string("d") + axes[a] + "_m";
-      s.y.push_back(cp.value(key, 0.0));
+      s.y.push_back(cp["residual_m"][a].get<double>());
     }
     c.series.push_back(s);
     c.width_px = 460;
@@ -299,10 +301,9 @@ std::string SummaryTable(const ReportInputs& in) {
       {"3D points", std::to_string(m.points3D.size())},
       {"mean track length", Fmt(MeanTrackLength(m), 2)},
       {"mean reprojection error", Fmt(mean_err, 3) + " px"},
-      {"mode", RunValue(in.run, "mode")},
-      {"WCDS images", RunValue(in.run, "wcds_size")},
+      {"WCDS images", in.wcds_images.empty() ? "n/a" : std::to_string(in.wcds_images.size())},
       {"clusters", std::to_string(in.clusters.size())},
-      {"total time", RunValue(in.run, "total_time_s", 1) + " s"},
+      {"total time", RunValue(in.run, "time_s", 1) + " s"},
   };
   s << "<table>";
   for (const auto& [k, v] : rows) s << "<tr><th>" << Escape(k) << "</th><td>" << Escape(v) << "</td></tr>";
@@ -313,11 +314,15 @@ std::string SummaryTable(const ReportInputs& in) {
 std::string FailedImages(const ReportInputs& in) {
   std::ostringstream s;
   std::vector<std::pair<std::string, std::string>> failed;
-  if (in.run.is_object() && in.run.contains("unregistered")) {
-    const json& u = in.run["unregistered"];
+  for (const char* key : {"missing_images", "unregistered"}) {
+    if (!in.run.is_object() || !in.run.contains(key)) continue;
+    const json& u = in.run[key];
     if (u.is_array()) {
-      for (const auto& e : u) failed.emplace_back(e.value("name", e.value("image", std::string("?"))),
-                                                  e.value("reason", std::string("")));
+      for (const auto& e : u) {
+        std::string name = e.value("name", std::string());
+        if (name.empty() && e.contains("image_id")) name = "image " + std::to_string(e["image_id"].get<long long>());
+        failed.emplace_back(name, e.value("reason", std::string("")));
+      }
     } else if (u.is_object()) {
       for (auto it = u.begin(); it != u.end(); ++it)
         failed.emplace_back(it.key(), it.value().is_string() ? it.value().get<std::string>() : it.value().dump());
@@ -344,6 +349,8 @@ ReportInputs LoadReportInputs(const std::string& output_dir) {
   ReportInputs in;
   in.run = ReadJsonIfPresent(dir / "report.json");
   in.match_graph = ReadJsonIfPresent(dir / "match_graph.json");
+  const json georef = ReadJsonIfPresent(dir / "georef" / "report.json");
+  if (georef.is_object() && georef.contains("georef") && in.run.is_object()) in.run["georef"] = georef["georef"];
   const json wcds = ReadJsonIfPresent(dir / "wcds.json");
   if (wcds.is_object() && wcds.contains("image_ids")) in.wcds_images = wcds["image_ids"].get<std::vector<image_t>>();
   const json clusters = ReadJsonIfPresent(dir / "clusters.json");

@@ -52,12 +52,11 @@ ReportInputs MakeInputs() {
     in.match_graph["edges"].push_back({{"image_id1", a}, {"image_id2", a + 1}, {"weight", 0.2 * a}});
   in.wcds_images = {2, 3};
   in.clusters = {{1, 2}, {3, 4}};
-  in.run = {{"mode", "parallel"},
-            {"total_time_s", 12.5},
+  in.run = {{"table2", {{"time_s", 12.5}, {"num_images", 5}}},
             {"stages", {{{"name", "extract"}, {"time_s", 2.0}, {"peak_memory_bytes", 1 << 20}},
                         {{"name", "merge"}, {"time_s", 1.0}, {"peak_memory_bytes", 3 << 20}}}},
-            {"unregistered", {{{"name", "img9.jpg"}, {"reason", "too few matches"}}}},
-            {"georef", {{"check_points", {{{"name", "gcp_4"}, {"dx_m", 0.01}, {"dy_m", -0.02}, {"dz_m", 0.03}}}}}}};
+            {"missing_images", {{{"image_id", 9}, {"reason", "too few matches"}}}},
+            {"georef", {{"check_points", {{{"name", "gcp_4"}, {"residual_m", {0.01, -0.02, 0.03}}}}}}}};
   return in;
 }
 
@@ -71,7 +70,8 @@ TEST(RenderReportHtml, EverySectionRendersWithFigures) {
   // Graph drawings: one circle per image in each; the top view adds one per camera.
   EXPECT_EQ(Count(html, "<title>image "), 8u);
   EXPECT_EQ(Count(html, "fill=\"#d62728\" stroke=\"#222\""), 2u);  // the two WCDS images
-  EXPECT_NE(html.find("img9.jpg"), std::string::npos);
+  EXPECT_NE(html.find("image 9<"), std::string::npos);
+  EXPECT_NE(html.find("12.5 s"), std::string::npos);
   EXPECT_NE(html.find("too few matches"), std::string::npos);
   EXPECT_EQ(html.find("http://") == std::string::npos ||
                 html.find("http://") == html.find("http://www.w3.org/2000/svg"),
