@@ -157,9 +157,21 @@ std::string DrawTopView(const Reconstruction& model) {
   for (const auto& kv : model.points3D) points.push_back(&kv.second);
   const size_t step = std::max<size_t>(1, points.size() / 20000);
   for (size_t i = 0; i < points.size(); i += step) pts.push_back(points[i]->xyz.head<2>());
-  std::vector<Eigen::Vector2d> all = pts;
+  // Frame: the cameras and the 2nd..98th percentile of the points, so a few far-away
+  // (badly conditioned) points do not shrink the cloud to a dot; points outside are clipped.
+  std::vector<Eigen::Vector2d> all;
   for (const auto& kv : model.images)
     if (kv.second.registered) all.push_back(ProjectionCenter(kv.second.cam_from_world).head<2>());
+  for (int axis = 0; axis < 2; ++axis) {
+    std::vector<double> v;
+    for (const auto& p : pts) v.push_back(p[axis]);
+    std::sort(v.begin(), v.end());
+    Eigen::Vector2d lo = all.empty() ? pts[0] : all[0], hi = lo;
+    lo[axis] = v[v.size() * 2 / 100];
+    hi[axis] = v[v.size() * 98 / 100];
+    all.push_back(lo);
+    all.push_back(hi);
+  }
   const TopView view = TopView::Fit(all, 760, 560);
   std::ostringstream s;
   s << SvgOpen(view.width, view.height);
@@ -168,6 +180,8 @@ std::string DrawTopView(const Reconstruction& model) {
     char col[16];
     std::snprintf(col, sizeof(col), "#%02x%02x%02x", c[0], c[1], c[2]);
     const bool black = c[0] == 0 && c[1] == 0 && c[2] == 0;
+    const double px = view.X(pts[k].x()), py = view.Y(pts[k].y());
+    if (px < 0 || py < 0 || px > view.width || py > view.height) continue;
     s << "<rect x=\"" << Fmt(view.X(pts[k].x()), 1) << "\" y=\"" << Fmt(view.Y(pts[k].y()), 1)
       << "\" width=\"1.6\" height=\"1.6\" fill=\"" << (black ? "#4a6fa5" : col) << "\"/>";
   }

@@ -165,6 +165,11 @@ SurveyReport WriteSurvey(const SurveyOptions& options, const std::string& output
     WriteColmapModel(survey.ground_truth, (tmp / "ground_truth").string(), ColmapFormat::kText);
     WriteGpsTxt(survey, tmp / "ground_truth" / "gps.txt");
     WriteOffsetTxt(options.geo_crs, options.geo_offset, tmp / "ground_truth" / "offset.txt");
+    {  // The GSD for `psfm compare` (same file name and key as `psfm synth-block`).
+      std::ofstream meta(tmp / "ground_truth" / "synth_block.json");
+      meta.precision(17);
+      meta << "{\"gsd_m\": " << survey.gsd_m << "}\n";
+    }
 
     report.num_images = static_cast<int>(n);
     report.num_gcps = static_cast<int>(survey.gcps.points.size());
