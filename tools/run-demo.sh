@@ -18,7 +18,7 @@ build/psfm reconstruct --images "$OUT/images" --camera "$OUT/cameras.txt" --gcps
   --control "$OUT/control.txt" --cluster-size "${CLUSTER_SIZE:-16}" --output "$OUT/out"
 echo
 echo "== check-point accuracy (paper Table 3 columns; metres and GSD)"
-column -s, -t < "$OUT/out/georef/accuracy.csv"
+sed "s/,/\t/g" "$OUT/out/georef/accuracy.csv"
 echo
 echo "== camera centres against ground truth"
 build/psfm compare --model "$OUT/out/sparse" --ground-truth "$OUT/ground_truth" --output "$OUT/out/comparison.json"
