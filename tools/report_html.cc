@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/xml_escape.h"
 #include "mapper/colmap_io.h"
 #include "tools/svg_plot.h"
 
@@ -23,19 +24,7 @@ const char* const kClusterPalette[] = {"#1f77b4", "#aec7e8", "#2ca02c", "#ff7f0e
                                        "#e377c2", "#17becf", "#bcbd22", "#7f7f7f", "#393b79", "#637939"};
 constexpr int kClusterPaletteSize = 12;
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string Escape(const std::string& s) { return EscapeXml(s); }
 
 std::string Fmt(double v, int decimals = 3) {
   char buf[64];

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "core/check.h"
+#include "core/xml_escape.h"
 
 namespace psfm::plot {
 namespace {
@@ -16,19 +17,7 @@ const char* const kPalette[] = {"#1f77b4", "#d62728", "#2ca02c", "#ff7f0e", "#94
 constexpr int kPaletteSize = 7;
 constexpr double kLeft = 72, kRight = 24, kTop = 44, kBottom = 64;  // margins, pixels
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
+std::string Escape(const std::string& s) { return EscapeXml(s); }
 
 std::string Num(double v) {
   char buf[32];

@@ -7,6 +7,7 @@
 
 #include "core/check.h"
 #include "core/thread_pool.h"
+#include "core/xml_escape.h"
 #include "geometry/convex_hull.h"
 
 namespace psfm {
@@ -232,19 +233,7 @@ nlohmann::json MatchGraphToJson(const MatchGraph& graph) {
 }
 
 std::string MatchGraphToGraphML(const MatchGraph& graph) {
-  auto escape = [](const std::string& s) {
-    std::string out;
-    for (char c : s) {
-      switch (c) {
-        case '&': out += "&amp;"; break;
-        case '<': out += "&lt;"; break;
-        case '>': out += "&gt;"; break;
-        case '"': out += "&quot;"; break;
-        default: out += c;
-      }
-    }
-    return out;
-  };
+  const auto escape = [](const std::string& text) { return EscapeXml(text); };
   std::ostringstream s;
   s << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
     << "<graphml xmlns=\"http://graphml.graphdrawing.org/xmlns\">\n"
