@@ -27,7 +27,7 @@ for block in $BLOCKS; do
   "$PSFM" synth-block --output "$W/block" --images "$N" --rig "$RIG" --seed 1 > "$W/synth.log"
   DB=$W/block/database.db
   GT=$W/block/ground_truth
-  GSD=$(python3 -c "import json; print(json.load(open('$W/block/block.json'))['gsd_m'])")
+  GSD=$(python3 -c "import json; print(json.load(open('$W/block/ground_truth/synth_block.json'))['gsd_m'])")
   run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
     --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1
   run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
