@@ -8,7 +8,8 @@
 #   bench/reconstruct_vs_colmap.sh [BLOCKS] [WORK_DIR]
 #   BLOCKS: space-separated rig:images list, default "nadir:1000 oblique:750" (the issue's sizes);
 #   e.g. bench/reconstruct_vs_colmap.sh "nadir:250" /tmp/rb    (a quick first run)
-# Env: PSFM (default build/psfm), THREADS (default 2), CLUSTER_SIZE (default 100), SKIP_COLMAP=1.
+# Env: PSFM (default build/psfm), THREADS (default 2), CLUSTER_SIZE (default 100), SKIP_COLMAP=1,
+# SKIP_INCREMENTAL=1 (leave out the psfm --mode incremental run).
 # All three keep the intrinsics fixed (the paper's setting).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -30,10 +31,13 @@ for block in $BLOCKS; do
   GSD=$(python3 -c "import json; print(json.load(open('$W/block/ground_truth/synth_block.json'))['gsd_m'])")
   run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
     --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1
-  run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
-    --mode incremental --threads "$THREADS" --seed 1
   "$PSFM" compare --model "$W/parallel/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/par_cmp.json" > /dev/null
-  "$PSFM" compare --model "$W/incremental/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/inc_cmp.json" > /dev/null
+  WALL_INC=0; RSS_INC=0
+  if [[ "${SKIP_INCREMENTAL:-0}" != 1 ]]; then
+    run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
+      --mode incremental --threads "$THREADS" --seed 1
+    "$PSFM" compare --model "$W/incremental/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/inc_cmp.json" > /dev/null
+  fi
   WALL_COL=0; RSS_COL=0
   if [[ "${SKIP_COLMAP:-0}" != 1 ]]; then
     cp "$DB" "$W/colmap.db"
@@ -66,7 +70,7 @@ for label, *vals in rows:
 for s in rep["stages"]:
     print(f"  parallel stage {s['name']:14s} {s['time_s']:8.2f} s  {s['peak_memory_mb']:8.1f} MB  {s['summary']}")
 if float(wp) > 0:
-    print(f"time ratio incremental/parallel: {float(wi)/float(wp):.2f}"
-          + (f", COLMAP/parallel: {float(wc)/float(wp):.2f}" if float(wc) > 0 else ""))
+    ratios = [f"{name}/parallel: {float(v)/float(wp):.2f}" for name, v in [("incremental", wi), ("COLMAP", wc)] if float(v) > 0]
+    print("time ratio " + ", ".join(ratios))
 PY
 done
