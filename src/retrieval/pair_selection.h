@@ -31,7 +31,9 @@ struct RetrievalOptions {
 struct AutoTreeOptions {
   VocabTreeOptions tree;                  // branching, iterations, seed; depth is the maximum depth
   size_t max_descriptors = 500000;        // descriptors sampled for training (uniformly, seeded), >= 1
-  double min_descriptors_per_word = 20;   // depth is reduced until words <= samples / this, > 0
+  double min_descriptors_per_word = 5;    // depth is reduced until words <= samples / this, > 0
+                                          // (5: 1e4 words for 50 images x 1500, 1e5 from 5e5 samples;
+                                          // 20 lost a fifth of the overlapping pairs of a rendered survey)
   bool adapt_depth = true;                // false: keep tree.depth whatever the sample size
   void Check() const;
 };

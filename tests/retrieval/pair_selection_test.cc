@@ -8,6 +8,8 @@
 
 #include "core/check.h"
 #include "core/timer.h"
+#include "features/sift.h"
+#include "synth/survey.h"
 #include "testing/retrieval_synthetic.h"
 
 namespace psfm {
@@ -43,6 +45,78 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnSyntheticGrid) {
   // Same pairs with another thread count.
   options.num_threads = 1;
   EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options), pairs);
+}
+
+// Fraction of a 16 x 12 grid of image i's pixels whose ground point is visible in image j.
+double RenderedOverlap(const Survey& survey, const TerrainRenderer& renderer, size_t i, size_t j) {
+  const Camera& camera = survey.camera;
+  const Rigid3d& pose_i = survey.plan.images[i].cam_from_world;
+  const Eigen::Vector3d center_i = ProjectionCenter(pose_i);
+  int hits = 0, seen = 0;
+  for (int gy = 0; gy < 12; ++gy) {
+    for (int gx = 0; gx < 16; ++gx) {
+      const Eigen::Vector2d uv((gx + 0.5) * camera.width / 16, (gy + 0.5) * camera.height / 12);
+      const Eigen::Vector3d ray = pose_i.rotation.inverse() * ImageToNormalized(camera, uv).homogeneous();
+      const std::optional<RayHit> hit = renderer.CastRay(center_i, ray);
+      if (!hit) continue;
+      ++hits;
+      Eigen::Vector2d pixel;
+      seen += renderer.IsVisible(camera, survey.plan.images[j].cam_from_world, hit->point, 0, 0.05, &pixel);
+    }
+  }
+  return hits > 0 ? static_cast<double>(seen) / hits : 0;
+}
+
+// The acceptance of issue 3 on real pixels: a rendered nadir survey (48 images, 80% forward and
+// 70% side overlap, terrain with relief and buildings), SIFT + RootSIFT on every image, a tree
+// trained on the survey's own top-scale features, top-K = 15 per image. Pairs sharing at least
+// 30% of their footprint (mean of both directions, occlusion-aware) must be retrieved.
+TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
+  SurveyOptions survey_options;
+  survey_options.num_images = 48;
+  survey_options.flight.image_width = 800;
+  survey_options.flight.image_height = 600;
+  survey_options.flight.focal_px = 700;
+  survey_options.seed = 5;
+  Survey survey;
+  std::unique_ptr<TerrainRenderer> renderer;
+  PlanSurvey(survey_options, &survey, &renderer);
+  const size_t n = survey.plan.images.size();
+  ASSERT_GE(n, 40u);
+
+  SiftOptions sift;
+  sift.max_num_features = 4000;
+  std::vector<image_t> ids;
+  std::vector<Descriptors> top_scale(n);
+  for (size_t k = 0; k < n; ++k) {
+    const RgbImage rgb = renderer->Render(survey.camera, survey.plan.images[k].cam_from_world, k);
+    GrayImage gray{rgb.width, rgb.height, std::vector<uint8_t>(static_cast<size_t>(rgb.width) * rgb.height)};
+    for (size_t p = 0; p < gray.pixels.size(); ++p)
+      gray.pixels[p] = static_cast<uint8_t>(
+          std::lround(0.299 * rgb.data[3 * p] + 0.587 * rgb.data[3 * p + 1] + 0.114 * rgb.data[3 * p + 2]));
+    const SiftFeatures features = ExtractSift(gray, sift);
+    ASSERT_GT(features.keypoints.size(), 800u) << "image " << k;
+    top_scale[k] = SelectTopScaleFeatures(features.keypoints, features.descriptors, 1500);
+    ids.push_back(static_cast<image_t>(k + 1));
+  }
+
+  std::set<std::pair<image_t, image_t>> overlapping;
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = i + 1; j < n; ++j)
+      if (0.5 * (RenderedOverlap(survey, *renderer, i, j) + RenderedOverlap(survey, *renderer, j, i)) >= 0.3)
+        overlapping.insert({ids[i], ids[j]});
+  ASSERT_GT(overlapping.size(), 3 * n);  // every image overlaps several others
+
+  const VocabTree tree = TrainTreeOnSample(top_scale, AutoTreeOptions());
+  RetrievalOptions options;
+  options.top_k = 15;
+  const ImagePairList pairs = RetrievalPairs(tree, ids, top_scale, options);
+  const double recall = Recall(pairs, overlapping);
+  RecordProperty("recall", std::to_string(recall));
+  std::printf("rendered survey: %zu images, %zu overlapping pairs, %zu retrieved (K = %d), recall %.3f, %zu words\n",
+              n, overlapping.size(), pairs.size(), options.top_k, recall, tree.NumWords());
+  EXPECT_GE(recall, 0.9);
+  EXPECT_LT(pairs.size(), n * (n - 1) / 2);  // retrieval, not all pairs
 }
 
 // The database driver: features read from SQLite, top-scale selection, tree trained on the fly.
@@ -104,9 +178,10 @@ TEST(SelectTopScaleFeatures, KeepsLargestScalesInOrder) {
 }
 
 TEST(AutoTreeDepth, FollowsSampleSize) {
-  AutoTreeOptions o;  // branching 10, max depth 5, 20 descriptors per word
+  AutoTreeOptions o;  // branching 10, max depth 5, 5 descriptors per word
   EXPECT_EQ(AutoTreeDepth(100, o), 1);
-  EXPECT_EQ(AutoTreeDepth(60000, o), 3);
+  EXPECT_EQ(AutoTreeDepth(4000, o), 2);
+  EXPECT_EQ(AutoTreeDepth(60000, o), 4);
   EXPECT_EQ(AutoTreeDepth(100000000, o), 5);
 }
 
