@@ -71,8 +71,11 @@ std::vector<Eigen::Vector3d> SurveyedInMetricCrs(const GcpList& gcps, std::strin
   return xyz;
 }
 
+// A check point seen in fewer than 2 registered images is kept (listed, not triangulated) with
+// a warning; a control point needs 2 views and is an InputError otherwise.
 std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& gcps,
-                                     const std::vector<std::string>& control_names, LocalFrame* frame) {
+                                     const std::vector<std::string>& control_names, LocalFrame* frame,
+                                     std::vector<std::string>* warnings) {
   std::set<std::string> control(control_names.begin(), control_names.end());
   for (const auto& name : control_names) {
     if (gcps.Find(name) < 0) {
@@ -99,8 +102,10 @@ std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& g
       r.observations.push_back({id, obs.xy});
     }
     if (r.observations.size() < 2) {
-      throw InputError("GCP '" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
-                       " registered image(s) of the model; at least 2 are needed to triangulate it");
+      const std::string what = "GCP '" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
+                               " registered image(s) of the model; at least 2 are needed to triangulate it";
+      if (r.control) throw InputError("control point " + what.substr(4));
+      warnings->push_back("check point " + what.substr(4) + " (left out of the statistics)");
     }
     out.push_back(std::move(r));
   }
@@ -131,7 +136,9 @@ void CompareGcps(const Reconstruction& rec, const std::vector<ResolvedGcp>& gcps
     r.control = g.control;
     r.num_observations = g.observations.size();
     r.surveyed = g.surveyed_local;
-    if (auto x = TriangulateGcp(rec, g.observations, options.triangulation)) {
+    if (g.observations.size() < 2) {
+      // Warned about in ResolveGcps.
+    } else if (auto x = TriangulateGcp(rec, g.observations, options.triangulation)) {
       r.valid = true;
       r.estimated = *x;
       r.residual_m = *x - g.surveyed_local;
@@ -217,7 +224,7 @@ GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList
   GeoreferenceResult result;
   GeoreferenceReport& report = result.report;
   report.mode = "gcp";
-  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, &report.frame);
+  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, &report.frame, &report.warnings);
   // Similarity on the control points triangulated in the unreferenced model (Eq. 7).
   std::vector<Eigen::Vector3d> model_xyz, local_xyz;
   std::vector<ControlPointConstraint> constraints;

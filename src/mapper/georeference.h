@@ -92,8 +92,9 @@ struct GeoreferenceResult {
 // GCP mode. control_names lists the control points (>= 3, all present in gcps); every other
 // GCP is a check point. InputError for: unknown CRS, a control name not in the GCP file, fewer
 // than 3 control points, a GCP image name not in the model (matched by full name, else by a
-// unique basename), a GCP seen in fewer than 2 registered images, a control point that cannot
-// be triangulated.
+// unique basename), a control point seen in fewer than 2 registered images or that cannot be
+// triangulated. A check point seen in fewer than 2 registered images is listed as not valid,
+// left out of the statistics and named in report.warnings.
 GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
                                         const std::vector<std::string>& control_names,
                                         const GeoreferenceOptions& options);

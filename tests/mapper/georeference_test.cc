@@ -149,20 +149,31 @@ TEST(GeoreferenceWithGcps, BadInputNamesThePoint) {
   EXPECT_NE(image_error.find("'missing.jpg'"), std::string::npos);
   EXPECT_NE(image_error.find("'gcp_5'"), std::string::npos);
 
+  // A control point (gcp_8) needs two registered views.
   GcpList one_view = scene.gcps;
-  one_view.points[5].observations.resize(1);
+  one_view.points[7].observations.resize(1);
   const std::string view_error = run(one_view, control);
-  EXPECT_NE(view_error.find("'gcp_6'"), std::string::npos);
+  EXPECT_NE(view_error.find("control point 'gcp_8'"), std::string::npos) << view_error;
   EXPECT_NE(view_error.find("at least 2"), std::string::npos);
+
+  // A check point (gcp_6) with one view is left out with a warning; the others are still checked.
+  GcpList one_check_view = scene.gcps;
+  one_check_view.points[5].observations.resize(1);
+  const GeoreferenceResult lenient = GeoreferenceWithGcps(model, one_check_view, control, {});
+  ASSERT_TRUE(lenient.report.success) << lenient.report.message;
+  ASSERT_EQ(lenient.report.warnings.size(), 1u);
+  EXPECT_NE(lenient.report.warnings[0].find("check point 'gcp_6'"), std::string::npos) << lenient.report.warnings[0];
+  EXPECT_EQ(lenient.report.check_points.size(), scene.gcps.points.size() - control.size());
+  EXPECT_EQ(lenient.report.check_stats.count, lenient.report.check_points.size() - 1);
 
   // An unregistered image does not count.
   Reconstruction partial = model;
   GcpList two_views = scene.gcps;
-  two_views.points[6].observations.resize(2);
+  two_views.points[0].observations.resize(2);  // gcp_1, a control point
   for (auto& [id, image] : partial.images) {
-    if (image.name == two_views.points[6].observations[1].image_name) image.registered = false;
+    if (image.name == two_views.points[0].observations[1].image_name) image.registered = false;
   }
-  EXPECT_NE(InputErrorOf([&] { GeoreferenceWithGcps(partial, two_views, control, {}); }).find("'gcp_7'"),
+  EXPECT_NE(InputErrorOf([&] { GeoreferenceWithGcps(partial, two_views, control, {}); }).find("'gcp_1'"),
             std::string::npos);
 
   GcpList bad_crs = scene.gcps;
