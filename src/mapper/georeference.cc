@@ -97,7 +97,11 @@ std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& g
     for (const auto& obs : p.observations) {
       const std::string where = gcps.source + ":" + std::to_string(obs.line) + ": GCP '" + p.name + "'";
       const image_t id = index.Find(obs.image_name, where);
-      if (id == kInvalidImageId) throw InputError(where + ": image '" + obs.image_name + "' is not in the model");
+      if (id == kInvalidImageId) {
+        // GCP files often cover a larger flight than the images given; the observation is ignored.
+        warnings->push_back(where + ": image '" + obs.image_name + "' is not in the model; observation ignored");
+        continue;
+      }
       if (!rec.images.at(id).registered || !seen.insert(id).second) continue;
       r.observations.push_back({id, obs.xy});
     }

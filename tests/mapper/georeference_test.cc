@@ -143,11 +143,16 @@ TEST(GeoreferenceWithGcps, BadInputNamesThePoint) {
   EXPECT_NE(run(scene.gcps, {"gcp_1", "gcp_3", "nope"}).find("'nope'"), std::string::npos);
   EXPECT_NE(run(scene.gcps, {"gcp_1", "gcp_3"}).find("at least 3"), std::string::npos);
 
-  GcpList bad_image = scene.gcps;
-  bad_image.points[4].observations[0].image_name = "missing.jpg";
-  const std::string image_error = run(bad_image, control);
-  EXPECT_NE(image_error.find("'missing.jpg'"), std::string::npos);
-  EXPECT_NE(image_error.find("'gcp_5'"), std::string::npos);
+  // An observation on an image outside the model is ignored with a warning naming it.
+  GcpList other_image = scene.gcps;
+  other_image.points[4].observations.push_back(other_image.points[4].observations[0]);
+  other_image.points[4].observations.back().image_name = "missing.jpg";
+  const GeoreferenceResult ignored = GeoreferenceWithGcps(model, other_image, control, {});
+  ASSERT_TRUE(ignored.report.success) << ignored.report.message;
+  ASSERT_EQ(ignored.report.warnings.size(), 1u);
+  EXPECT_NE(ignored.report.warnings[0].find("'missing.jpg'"), std::string::npos);
+  EXPECT_NE(ignored.report.warnings[0].find("'gcp_5'"), std::string::npos);
+  EXPECT_EQ(ignored.report.check_stats.count, scene.gcps.points.size() - control.size());
 
   // A control point (gcp_8) needs two registered views.
   GcpList one_view = scene.gcps;
