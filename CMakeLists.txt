@@ -18,7 +18,8 @@ set(PSFM_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,unde
 
 add_compile_options(-Wall -Wextra)
 if(PSFM_SANITIZE)
-  add_compile_options(-fsanitize=${PSFM_SANITIZE} -fno-omit-frame-pointer -g)
+  # -g1: line tables for symbolized reports at a fraction of the compile time of -g.
+  add_compile_options(-fsanitize=${PSFM_SANITIZE} -fno-omit-frame-pointer -g1)
   # Eigen stops trusting malloc alignment under ASan; Debian's OpenGV was built without that
   # assumption change, so Eigen containers crossing the library boundary would be freed
   # inconsistently. Keep the same allocation path on both sides.

@@ -1,7 +1,8 @@
 // `psfm compare`: aligns a reconstructed COLMAP model to a ground-truth model (robust similarity
 // on camera centres, images matched by name) and reports registered images, camera-centre error
 // (median / RMSE in metres and GSD), rotation error and mean reprojection error. Prints a
-// summary and writes the figures as JSON. See synth/model_compare.h.
+// summary and writes the figures as JSON. See synth/model_compare.h. Without --ground-truth
+// (a real image set) it reports the model's own statistics only.
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -40,7 +41,29 @@ double ResolveGsd(const CompareCommandOptions& o) {
   }
 }
 
+// Registered images, points, observations, track length and reprojection error of a model.
+int RunModelStatistics(const CompareCommandOptions& o) {
+  Reconstruction estimate = ReadColmapModel(o.model_dir);
+  const double error = UpdateReprojectionErrors(&estimate);
+  const nlohmann::json j = {{"num_images", estimate.images.size()},
+                            {"num_registered", NumRegisteredImages(estimate)},
+                            {"num_points3D", estimate.points3D.size()},
+                            {"num_observations", NumObservations(estimate)},
+                            {"mean_track_length", MeanTrackLength(estimate)},
+                            {"mean_reprojection_error_px", error}};
+  const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / "statistics.json").string() : o.output_path;
+  std::ofstream file(out);
+  if (!file) throw InputError("cannot write '" + out + "'");
+  file << j.dump(2) << "\n";
+  std::printf("compare: %zu / %zu images registered, %zu points, mean track length %.2f, mean reprojection "
+              "error %.3f px (no ground truth); JSON in %s\n",
+              NumRegisteredImages(estimate), estimate.images.size(), estimate.points3D.size(), MeanTrackLength(estimate),
+              error, out.c_str());
+  return 0;
+}
+
 int Run(const CompareCommandOptions& o) {
+  if (o.ground_truth_dir.empty()) return RunModelStatistics(o);
   const double gsd = ResolveGsd(o);
   const Reconstruction estimate = ReadColmapModel(o.model_dir);
   const Reconstruction truth = ReadColmapModel(o.ground_truth_dir);
@@ -68,10 +91,12 @@ const RegisterCommand kRegisterCompare(
     {"compare", "Compare a reconstruction with a ground-truth model", [](CLI::App& app) {
        auto o = std::make_shared<CompareCommandOptions>();
        app.add_option("--model", o->model_dir, "Reconstructed COLMAP model folder (.bin or .txt)")->required();
-       app.add_option("--ground-truth", o->ground_truth_dir, "Ground-truth COLMAP model folder")->required();
+       app.add_option("--ground-truth", o->ground_truth_dir,
+                      "Ground-truth COLMAP model folder (without it: the model's own statistics only)");
        app.add_option("--gsd", o->gsd_m,
                       "Ground sampling distance of the ground truth (m/pixel); default: from synth_block.json");
-       app.add_option("--output", o->output_path, "JSON output file (default: <model>/comparison.json)");
+       app.add_option("--output", o->output_path,
+                      "JSON output file (default: <model>/comparison.json, or statistics.json without ground truth)");
        app.add_option("--max-alignment-error-gsd", o->compare.max_alignment_error_gsd,
                       "Alignment inlier threshold on camera-centre distance (GSD units)");
        app.add_option("--seed", o->compare.ransac.seed, "Seed of the alignment RANSAC");

@@ -70,6 +70,7 @@ int Georeference(const ReconstructCommandOptions& o, const Reconstruction& model
     for (const auto& p : gcps.points) control.push_back(p.name);
   }
   const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, GeoreferenceOptions());
+  for (const auto& w : result.report.warnings) Warn(w);
   if (!result.report.success) {
     std::fprintf(stderr, "psfm reconstruct: geo-referencing failed: %s\n", result.report.message.c_str());
     return 1;
@@ -86,6 +87,7 @@ int Run(ReconstructCommandOptions& o) {
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
+  o.pipeline.merge.ba.refine_intrinsics = o.pipeline.mapper.ba.refine_intrinsics;
   if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
   Reconstruction model;
   const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress());
@@ -120,6 +122,9 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
                  "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
+  app.add_flag("--refine-intrinsics", p.mapper.ba.refine_intrinsics,
+               "Refine camera intrinsics in every BA (fixed by default, as in the paper; use it for "
+               "uncalibrated cameras whose intrinsics come from EXIF)");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit; for batch/MPI runners");

@@ -1,0 +1,83 @@
+// Global bundle adjustment of a saved model with each linear solver, to choose the BA solver
+// for a block (the final BA of `psfm reconstruct` and the mapper's global BAs dominate their
+// time on dense oblique blocks). Reads the model named by PSFM_BA_MODEL (a COLMAP sparse
+// folder, e.g. <reconstruct output>/sparse); every run starts from the same perturbed copy
+// (camera centres moved by 1% of the median distance between successive cameras, seeded) and
+// runs 10 LM iterations, so the time per iteration of the solvers compares.
+//   PSFM_BA_MODEL=/tmp/rb/oblique_750/parallel/sparse build/ba_solver_bench
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/random.h"
+#include "mapper/bundle_adjustment.h"
+#include "mapper/colmap_io.h"
+
+namespace psfm {
+namespace {
+
+const Reconstruction& Model() {
+  static const Reconstruction model = [] {
+    const char* dir = std::getenv("PSFM_BA_MODEL");
+    if (!dir) return Reconstruction();
+    Reconstruction rec = ReadColmapModel(dir);
+    std::vector<double> steps;
+    const std::vector<image_t> ids = RegisteredImageIds(rec);
+    for (size_t k = 1; k < ids.size(); ++k)
+      steps.push_back((ProjectionCenter(rec.images.at(ids[k]).cam_from_world) -
+                       ProjectionCenter(rec.images.at(ids[k - 1]).cam_from_world)).norm());
+    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
+    const double sigma = steps.empty() ? 0 : 0.01 * steps[steps.size() / 2];
+    Rng rng = MakeRng(1);
+    std::normal_distribution<double> noise(0, sigma);
+    for (image_t id : ids) {
+      Rigid3d& pose = rec.images.at(id).cam_from_world;
+      const Eigen::Vector3d center = ProjectionCenter(pose) + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      pose.translation = -(pose.rotation * center);
+    }
+    return rec;
+  }();
+  return model;
+}
+
+void RunSolver(benchmark::State& state, BASolver solver) {
+  if (Model().images.empty()) {
+    state.SkipWithError("set PSFM_BA_MODEL to a COLMAP sparse model folder");
+    return;
+  }
+  BundleAdjustmentOptions options;
+  options.solver = solver;
+  options.max_iterations = 10;
+  options.function_tolerance = 0;  // run all iterations: time per iteration is comparable
+  options.parameter_tolerance = 0;
+  options.num_threads = static_cast<int>(state.range(0));
+  BundleAdjustmentSummary summary;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Reconstruction rec = Model();
+    state.ResumeTiming();
+    summary = GlobalBundleAdjust(options, &rec);
+  }
+  state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
+  state.counters["points"] = static_cast<double>(Model().points3D.size());
+  state.counters["iterations"] = summary.num_iterations;
+  state.counters["initial_rmse_px"] = summary.initial_rmse_px;
+  state.counters["final_rmse_px"] = summary.final_rmse_px;
+}
+
+void BM_SparseSchur(benchmark::State& state) { RunSolver(state, BASolver::kSparseSchur); }
+void BM_IterativeSchur(benchmark::State& state) { RunSolver(state, BASolver::kIterativeSchur); }
+void BM_DenseSchur(benchmark::State& state) { RunSolver(state, BASolver::kDenseSchur); }
+
+BENCHMARK(BM_SparseSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_IterativeSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DenseSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+
+}  // namespace
+}  // namespace psfm
+
+BENCHMARK_MAIN();
