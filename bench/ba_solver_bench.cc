@@ -2,12 +2,11 @@
 // for a block (the final BA of `psfm reconstruct` and the mapper's global BAs dominate their
 // time on dense oblique blocks). Reads the model named by PSFM_BA_MODEL (a COLMAP sparse
 // folder, e.g. <reconstruct output>/sparse); every run starts from the same perturbed copy
-// (camera centres moved by 1% of the median distance between successive cameras, seeded) and
+// (camera centres moved by 1e-3 of the extent of all centres, seeded) and
 // runs 10 LM iterations, so the time per iteration of the solvers compares.
 //   PSFM_BA_MODEL=/tmp/rb/oblique_750/parallel/sparse build/ba_solver_bench
 #include <benchmark/benchmark.h>
 
-#include <algorithm>
 #include <cstdlib>
 #include <random>
 #include <string>
@@ -25,13 +24,16 @@ const Reconstruction& Model() {
     const char* dir = std::getenv("PSFM_BA_MODEL");
     if (!dir) return Reconstruction();
     Reconstruction rec = ReadColmapModel(dir);
-    std::vector<double> steps;
+    // Sigma: 1e-3 of the extent of the camera centres (rig cameras share centres, so the
+    // distance between successive images is no scale).
     const std::vector<image_t> ids = RegisteredImageIds(rec);
-    for (size_t k = 1; k < ids.size(); ++k)
-      steps.push_back((ProjectionCenter(rec.images.at(ids[k]).cam_from_world) -
-                       ProjectionCenter(rec.images.at(ids[k - 1]).cam_from_world)).norm());
-    std::nth_element(steps.begin(), steps.begin() + steps.size() / 2, steps.end());
-    const double sigma = steps.empty() ? 0 : 0.01 * steps[steps.size() / 2];
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+    for (image_t id : ids) {
+      const Eigen::Vector3d c = ProjectionCenter(rec.images.at(id).cam_from_world);
+      lo = lo.cwiseMin(c);
+      hi = hi.cwiseMax(c);
+    }
+    const double sigma = ids.empty() ? 0 : 1e-3 * (hi - lo).norm();
     Rng rng = MakeRng(1);
     std::normal_distribution<double> noise(0, sigma);
     for (image_t id : ids) {
