@@ -25,7 +25,8 @@ FloatDescriptors ClusteredDescriptors(int num_words, int copies, float sigma, ui
   std::normal_distribution<float> noise(0.f, sigma);
   FloatDescriptors d(num_words * copies, 128);
   for (int w = 0; w < num_words; ++w) {
-    const auto center = testing::RandomRootSiftDescriptor(seed, w).cast<float>();
+    // A concrete type: `auto` would keep a cast expression of the destroyed temporary.
+    const Eigen::Matrix<float, 1, 128> center = testing::RandomRootSiftDescriptor(seed, w).cast<float>();
     for (int c = 0; c < copies; ++c) {
       for (int k = 0; k < 128; ++k) d(w * copies + c, k) = center[k] + noise(rng);
     }
