@@ -11,7 +11,8 @@
 #   bench/real_vs_colmap.sh IMAGE_DIR [WORK_DIR] [exhaustive|vocab]
 # Env: PSFM (build/psfm), THREADS (2), CLUSTER_SIZE (default 10: real sets here are small, so
 # the clusters are made small to exercise WCDS + merging), REFINE (1: intrinsics are refined by
-# every mapper, since real sets carry EXIF focal priors, not calibrations; 0: fixed), GCPS, CONTROL.
+# every mapper, since real sets carry EXIF focal priors, not calibrations; 0: fixed), GCPS, CONTROL,
+# SKIP_FEATURES=1 (reuse WORK_DIR/psfm.db of an earlier run).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/common.sh"
@@ -25,7 +26,9 @@ REFINE=${REFINE:-1}
 export QT_QPA_PLATFORM=offscreen
 mkdir -p "$WORK"
 
-PSFM="$PSFM" bash "$ROOT/bench/features_vs_colmap.sh" "$IMAGES" "$WORK" "$MODE"
+if [[ ${SKIP_FEATURES:-0} != 1 ]]; then
+  PSFM="$PSFM" bash "$ROOT/bench/features_vs_colmap.sh" "$IMAGES" "$WORK" "$MODE"
+fi
 DB=$WORK/psfm.db
 
 PSFM_REFINE=(); COLMAP_REFINE=(--Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0

@@ -164,7 +164,17 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
     double* q = rec->images.at(id).cam_from_world.rotation.coeffs().data();
     if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
   }
-  // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block.
+  // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block of
+  // which only focal lengths and radial k1, k2 vary (as COLMAP refines focal and radial terms):
+  // the principal point, k3 and tangential terms are poorly constrained by a UAV block and,
+  // left free from an EXIF prior, drift until tracks no longer verify.
+  if (options_.refine_intrinsics) {
+    for (camera_t id : cameras_used) {
+      double* params = rec->cameras.at(id).params.data();
+      if (problem.HasParameterBlock(params))
+        problem.SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, {kCx, kCy, kK3, kP1, kP2}));
+    }
+  }
   for (point3D_t id : config.constant_points) {
     auto it = rec->points3D.find(id);
     if (it != rec->points3D.end() && problem.HasParameterBlock(it->second.xyz.data()))

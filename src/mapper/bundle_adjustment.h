@@ -19,7 +19,8 @@ enum class BASolver { kAuto, kSparseSchur, kIterativeSchur, kDenseSchur };
 struct BundleAdjustmentOptions {
   LossType loss = LossType::kCauchy;
   double loss_scale_px = 1.0;        // robust-loss scale, pixels
-  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper)
+  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines
+                                     // fx, fy, k1, k2 (principal point, k3, p1, p2 stay fixed)
   int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
   double function_tolerance = 1e-6;
   BASolver solver = BASolver::kAuto;  // auto: sparse Schur (SuiteSparse) below

@@ -167,6 +167,8 @@ TEST(CeresBundleAdjuster, RefineIntrinsicsRecoversFocal) {
   // Focal and camera height are only weakly separable over 10 m of relief: 909 -> ~897 px.
   EXPECT_NEAR(rec.cameras.at(1).params[kFx], scene.truth.cameras.at(1).params[kFx], 5.0);
   EXPECT_LT(s.final_rmse_px, 0.75);
+  // Only fx, fy, k1, k2 are refined.
+  for (int k : {kCx, kCy, kK3, kP1, kP2}) EXPECT_EQ(rec.cameras.at(1).params[k], scene.truth.cameras.at(1).params[k]) << k;
 }
 
 TEST(CeresBundleAdjuster, SolversAgree) {
