@@ -71,6 +71,6 @@ for s in rep["stages"]:
     print(f"  parallel stage {s['name']:14s} {s['time_s']:8.2f} s  {s['peak_memory_mb']:8.1f} MB  {s['summary']}")
 if float(wp) > 0:
     ratios = [f"{name}/parallel: {float(v)/float(wp):.2f}" for name, v in [("incremental", wi), ("COLMAP", wc)] if float(v) > 0]
-    print("time ratio " + ", ".join(ratios))
+    if ratios: print("time ratio " + ", ".join(ratios))
 PY
 done
