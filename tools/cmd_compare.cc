@@ -13,6 +13,7 @@
 
 #include "core/check.h"
 #include "mapper/colmap_io.h"
+#include "parallel/run_report.h"
 #include "synth/model_compare.h"
 #include "tools/command.h"
 
@@ -52,9 +53,7 @@ int RunModelStatistics(const CompareCommandOptions& o) {
                             {"mean_track_length", MeanTrackLength(estimate)},
                             {"mean_reprojection_error_px", error}};
   const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / "statistics.json").string() : o.output_path;
-  std::ofstream file(out);
-  if (!file) throw InputError("cannot write '" + out + "'");
-  file << j.dump(2) << "\n";
+  WriteTextFileAtomic(out, j.dump(2) + "\n");
   std::printf("compare: %zu / %zu images registered, %zu points, mean track length %.2f, mean reprojection "
               "error %.3f px (no ground truth); JSON in %s\n",
               NumRegisteredImages(estimate), estimate.images.size(), estimate.points3D.size(), MeanTrackLength(estimate),

@@ -123,8 +123,8 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
                  "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
   app.add_flag("--refine-intrinsics", p.mapper.ba.refine_intrinsics,
-               "Refine camera intrinsics in every BA (fixed by default, as in the paper; use it for "
-               "uncalibrated cameras whose intrinsics come from EXIF)");
+               "Refine fx, fy, k1, k2 in every BA (fixed by default, as in the paper). Experimental: "
+               "from an EXIF prior it registered fewer images than fixed intrinsics on a real set");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit; for batch/MPI runners");

@@ -106,10 +106,10 @@ std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& g
       r.observations.push_back({id, obs.xy});
     }
     if (r.observations.size() < 2) {
-      const std::string what = "GCP '" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
+      const std::string what = "'" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
                                " registered image(s) of the model; at least 2 are needed to triangulate it";
-      if (r.control) throw InputError("control point " + what.substr(4));
-      warnings->push_back("check point " + what.substr(4) + " (left out of the statistics)");
+      if (r.control) throw InputError("control point " + what);
+      warnings->push_back("check point " + what + " (left out of the statistics)");
     }
     out.push_back(std::move(r));
   }

@@ -93,8 +93,9 @@ struct GeoreferenceResult {
 // GCP is a check point. InputError for: unknown CRS, a control name not in the GCP file, fewer
 // than 3 control points, an ambiguous GCP image name (matched by full name, else by a unique
 // basename), a control point seen in fewer than 2 registered images or that cannot be
-// triangulated. An observation on an image that is not in the model is ignored (warning). A check point seen in fewer than 2 registered images is listed as not valid,
-// left out of the statistics and named in report.warnings.
+// triangulated. Warned about in report.warnings instead: an observation on an image that is
+// not in the model (ignored), and a check point seen in fewer than 2 registered images (listed
+// as not valid, left out of the statistics).
 GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
                                         const std::vector<std::string>& control_names,
                                         const GeoreferenceOptions& options);
