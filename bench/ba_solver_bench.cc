@@ -9,6 +9,7 @@
 
 #include <cstdlib>
 #include <random>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,8 @@ void RunSolver(benchmark::State& state, BASolver solver) {
   state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
   state.counters["points"] = static_cast<double>(Model().points3D.size());
   state.counters["iterations"] = summary.num_iterations;
+  const std::vector<image_t> ids = RegisteredImageIds(Model());
+  state.counters["covisibility"] = CovisibilityDensity(Model(), std::set<image_t>(ids.begin(), ids.end()));
   state.counters["initial_rmse_px"] = summary.initial_rmse_px;
   state.counters["final_rmse_px"] = summary.final_rmse_px;
 }
@@ -75,9 +78,9 @@ void BM_SparseSchur(benchmark::State& state) { RunSolver(state, BASolver::kSpars
 void BM_IterativeSchur(benchmark::State& state) { RunSolver(state, BASolver::kIterativeSchur); }
 void BM_DenseSchur(benchmark::State& state) { RunSolver(state, BASolver::kDenseSchur); }
 
-BENCHMARK(BM_SparseSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_IterativeSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
-BENCHMARK(BM_DenseSchur)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_SparseSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_IterativeSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_DenseSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 }  // namespace psfm

@@ -108,6 +108,8 @@ nlohmann::json StatsJson(const MapperResult& result, size_t num_input_images, do
                  {"mapper_total", s.time_total_s}};
   j["num_local_ba"] = s.num_local_ba;
   j["num_global_ba"] = s.num_global_ba;
+  j["num_local_ba_iterations"] = s.num_local_ba_iterations;
+  j["num_global_ba_iterations"] = s.num_global_ba_iterations;
   j["num_registration_failures"] = s.num_registration_failures;
   j["num_initial_pair_trials"] = s.num_initial_pair_trials;
   j["num_points_merged"] = s.num_points_merged;

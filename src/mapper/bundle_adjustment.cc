@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <unordered_map>
 #include <unordered_set>
 
 #include <ceres/ceres.h>
@@ -24,6 +25,10 @@ void BundleAdjustmentOptions::Check() const {
   if (!(parameter_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.parameter_tolerance must be >= 0");
   if (sparse_max_images < 1) throw InputError("BundleAdjustmentOptions.sparse_max_images must be >= 1");
   if (dense_max_images < 0) throw InputError("BundleAdjustmentOptions.dense_max_images must be >= 0");
+  if (covisible_dense_max_images < 0)
+    throw InputError("BundleAdjustmentOptions.covisible_dense_max_images must be >= 0");
+  if (!(dense_min_covisibility >= 0 && dense_min_covisibility <= 1))
+    throw InputError("BundleAdjustmentOptions.dense_min_covisibility must be in [0, 1]");
 }
 
 namespace {
@@ -90,6 +95,36 @@ int ScaleComponent(const Image& image, const Eigen::Vector3d& center) {
   return k;
 }
 
+// A translation with one coordinate held fixed, as a manifold of full tangent size 3 whose
+// k-th tangent direction has no effect (a zero Jacobian column, which LM's damping keeps
+// regular). Equivalent to ceres::SubsetManifold(3, {k}), but every camera block keeps the
+// same tangent size, so Ceres picks its statically sized Schur eliminator (<2, 3, 3>) instead
+// of the dynamic one: ~15% less time per global BA iteration (bench/ba_solver_bench).
+class TranslationFixedComponentManifold : public ceres::Manifold {
+ public:
+  explicit TranslationFixedComponentManifold(int k) : k_(k) {}
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    for (int i = 0; i < 3; ++i) x_plus_delta[i] = x[i] + (i == k_ ? 0.0 : delta[i]);
+    return true;
+  }
+  bool PlusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int i = 0; i < 3; ++i) y_minus_x[i] = i == k_ ? 0.0 : y[i] - x[i];
+    return true;
+  }
+  bool MinusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+
+ private:
+  bool Projector(double* jacobian) const {  // 3x3 row-major identity without (k, k)
+    for (int i = 0; i < 9; ++i) jacobian[i] = 0;
+    for (int i = 0; i < 3; ++i) jacobian[4 * i] = i == k_ ? 0.0 : 1.0;
+    return true;
+  }
+  int k_;
+};
+
 class CeresBundleAdjuster : public BundleAdjuster {
  public:
   explicit CeresBundleAdjuster(const BundleAdjustmentOptions& options) : options_(options) { options_.Check(); }
@@ -99,8 +134,9 @@ class CeresBundleAdjuster : public BundleAdjuster {
  private:
   void FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used, Reconstruction* rec,
                 ceres::Problem* problem) const;
-  void SetSolverOptions(size_t num_variable_images, ceres::Solver::Options* solver,
+  BASolver ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                         BundleAdjustmentSummary* summary) const;
+  void SetSolverOptions(BASolver choice, ceres::Solver::Options* solver, BundleAdjustmentSummary* summary) const;
 
   BundleAdjustmentOptions options_;
 };
@@ -183,7 +219,7 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   if (config.fix_gauge) FixGauge(config, constant_used, rec, &problem);
 
   ceres::Solver::Options solver_options;
-  SetSolverOptions(config.variable_images.size(), &solver_options, &summary);
+  SetSolverOptions(ChooseSolver(config, *rec, &summary), &solver_options, &summary);
   // No explicit elimination ordering: Ceres' own Schur ordering follows the (deterministic)
   // insertion order, whereas a ParameterBlockOrdering is keyed by address and would make the
   // floating-point summation order, hence the last bits, vary from run to run.
@@ -220,21 +256,23 @@ void CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config, const s
   if (next >= variable.size()) return;
   Image& second = rec->images.at(variable[next]);
   const int k = ScaleComponent(second, anchor_center);
-  problem->SetManifold(second.cam_from_world.translation.data(), new ceres::SubsetManifold(3, {k}));
+  problem->SetManifold(second.cam_from_world.translation.data(), new TranslationFixedComponentManifold(k));
 }
 
-void CeresBundleAdjuster::SetSolverOptions(size_t num_variable_images, ceres::Solver::Options* solver,
+BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                                            BundleAdjustmentSummary* summary) const {
-  BASolver choice = options_.solver;
-  if (choice == BASolver::kAuto) {
-    if (static_cast<int>(num_variable_images) <= options_.dense_max_images) {
-      choice = BASolver::kDenseSchur;
-    } else if (static_cast<int>(num_variable_images) <= options_.sparse_max_images) {
-      choice = BASolver::kSparseSchur;
-    } else {
-      choice = BASolver::kIterativeSchur;
-    }
+  if (options_.solver != BASolver::kAuto) return options_.solver;
+  const int n = static_cast<int>(config.variable_images.size());
+  if (n <= options_.dense_max_images) return BASolver::kDenseSchur;
+  if (n <= options_.covisible_dense_max_images) {
+    summary->covisibility = CovisibilityDensity(rec, config.variable_images);
+    if (summary->covisibility >= options_.dense_min_covisibility) return BASolver::kDenseSchur;
   }
+  return n <= options_.sparse_max_images ? BASolver::kSparseSchur : BASolver::kIterativeSchur;
+}
+
+void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Options* solver,
+                                           BundleAdjustmentSummary* summary) const {
   switch (choice) {
     case BASolver::kDenseSchur:
       solver->linear_solver_type = ceres::DENSE_SCHUR;
@@ -264,6 +302,29 @@ void CeresBundleAdjuster::SetSolverOptions(size_t num_variable_images, ceres::So
 }
 
 }  // namespace
+
+double CovisibilityDensity(const Reconstruction& rec, const std::set<image_t>& images) {
+  const size_t n = images.size();
+  if (n < 2) return 0;
+  std::unordered_map<image_t, size_t> index;
+  for (image_t id : images) index.emplace(id, index.size());
+  std::vector<bool> linked(n * n, false);  // upper triangle, row-major
+  std::vector<size_t> in_track;
+  for (const auto& [point_id, point] : rec.points3D) {
+    in_track.clear();
+    for (const TrackElement& el : point.track) {
+      auto it = index.find(el.image_id);
+      if (it != index.end()) in_track.push_back(it->second);
+    }
+    for (size_t a = 0; a < in_track.size(); ++a)
+      for (size_t b = a + 1; b < in_track.size(); ++b) {
+        const auto [i, j] = std::minmax(in_track[a], in_track[b]);
+        if (i != j) linked[i * n + j] = true;
+      }
+  }
+  const size_t num_linked = std::count(linked.begin(), linked.end(), true);
+  return static_cast<double>(num_linked) / (n * (n - 1) / 2);
+}
 
 std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options) {
   return std::make_unique<CeresBundleAdjuster>(options);

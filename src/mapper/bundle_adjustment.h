@@ -23,10 +23,17 @@ struct BundleAdjustmentOptions {
                                      // fx, fy, k1, k2 (principal point, k3, p1, p2 stay fixed)
   int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
   double function_tolerance = 1e-6;
-  BASolver solver = BASolver::kAuto;  // auto: sparse Schur (SuiteSparse) below
-  int sparse_max_images = 1000;       // ... this many variable images, iterative Schur above
+  // kAuto picks by the number N of variable images and their covisibility density d (see
+  // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
+  // and d >= dense_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
+  // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
+  // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
+  BASolver solver = BASolver::kAuto;
+  int sparse_max_images = 1000;
   int num_threads = 1;                // Ceres threads; <= 0: all cores
-  int dense_max_images = 25;          // auto: dense Schur up to this many variable images
+  int dense_max_images = 25;
+  int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
+  double dense_min_covisibility = 0.2;
   double parameter_tolerance = 1e-8;  // Ceres relative step tolerance (dimensionless)
   void Check() const;                 // throws InputError naming the bad field
 };
@@ -60,6 +67,7 @@ struct BundleAdjustmentSummary {
   size_t num_constant_images = 0;  // images whose residuals enter with a constant pose
   size_t num_points = 0;
   std::string solver;              // linear solver used
+  double covisibility = -1;        // CovisibilityDensity of the variable images (-1: not computed)
 };
 
 class BundleAdjuster {
@@ -69,6 +77,11 @@ class BundleAdjuster {
 };
 
 std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options);
+
+// Fraction of the pairs of `images` that observe a common 3D point (0..1; 0 with < 2 images):
+// the share of non-zero 6x6 blocks in BA's reduced camera system, which decides whether a
+// dense or a sparse Cholesky factorisation of it is faster.
+double CovisibilityDensity(const Reconstruction& rec, const std::set<image_t>& images);
 
 // Convenience: global BA over all registered images (gauge fixed), the schedule's and the
 // merge's final step.

@@ -65,7 +65,7 @@ void ResetModel(MapperState* s) {
 // Global BA, filtering, re-triangulation and track completion/merging over the whole model.
 void GlobalRefinement(const IncrementalMapperOptions& options, MapperState* s, MapperStats* stats) {
   Timer timer;
-  GlobalBundleAdjust(GlobalBAOptions(options), &s->rec);
+  stats->num_global_ba_iterations += GlobalBundleAdjust(GlobalBAOptions(options), &s->rec).num_iterations;
   ++stats->num_global_ba;
   stats->num_points_filtered += FilterAllPoints(options, s);
   stats->time_global_ba_s += timer.ElapsedSeconds();
@@ -88,7 +88,7 @@ bool InitializeModel(const IncrementalMapperOptions& options, std::set<std::pair
     stats->time_registration_s += timer.ElapsedSeconds();
     if (!ok) continue;
     timer.Restart();
-    GlobalBundleAdjust(GlobalBAOptions(options), &s->rec);
+    stats->num_global_ba_iterations += GlobalBundleAdjust(GlobalBAOptions(options), &s->rec).num_iterations;
     ++stats->num_global_ba;
     stats->num_points_filtered += FilterAllPoints(options, s);
     stats->time_global_ba_s += timer.ElapsedSeconds();
@@ -120,7 +120,7 @@ void LocalRefinement(image_t image_id, const IncrementalMapperOptions& options, 
   BundleAdjustmentConfig config;
   config.variable_images = LocalWindow(image_id, options.local_ba_num_images, *s);
   config.points_of_variable_images_only = true;
-  MakeCeresBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec);
+  stats->num_local_ba_iterations += MakeCeresBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec).num_iterations;
   ++stats->num_local_ba;
   std::set<point3D_t> changed;
   for (image_t id : config.variable_images)
@@ -199,7 +199,7 @@ MapperResult RunIncrementalMapper(const MapperInput& input, const IncrementalMap
     GrowModel(options, progress, num_done, &s, &stats, &failures);
     GlobalRefinement(options, &s, &stats);
     Timer timer;
-    GlobalBundleAdjust(GlobalBAOptions(options), &s.rec);
+    stats.num_global_ba_iterations += GlobalBundleAdjust(GlobalBAOptions(options), &s.rec).num_iterations;
     ++stats.num_global_ba;
     stats.num_points_filtered += FilterAllPoints(options, &s);
     stats.time_global_ba_s += timer.ElapsedSeconds();

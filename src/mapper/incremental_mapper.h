@@ -47,6 +47,8 @@ struct MapperStats {
   double time_total_s = 0;
   int num_local_ba = 0;
   int num_global_ba = 0;
+  int num_local_ba_iterations = 0;    // Ceres iterations summed over the local BAs
+  int num_global_ba_iterations = 0;   // ... over the global BAs
   int num_registration_failures = 0;  // absolute-pose attempts that failed
   int num_initial_pair_trials = 0;    // initial pairs tried (over all models)
   size_t num_points_merged = 0;       // merges of 3D points found to be one track

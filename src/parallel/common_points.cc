@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <map>
+#include <vector>
 #include <utility>
 
 #include "core/timer.h"
@@ -9,45 +10,68 @@
 namespace psfm {
 namespace {
 
-// The 3D point observed by (image, keypoint) in a model, or kInvalidPoint3DId.
-point3D_t ObservedPoint(const Reconstruction& rec, image_t image_id, point2D_t idx) {
+// The keypoint -> 3D point table of an image registered in `rec`, or nullptr.
+const std::vector<Point2D>* RegisteredPoints(const Reconstruction& rec, image_t image_id) {
   auto it = rec.images.find(image_id);
-  if (it == rec.images.end() || !it->second.registered) return kInvalidPoint3DId;
-  const auto& points2D = it->second.points2D;
-  if (idx >= points2D.size()) return kInvalidPoint3DId;
-  return points2D[idx].point3D_id;
+  return it == rec.images.end() || !it->second.registered ? nullptr : &it->second.points2D;
 }
 
-using VoteMap = std::map<std::pair<point3D_t, point3D_t>, int>;
-
-void Vote(point3D_t s, point3D_t r, VoteMap* votes) {
-  if (s != kInvalidPoint3DId && r != kInvalidPoint3DId) ++(*votes)[{s, r}];
+point3D_t PointAt(const std::vector<Point2D>* points2D, point2D_t idx) {
+  if (points2D == nullptr || idx >= points2D->size()) return kInvalidPoint3DId;
+  return (*points2D)[idx].point3D_id;
 }
+
+// Collects (source point, reference point) links; Count() turns them into votes.
+class Votes {
+ public:
+  void Add(point3D_t s, point3D_t r) {
+    if (s != kInvalidPoint3DId && r != kInvalidPoint3DId) links_.emplace_back(s, r);
+  }
+  // Distinct pairs sorted by (source id, reference id), each with its number of links.
+  std::vector<CommonPoint> Count() {
+    std::sort(links_.begin(), links_.end());
+    std::vector<CommonPoint> out;
+    for (size_t i = 0; i < links_.size();) {
+      size_t j = i;
+      while (j < links_.size() && links_[j] == links_[i]) ++j;
+      out.push_back({links_[i].first, links_[i].second, static_cast<int>(j - i)});
+      i = j;
+    }
+    return out;
+  }
+
+ private:
+  std::vector<std::pair<point3D_t, point3D_t>> links_;
+};
 
 }  // namespace
 
 std::vector<CommonPoint> FindCommonPoints(const Reconstruction& source, const Reconstruction& reference,
                                           const PairMatches& matches) {
-  VoteMap votes;
+  Votes votes;
   // Images registered in both models: the same keypoint is the same observation.
   for (const auto& [image_id, image] : source.images) {
     if (!image.registered) continue;
-    for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
-      if (!image.points2D[idx].HasPoint3D()) continue;
-      Vote(image.points2D[idx].point3D_id, ObservedPoint(reference, image_id, idx), &votes);
-    }
+    const std::vector<Point2D>* in_reference = RegisteredPoints(reference, image_id);
+    if (in_reference == nullptr) continue;
+    for (point2D_t idx = 0; idx < image.points2D.size(); ++idx)
+      votes.Add(image.points2D[idx].point3D_id, PointAt(in_reference, idx));
   }
   for (const auto& [pair_id, pair_matches] : matches) {
     const auto [id1, id2] = PairIdToImages(pair_id);
+    const std::vector<Point2D>* source1 = RegisteredPoints(source, id1);
+    const std::vector<Point2D>* source2 = RegisteredPoints(source, id2);
+    const std::vector<Point2D>* reference1 = RegisteredPoints(reference, id1);
+    const std::vector<Point2D>* reference2 = RegisteredPoints(reference, id2);
+    const bool forward = source1 != nullptr && reference2 != nullptr;
+    const bool backward = source2 != nullptr && reference1 != nullptr;
+    if (!forward && !backward) continue;
     for (const FeatureMatch& m : pair_matches) {
-      Vote(ObservedPoint(source, id1, m.idx1), ObservedPoint(reference, id2, m.idx2), &votes);
-      Vote(ObservedPoint(source, id2, m.idx2), ObservedPoint(reference, id1, m.idx1), &votes);
+      if (forward) votes.Add(PointAt(source1, m.idx1), PointAt(reference2, m.idx2));
+      if (backward) votes.Add(PointAt(source2, m.idx2), PointAt(reference1, m.idx1));
     }
   }
-  std::vector<CommonPoint> out;
-  out.reserve(votes.size());
-  for (const auto& [key, n] : votes) out.push_back({key.first, key.second, n});
-  return out;
+  return votes.Count();
 }
 
 std::vector<CommonPoint> FindCommonPoints(const MatchSource& source_of_matches, const Reconstruction& source,

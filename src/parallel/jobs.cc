@@ -46,6 +46,8 @@ JobResult ResultFromJson(const nlohmann::json& j) {
     r.stats.time_total_s = s.value("time_total_s", 0.0);
     r.stats.num_local_ba = s.value("num_local_ba", 0);
     r.stats.num_global_ba = s.value("num_global_ba", 0);
+    r.stats.num_local_ba_iterations = s.value("num_local_ba_iterations", 0);
+    r.stats.num_global_ba_iterations = s.value("num_global_ba_iterations", 0);
   }
   if (j.contains("unregistered"))
     for (const auto& [id, why] : j.at("unregistered").items())

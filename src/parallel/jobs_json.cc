@@ -16,7 +16,9 @@ nlohmann::json BaToJson(const BundleAdjustmentOptions& o) {
   return {{"loss", static_cast<int>(o.loss)}, {"loss_scale_px", o.loss_scale_px},
           {"refine_intrinsics", o.refine_intrinsics}, {"max_iterations", o.max_iterations},
           {"function_tolerance", o.function_tolerance}, {"solver", static_cast<int>(o.solver)},
-          {"sparse_max_images", o.sparse_max_images}, {"num_threads", o.num_threads}};
+          {"sparse_max_images", o.sparse_max_images}, {"num_threads", o.num_threads},
+          {"dense_max_images", o.dense_max_images}, {"covisible_dense_max_images", o.covisible_dense_max_images},
+          {"dense_min_covisibility", o.dense_min_covisibility}, {"parameter_tolerance", o.parameter_tolerance}};
 }
 
 BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
@@ -32,6 +34,10 @@ BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
   Get(j, "function_tolerance", &o.function_tolerance);
   Get(j, "sparse_max_images", &o.sparse_max_images);
   Get(j, "num_threads", &o.num_threads);
+  Get(j, "dense_max_images", &o.dense_max_images);
+  Get(j, "covisible_dense_max_images", &o.covisible_dense_max_images);
+  Get(j, "dense_min_covisibility", &o.dense_min_covisibility);
+  Get(j, "parameter_tolerance", &o.parameter_tolerance);
   return o;
 }
 
@@ -122,7 +128,9 @@ nlohmann::json JobResultToJson(const JobResult& r) {
             {"time_global_ba_s", r.stats.time_global_ba_s},
             {"time_total_s", r.stats.time_total_s},
             {"num_local_ba", r.stats.num_local_ba},
-            {"num_global_ba", r.stats.num_global_ba}}},
+            {"num_global_ba", r.stats.num_global_ba},
+            {"num_local_ba_iterations", r.stats.num_local_ba_iterations},
+            {"num_global_ba_iterations", r.stats.num_global_ba_iterations}}},
           {"unregistered", unregistered}};
 }
 

@@ -32,17 +32,9 @@ DatabaseMatchSource::DatabaseMatchSource(const Database* database, int min_num_i
 PairMatches DatabaseMatchSource::MatchesBetween(const std::vector<image_t>& a_in,
                                                 const std::vector<image_t>& b_in) const {
   const std::vector<image_t> a = Sorted(a_in), b = Sorted(b_in);
-  std::map<image_pair_t, std::vector<FeatureMatch>> by_pair;
-  for (auto& [pair_id, matches] : database_->ReadInlierMatchesBetween(a, b))
-    if (PairBetween(a, b, pair_id)) by_pair[pair_id] = std::move(matches);
-  // Pairs with both images in a and b (images shared by the two models).
-  std::vector<image_t> shared;
-  std::set_intersection(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(shared));
-  if (shared.size() >= 2)
-    for (auto& [pair_id, matches] : database_->ReadInlierMatchesAmong(shared))
-      by_pair.emplace(pair_id, std::move(matches));
+  // One scan, in pair-id order; pairs with both images shared by a and b are included.
   PairMatches out;
-  for (auto& [pair_id, matches] : by_pair)
+  for (auto& [pair_id, matches] : database_->ReadInlierMatchesBetween(a, b))
     if (static_cast<int>(matches.size()) >= min_num_inliers_) out.emplace_back(pair_id, std::move(matches));
   return out;
 }

@@ -77,6 +77,8 @@ nlohmann::json MergeReportToJson(const MergeReport& r) {
             {"initial_rmse_px", r.final_ba.initial_rmse_px},
             {"final_rmse_px", r.final_ba.final_rmse_px},
             {"iterations", r.final_ba.num_iterations},
+            {"solver", r.final_ba.solver},
+            {"covisibility", r.final_ba.covisibility},
             {"time_s", r.final_ba.time_s}}},
           {"common_point_queries", r.num_common_point_queries},
           {"matches_loaded", r.num_matches_loaded},

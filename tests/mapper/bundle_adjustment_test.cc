@@ -184,6 +184,45 @@ TEST(CeresBundleAdjuster, SolversAgree) {
   }
 }
 
+TEST(CovisibilityDensity, CountsImagePairsSharingAPoint) {
+  Reconstruction rec;
+  auto add_point = [&rec](point3D_t id, std::vector<image_t> images) {
+    Point3D& p = rec.points3D[id];
+    for (image_t image : images) p.track.push_back(TrackElement{image, 0});
+  };
+  add_point(1, {1, 2});
+  add_point(2, {2, 3});
+  add_point(3, {2, 1});  // the same pair again
+  add_point(4, {4});
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 2, 3, 4}), 2.0 / 6);  // 1-2, 2-3 of 6 pairs
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 2, 4}), 1.0 / 3);     // 1-2 of 3
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 3}), 0.0);
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {2}), 0.0);
+}
+
+TEST(CeresBundleAdjuster, AutoSolverFollowsSizeAndCovisibility) {
+  const testing::MapperScene scene = Scene();
+  auto solve = [&scene](BundleAdjustmentOptions options) {
+    Reconstruction rec = scene.truth;
+    return GlobalBundleAdjust(options, &rec);
+  };
+  BundleAdjustmentOptions o;
+  EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");  // few images
+  EXPECT_EQ(solve(o).covisibility, -1);
+  o.dense_max_images = 0;
+  const BundleAdjustmentSummary covisible = solve(o);
+  EXPECT_EQ(covisible.solver, "DENSE_SCHUR");
+  EXPECT_EQ(covisible.covisibility, 1.0);  // every image of the scene sees every other
+  o.dense_min_covisibility = 1.0;            // the threshold is inclusive
+  EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");
+  o.covisible_dense_max_images = 0;
+  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.sparse_max_images = 1;
+  EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
+  o.dense_min_covisibility = 1.5;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
 TEST(CeresBundleAdjuster, EmptyProblemAndBadOptions) {
   Reconstruction rec;
   const BundleAdjustmentSummary s = GlobalBundleAdjust({}, &rec);
