@@ -132,6 +132,10 @@ RegisterCommand reg({"georef", "Geo-reference a model with GCPs (gcp_list.txt) o
       ->required();
   app.add_option("--gcp-sigma-m", o->georef.gcp_sigma_m, "Std. dev. of the surveyed control points, metres")
       ->capture_default_str();
+  app.add_option("--gcp-image-size", o->georef.gcp_image_long_side_px,
+                 "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on "
+                 "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
+      ->capture_default_str();
   app.add_option("--gps-sigma-m", o->georef.gps_sigma_m, "Std. dev. of the GPS positions, metres")
       ->capture_default_str();
   app.add_option("--gps-inlier-m", o->georef.gps_ransac.max_error,

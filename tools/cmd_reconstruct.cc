@@ -26,6 +26,7 @@ struct ReconstructCommandOptions {
   PipelineOptions pipeline;
   std::string mode = "parallel";
   std::string gcp_path;
+  double gcp_image_long_side_px = 0;  // see GeoreferenceOptions
   std::string control_path;
   std::string job_spec_path;
 };
@@ -69,7 +70,9 @@ int Georeference(const ReconstructCommandOptions& o, const Reconstruction& model
   } else {
     for (const auto& p : gcps.points) control.push_back(p.name);
   }
-  const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, GeoreferenceOptions());
+  GeoreferenceOptions options;
+  options.gcp_image_long_side_px = o.gcp_image_long_side_px;
+  const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, options);
   for (const auto& w : result.report.warnings) Warn(w);
   if (!result.report.success) {
     std::fprintf(stderr, "psfm reconstruct: geo-referencing failed: %s\n", result.report.message.c_str());
@@ -127,6 +130,10 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                "from an EXIF prior it registered fewer images than fixed intrinsics on a real set");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
+  app.add_option("--gcp-image-size", o->gcp_image_long_side_px,
+                 "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on "
+                 "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
+      ->capture_default_str();
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit; for batch/MPI runners");
   return [o]() {
     if (o->job_spec_path.empty() && o->pipeline.output_dir.empty()) throw InputError("--output is required");

@@ -74,8 +74,8 @@ std::vector<Eigen::Vector3d> SurveyedInMetricCrs(const GcpList& gcps, std::strin
 // A check point seen in fewer than 2 registered images is kept (listed, not triangulated) with
 // a warning; a control point needs 2 views and is an InputError otherwise.
 std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& gcps,
-                                     const std::vector<std::string>& control_names, LocalFrame* frame,
-                                     std::vector<std::string>* warnings) {
+                                     const std::vector<std::string>& control_names, double gcp_image_long_side_px,
+                                     LocalFrame* frame, std::vector<std::string>* warnings) {
   std::set<std::string> control(control_names.begin(), control_names.end());
   for (const auto& name : control_names) {
     if (gcps.Find(name) < 0) {
@@ -103,7 +103,17 @@ std::vector<ResolvedGcp> ResolveGcps(const Reconstruction& rec, const GcpList& g
         continue;
       }
       if (!rec.images.at(id).registered || !seen.insert(id).second) continue;
-      r.observations.push_back({id, obs.xy});
+      const Camera& camera = rec.cameras.at(rec.images.at(id).camera_id);
+      const double long_side = std::max(camera.width, camera.height);
+      const Eigen::Vector2d xy =
+          gcp_image_long_side_px > 0 ? Eigen::Vector2d(obs.xy * (long_side / gcp_image_long_side_px)) : obs.xy;
+      if (xy.x() < 0 || xy.y() < 0 || xy.x() > camera.width || xy.y() > camera.height) {
+        std::ostringstream s;
+        s << where << ": pixel (" << xy.x() << ", " << xy.y() << ") is outside the " << camera.width << "x"
+          << camera.height << " image '" << obs.image_name << "' (see --gcp-image-size)";
+        warnings->push_back(s.str());
+      }
+      r.observations.push_back({id, xy});
     }
     if (r.observations.size() < 2) {
       const std::string what = "'" + p.name + "' is seen in " + std::to_string(r.observations.size()) +
@@ -175,6 +185,8 @@ void GeoreferenceOptions::Check() const {
   if (!(gcp_sigma_m > 0)) throw InputError("georef: gcp_sigma_m must be > 0 (metres)");
   if (!(gps_sigma_m > 0)) throw InputError("georef: gps_sigma_m must be > 0 (metres)");
   if (!(gsd_m >= 0)) throw InputError("georef: gsd_m must be >= 0 (metres; 0 = estimate)");
+  if (!(gcp_image_long_side_px >= 0))
+    throw InputError("georef: gcp_image_long_side_px must be >= 0 (pixels; 0 = full resolution)");
   if (!(gps_ransac.max_error > 0)) throw InputError("georef: gps_ransac.max_error must be > 0 (metres)");
   if (!(triangulation.min_angle_deg >= 0)) throw InputError("georef: triangulation.min_angle_deg must be >= 0");
   ba.Check();
@@ -228,7 +240,8 @@ GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList
   GeoreferenceResult result;
   GeoreferenceReport& report = result.report;
   report.mode = "gcp";
-  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, &report.frame, &report.warnings);
+  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, options.gcp_image_long_side_px,
+                                                          &report.frame, &report.warnings);
   // Similarity on the control points triangulated in the unreferenced model (Eq. 7).
   std::vector<Eigen::Vector3d> model_xyz, local_xyz;
   std::vector<ControlPointConstraint> constraints;

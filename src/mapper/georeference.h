@@ -36,6 +36,10 @@ struct GeoreferenceOptions {
   bool gps_priors_in_ba = true;     // GPS mode: absolute BA with camera-centre priors after the similarity
   bool run_ba = true;               // GCP mode: absolute BA after the similarity (false: similarity only)
   double gsd_m = 0;                 // GSD for the report's GSD columns, metres; 0: median from the model
+  // Long side, in pixels, of the images the GCP file's pixel coordinates were measured on, when
+  // those were resized copies (older OpenDroneMap runs resized to 2400 px before GCP picking);
+  // coordinates are scaled by (the camera's long side) / this. 0: full-resolution coordinates.
+  double gcp_image_long_side_px = 0;
   std::string gps_crs;              // GPS mode: metric CRS definition; empty: UTM zone of the mean position
   RansacOptions gps_ransac;         // GPS mode: max_error is the inlier distance in metres
   TriangulationOptions triangulation;  // GCP triangulation (angle in degrees)

@@ -1,5 +1,6 @@
 #include "parallel/jobs.h"
 
+#include <algorithm>
 #include <atomic>
 #include <filesystem>
 #include <fstream>
@@ -149,9 +150,16 @@ JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallb
 std::vector<JobResult> RunReconstructionJobs(const std::vector<ReconstructionJob>& jobs, int num_threads,
                                              const ProgressCallback& progress) {
   std::vector<JobResult> results(jobs.size());
+  // Largest jobs first (longest-processing-time order): the pool does not end on one big job
+  // started last. Results stay in input order and do not depend on the schedule.
+  std::vector<size_t> order(jobs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return jobs[a].image_ids.size() > jobs[b].image_ids.size(); });
   std::atomic<size_t> done{0};
   ReportProgress(progress, "jobs", 0, jobs.size());
-  ParallelFor(0, jobs.size(), num_threads, [&](size_t i) {
+  ParallelFor(0, jobs.size(), num_threads, [&](size_t k) {
+    const size_t i = order[k];
     try {
       results[i] = RunReconstructionJob(jobs[i]);
     } catch (const std::exception& e) {

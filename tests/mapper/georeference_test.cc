@@ -133,6 +133,35 @@ TEST(GeoreferenceWithGcps, GeographicGcpFileIsConvertedToUtm) {
   EXPECT_LE(result.report.check_stats.mean_abs_m.head<2>().maxCoeff(), 1.5 * scene.block.gsd_m);
 }
 
+TEST(GeoreferenceWithGcps, CoordinatesOfResizedImagesAreScaled) {
+  const auto& scene = Scene();
+  const Camera& camera = scene.model.cameras.begin()->second;
+  const double long_side = std::max(camera.width, camera.height);
+  // The file as if its pixels were picked on copies resized to 40% (long side 0.4 * W).
+  GcpList resized = scene.gcps;
+  for (auto& p : resized.points)
+    for (auto& obs : p.observations) obs.xy *= 0.4;
+  GeoreferenceOptions options;
+  options.gcp_image_long_side_px = 0.4 * long_side;
+  const GeoreferenceResult scaled = GeoreferenceWithGcps(scene.model, resized, testing::GeorefSpreadControlNames(), options);
+  ASSERT_TRUE(scaled.report.success) << scaled.report.message;
+  EXPECT_TRUE(scaled.report.warnings.empty());
+  const ResidualStatistics& main = MainResult().report.check_stats;
+  EXPECT_EQ(scaled.report.check_stats.count, main.count);
+  EXPECT_NEAR(scaled.report.check_stats.rmse_3d_m, main.rmse_3d_m, 1e-9 + 1e-3 * main.rmse_3d_m);
+
+  // Pixels beyond the image are reported (the usual sign of coordinates on another scale).
+  GcpList enlarged = scene.gcps;
+  for (auto& obs : enlarged.points[0].observations) obs.xy *= 3.0;
+  const GeoreferenceResult outside = GeoreferenceWithGcps(scene.model, enlarged, {"gcp_3", "gcp_7", "gcp_9"}, {});
+  bool warned = false;
+  for (const std::string& w : outside.report.warnings)
+    warned = warned || (w.find("'gcp_1'") != std::string::npos && w.find("outside") != std::string::npos);
+  EXPECT_TRUE(warned);
+  options.gcp_image_long_side_px = -1;
+  EXPECT_THROW(options.Check(), InputError);
+}
+
 TEST(GeoreferenceWithGcps, BadInputNamesThePoint) {
   const auto& scene = Scene();
   const Reconstruction& model = scene.model;
