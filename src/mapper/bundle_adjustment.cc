@@ -99,7 +99,7 @@ int ScaleComponent(const Image& image, const Eigen::Vector3d& center) {
 // k-th tangent direction has no effect (a zero Jacobian column, which LM's damping keeps
 // regular). Equivalent to ceres::SubsetManifold(3, {k}), but every camera block keeps the
 // same tangent size, so Ceres picks its statically sized Schur eliminator (<2, 3, 3>) instead
-// of the dynamic one: ~15% less time per global BA iteration (bench/ba_solver_bench).
+// of the dynamic one: ~20% less time per global BA (3.2 vs 4.0 s, bench/ba_solver_bench).
 class TranslationFixedComponentManifold : public ceres::Manifold {
  public:
   explicit TranslationFixedComponentManifold(int k) : k_(k) {}
