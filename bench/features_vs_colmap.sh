@@ -7,6 +7,8 @@
 #
 # Needs: build/psfm (tools/build.sh), colmap (tools/install-deps.sh --bench).
 # Both tools get the same limits: max 8192 features, max image size 3200, all cores.
+# Env: CAMERA=cameras.txt (COLMAP text, one camera): a calibrated camera given to both extractors
+# (psfm --camera; COLMAP --ImageReader.camera_model/camera_params) instead of EXIF focal priors.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 IMAGES=$(cd "$1" && pwd)
@@ -17,6 +19,14 @@ export QT_QPA_PLATFORM=offscreen
 mkdir -p "$WORK"
 rm -f "$WORK"/psfm.db "$WORK"/colmap.db "$WORK"/pairs.txt
 
+CAMERA_PSFM=(); CAMERA_COLMAP=()
+if [[ -n ${CAMERA:-} ]]; then
+  read -r cam_model cam_params <<< "$(awk '!/^#/ && NF >= 5 {p=$5; for (i = 6; i <= NF; ++i) p = p "," $i; print $2, p; exit}' "$CAMERA")"
+  [[ -n ${cam_model:-} ]] || { echo "CAMERA=$CAMERA: no camera line" >&2; exit 1; }
+  CAMERA_PSFM=(--camera "$CAMERA")
+  CAMERA_COLMAP=(--ImageReader.camera_model "$cam_model" --ImageReader.camera_params "$cam_params")
+fi
+
 now() { date +%s.%N; }
 elapsed() { python3 -c "print(f'{$2-$1:.2f}')"; }
 count() {  # verified pairs and total inliers of a database
@@ -25,7 +35,8 @@ count() {  # verified pairs and total inliers of a database
 
 echo "== psfm"
 t0=$(now)
-"$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" --max-features 8192 --max-image-size 3200
+"$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" --max-features 8192 --max-image-size 3200 \
+  "${CAMERA_PSFM[@]}"
 t1=$(now)
 if [[ $MODE == vocab ]]; then
   "$PSFM" pairs --database "$WORK/psfm.db" --output "$WORK/pairs.txt" --method retrieval
@@ -39,7 +50,7 @@ echo "== COLMAP"
 c0=$(now)
 colmap feature_extractor --database_path "$WORK/colmap.db" --image_path "$IMAGES" \
   --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 --SiftExtraction.max_num_features 8192 \
-  --SiftExtraction.max_image_size 3200 > "$WORK/colmap_extract.log" 2>&1
+  --SiftExtraction.max_image_size 3200 "${CAMERA_COLMAP[@]}" > "$WORK/colmap_extract.log" 2>&1
 c1=$(now)
 if [[ $MODE == vocab ]]; then
   colmap vocab_tree_builder --database_path "$WORK/colmap.db" --vocab_tree_path "$WORK/colmap_tree.bin" \

@@ -12,7 +12,14 @@
 # Env: PSFM (build/psfm), THREADS (2), CLUSTER_SIZE (default 10: real sets here are small, so
 # the clusters are made small to exercise WCDS + merging), REFINE (1: intrinsics are refined by
 # every mapper, since real sets carry EXIF focal priors, not calibrations; 0: fixed), GCPS, CONTROL,
-# SKIP_FEATURES=1 (reuse WORK_DIR/psfm.db of an earlier run).
+# SKIP_FEATURES=1 (reuse WORK_DIR/psfm.db of an earlier run), CAMERA=cameras.txt (calibrated
+# camera for both extractors, see features_vs_colmap.sh), GROUND_TRUTH=model dir (COLMAP model of
+# the true cameras, matched by image name; adds camera-centre and rotation errors after a
+# similarity alignment, in metres: GSD defaults to 1), GSD.
+# A calibrated set with ground truth (Strecha's fountain-P11):
+#   bench/strecha_ground_truth.py ../shared/data/strecha_fountain_p11/gt_dense_cameras /tmp/f
+#   CAMERA=/tmp/f/cameras.txt GROUND_TRUTH=/tmp/f/ground_truth REFINE=0 \
+#     bench/real_vs_colmap.sh ../shared/data/strecha_fountain_p11/images /tmp/f
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/common.sh"
@@ -27,7 +34,7 @@ export QT_QPA_PLATFORM=offscreen
 mkdir -p "$WORK"
 
 if [[ ${SKIP_FEATURES:-0} != 1 ]]; then
-  PSFM="$PSFM" bash "$ROOT/bench/features_vs_colmap.sh" "$IMAGES" "$WORK" "$MODE"
+  PSFM="$PSFM" CAMERA="${CAMERA:-}" bash "$ROOT/bench/features_vs_colmap.sh" "$IMAGES" "$WORK" "$MODE"
 fi
 DB=$WORK/psfm.db
 
@@ -49,7 +56,8 @@ run_timed COL "$WORK/colmap_mapper.log" colmap mapper --database_path "$WORK/col
   "${COLMAP_REFINE[@]}" || true
 for m in parallel:"$WORK/parallel/sparse" incremental:"$WORK/incremental/sparse" colmap:"$WORK/colmap_model/0"; do
   name=${m%%:*}; dir=${m#*:}
-  if [[ -d $dir ]]; then "$PSFM" compare --model "$dir" --output "$WORK/${name}_cmp.json" > /dev/null || true; fi
+  GT_ARGS=(); [[ -n ${GROUND_TRUTH:-} ]] && GT_ARGS=(--ground-truth "$GROUND_TRUTH" --gsd "${GSD:-1}")
+  if [[ -d $dir ]]; then "$PSFM" compare --model "$dir" "${GT_ARGS[@]}" --output "$WORK/${name}_cmp.json" > /dev/null || true; fi
 done
 python3 - "$WORK" "$IMAGES" "$WALL_PAR" "$RSS_PAR" "$WALL_INC" "$RSS_INC" "$WALL_COL" "$RSS_COL" <<'PY'
 import json, os, sys
@@ -63,7 +71,11 @@ print(f"\nreal set {images} ({n} files), psfm database {w}/psfm.db")
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]
 for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),
                    ("mean_track_length", "mean track length"),
-                   ("mean_reprojection_error_px", "mean reproj. error [px]")]:
+                   ("mean_reprojection_error_px", "mean reproj. error [px]"),
+                   ("center_error_rmse_m", "centre RMSE [GT units]"), ("center_error_max_m", "centre max [GT units]"),
+                   ("rotation_error_median_deg", "rotation median [deg]"),
+                   ("rotation_error_max_deg", "rotation max [deg]")]:
+    if not any(key in c for c in cmp): continue
     rows.append((label,) + tuple(c.get(key, "n/a") for c in cmp))
 print(f"{'':26s} {'psfm parallel':>14s} {'psfm incr.':>14s} {'COLMAP 3.8':>14s}")
 for label, *vals in rows:

@@ -158,10 +158,13 @@ std::vector<JobResult> RunReconstructionJobs(const std::vector<ReconstructionJob
                    [&](size_t a, size_t b) { return jobs[a].image_ids.size() > jobs[b].image_ids.size(); });
   std::atomic<size_t> done{0};
   ReportProgress(progress, "jobs", 0, jobs.size());
+  // A lone job (the incremental mode) reports its mapper's progress; concurrent jobs would
+  // interleave theirs, so they only report when each one ends.
+  const ProgressCallback job_progress = jobs.size() == 1 ? progress : ProgressCallback();
   ParallelFor(0, jobs.size(), num_threads, [&](size_t k) {
     const size_t i = order[k];
     try {
-      results[i] = RunReconstructionJob(jobs[i]);
+      results[i] = RunReconstructionJob(jobs[i], job_progress);
     } catch (const std::exception& e) {
       results[i] = JobResult();
       results[i].name = jobs[i].name;

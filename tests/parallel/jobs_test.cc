@@ -1,6 +1,11 @@
 #include "parallel/jobs.h"
 
+#include <algorithm>
 #include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -98,6 +103,30 @@ TEST_F(JobsTest, SameResultForAnyThreadCount) {
     EXPECT_EQ(testing::MaxCenterDistance(one[k].models[0], two[k].models[0]), 0.0);
     EXPECT_EQ(one[k].num_points3D, two[k].num_points3D);
   }
+}
+
+// A lone job (the incremental mode) passes its mapper's progress through, up to every image;
+// concurrent jobs report only the "jobs" stage.
+TEST_F(JobsTest, LoneJobReportsMapperProgress) {
+  std::mutex mutex;
+  std::map<std::string, std::pair<size_t, size_t>> last;  // stage -> (done, total)
+  const ProgressCallback record = [&](const std::string& stage, size_t done, size_t total) {
+    std::lock_guard<std::mutex> lock(mutex);
+    last[stage] = {std::max(last[stage].first, done), total};
+  };
+  const std::vector<image_t> ids = AllIds();
+  const std::vector<JobResult> lone = RunReconstructionJobs({Job("progress_lone", ids)}, 1, record);
+  ASSERT_TRUE(lone[0].success) << lone[0].message;
+  ASSERT_TRUE(last.count("map"));
+  EXPECT_EQ(last["map"].second, ids.size());
+  EXPECT_EQ(last["map"].first, lone[0].num_registered);
+  EXPECT_EQ(last["jobs"], std::make_pair(size_t{1}, size_t{1}));
+
+  last.clear();
+  const std::vector<image_t> half(ids.begin(), ids.begin() + ids.size() / 2);
+  RunReconstructionJobs({Job("progress_a", half), Job("progress_b", {half.begin(), half.end() - 1})}, 2, record);
+  EXPECT_FALSE(last.count("map"));
+  EXPECT_EQ(last["jobs"], std::make_pair(size_t{2}, size_t{2}));
 }
 
 TEST(JobJson, RoundTrip) {
