@@ -66,6 +66,13 @@ def load(name):
     path = f"{w}/{name}_cmp.json"
     return json.load(open(path)) if os.path.exists(path) else {}
 cmp = [load("parallel"), load("incremental"), load("colmap")]
+# psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time sees; the
+# run's true peak is report.json's peak_memory_mb (the largest stage peak).
+def peak(name, rss):
+    path = f"{w}/{name}/report.json"
+    if not os.path.exists(path): return rss
+    return str(max(int(float(rss)), round(json.load(open(path)).get("peak_memory_mb", 0))))
+rp, ri = peak("parallel", rp), peak("incremental", ri)
 n = len([f for f in os.listdir(images) if not f.startswith(".")])
 print(f"\nreal set {images} ({n} files), psfm database {w}/psfm.db")
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]

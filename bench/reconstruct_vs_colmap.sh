@@ -2,7 +2,7 @@
 # Issue 5 benchmark: `psfm reconstruct` (parallel: WCDS + clusters + merging) vs
 # `psfm reconstruct --mode incremental` vs COLMAP 3.8 `colmap mapper`, on the same synthetic
 # track-level block database, in one invocation. For each block prints wall time, peak memory
-# (/usr/bin/time -v), registered images, 3D points, mean reprojection error and ground-truth
+# (/usr/bin/time -v; for psfm the larger of it and report.json's), registered images, 3D points, mean reprojection error and ground-truth
 # errors (psfm compare), and the time ratios.
 #
 #   bench/reconstruct_vs_colmap.sh [BLOCKS] [WORK_DIR]
@@ -53,6 +53,13 @@ def load(name):
     path = f"{w}/{name}_cmp.json"
     return json.load(open(path)) if os.path.exists(path) else {}
 cmp = [load("par"), load("inc"), load("col")]
+# psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time sees; the
+# run's true peak is report.json's peak_memory_mb (the largest stage peak).
+def peak(name, rss):
+    path = f"{w}/{name}/report.json"
+    if not os.path.exists(path): return rss
+    return str(max(int(float(rss)), round(json.load(open(path)).get("peak_memory_mb", 0))))
+rp, ri = peak("parallel", rp), peak("incremental", ri)
 rep = json.load(open(f"{w}/parallel/report.json"))
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]
 for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),

@@ -46,7 +46,7 @@ int RunJobSpec(const std::string& path) {
 }
 
 void PrintSummary(const PipelineReport& report) {
-  std::printf("%-14s %10s %12s  %s\n", "stage", "time (s)", "peak (MB)", "summary");
+  std::printf("%-14s %10s %12s  %s\n", "stage", "time (s)", "peak (MiB)", "summary");
   for (const StageRecord& s : report.stages)
     std::printf("%-14s %10.2f %12.1f  %s\n", s.name.c_str(), s.time_s, s.peak_memory_bytes / 1048576.0,
                 s.summary.c_str());
@@ -56,9 +56,10 @@ void PrintSummary(const PipelineReport& report) {
   for (const auto& [name, why] : report.merge.unmerged) Warn("not merged: " + name + ": " + why);
   for (const auto& [id, why] : report.missing) Verbose("missing image " + std::to_string(id) + ": " + why);
   const ModelMetrics& m = report.metrics;
-  std::printf("time %.1f s | registered %zu/%zu | points %zu | mean reprojection error %.3f px | missing %zu\n",
-              m.time_s, m.num_registered, m.num_images, m.num_points3D, m.mean_reprojection_error_px,
-              report.missing.size());
+  std::printf("time %.1f s | peak memory %.0f MiB | registered %zu/%zu | points %zu | mean reprojection error "
+              "%.3f px | missing %zu\n",
+              m.time_s, report.PeakMemoryBytes() / 1048576.0, m.num_registered, m.num_images, m.num_points3D,
+              m.mean_reprojection_error_px, report.missing.size());
   if (report.num_jobs_reused > 0) std::printf("reused %zu finished job(s)\n", report.num_jobs_reused);
 }
 

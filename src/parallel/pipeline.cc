@@ -260,10 +260,18 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
   return report;
 }
 
+size_t PipelineReport::PeakMemoryBytes() const {
+  size_t peak = 0;
+  for (const StageRecord& s : stages) peak = std::max(peak, s.peak_memory_bytes);
+  return peak;
+}
+
 nlohmann::json PipelineReport::ToJson() const {
   nlohmann::json j;
   j["success"] = success;
   j["message"] = message;
+  j["peak_memory_bytes"] = PeakMemoryBytes();
+  j["peak_memory_mb"] = PeakMemoryBytes() / 1048576.0;
   j["stages"] = nlohmann::json::array();
   for (const StageRecord& s : stages) j["stages"].push_back(StageToJson(s));
   j["table2"] = MetricsToJson(metrics);

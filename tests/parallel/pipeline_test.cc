@@ -3,6 +3,7 @@
 // independence and resume.
 #include "parallel/pipeline.h"
 
+#include <algorithm>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -78,6 +79,13 @@ TEST_F(PipelineTest, ParallelRegistersAllAndMatchesIncrementalAccuracy) {
               ic.num_ground_truth_images, ic.center_error_rmse_m, ic.center_error_rmse_gsd,
               ic.mean_reprojection_error_px, inc.metrics.time_s);
   EXPECT_LE(par.center_error_rmse_m, 1.2 * ic.center_error_rmse_m + 0.05 * workspace_->block.gsd_m);
+
+  // The run's peak is the largest stage peak, also in report.json.
+  size_t largest_stage = 0;
+  for (const StageRecord& s : r.stages) largest_stage = std::max(largest_stage, s.peak_memory_bytes);
+  EXPECT_GT(largest_stage, 0u);
+  EXPECT_EQ(r.PeakMemoryBytes(), largest_stage);
+  EXPECT_EQ(r.ToJson().at("peak_memory_bytes").get<size_t>(), largest_stage);
 
   for (const char* file : {"sparse/cameras.bin", "sparse/images.txt", "model.ply", "match_graph.json", "wcds.json",
                            "clusters.json", "report.json", "jobs/wcds/job.json", "jobs/cluster_000/job.json"})
