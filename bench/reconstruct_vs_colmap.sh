@@ -54,11 +54,12 @@ def load(name):
     return json.load(open(path)) if os.path.exists(path) else {}
 cmp = [load("par"), load("inc"), load("col")]
 # psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time sees; the
-# run's true peak is report.json's peak_memory_mb (the largest stage peak).
+# run's true peak is the largest stage peak of report.json (its peak_memory_mb).
 def peak(name, rss):
     path = f"{w}/{name}/report.json"
     if not os.path.exists(path): return rss
-    return str(max(int(float(rss)), round(json.load(open(path)).get("peak_memory_mb", 0))))
+    stages = json.load(open(path))["stages"]
+    return str(max([int(float(rss))] + [round(s["peak_memory_mb"]) for s in stages]))
 rp, ri = peak("parallel", rp), peak("incremental", ri)
 rep = json.load(open(f"{w}/parallel/report.json"))
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]
