@@ -15,3 +15,14 @@ run_timed() {
   return $rc
 }
 ratio() { python3 -c "a=$1; b=$2; print(f'{a/b:.2f}' if b > 0 else 'n/a')"; }
+# psfm_peak_mib REPORT_JSON RSS_MIB: the larger of RSS_MIB and the largest stage peak in a psfm
+# report.json. psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time
+# sees, so the stage peaks (report.json's peak_memory_mb) are the run's true peak.
+psfm_peak_mib() {
+  python3 - "$1" "$2" <<'PY'
+import json, os, sys
+path, rss = sys.argv[1], int(float(sys.argv[2] or 0))
+stages = json.load(open(path))["stages"] if os.path.exists(path) else []
+print(max([rss] + [round(s["peak_memory_mb"]) for s in stages]))
+PY
+}

@@ -50,6 +50,8 @@ run_timed PAR "$WORK/parallel.log" "$PSFM" reconstruct --database "$DB" --output
   --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1 "${PSFM_REFINE[@]}" || true
 run_timed INC "$WORK/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$WORK/incremental" \
   --mode incremental --threads "$THREADS" --seed 1 "${PSFM_REFINE[@]}" || true
+RSS_PAR=$(psfm_peak_mib "$WORK/parallel/report.json" "${RSS_PAR:-0}")
+RSS_INC=$(psfm_peak_mib "$WORK/incremental/report.json" "${RSS_INC:-0}")
 cp "$DB" "$WORK/colmap_mapper.db"
 run_timed COL "$WORK/colmap_mapper.log" colmap mapper --database_path "$WORK/colmap_mapper.db" \
   --image_path "$IMAGES" --output_path "$WORK/colmap_model" --Mapper.num_threads "$THREADS" \
@@ -66,14 +68,6 @@ def load(name):
     path = f"{w}/{name}_cmp.json"
     return json.load(open(path)) if os.path.exists(path) else {}
 cmp = [load("parallel"), load("incremental"), load("colmap")]
-# psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time sees; the
-# run's true peak is the largest stage peak of report.json (its peak_memory_mb).
-def peak(name, rss):
-    path = f"{w}/{name}/report.json"
-    if not os.path.exists(path): return rss
-    stages = json.load(open(path))["stages"]
-    return str(max([int(float(rss))] + [round(s["peak_memory_mb"]) for s in stages]))
-rp, ri = peak("parallel", rp), peak("incremental", ri)
 n = len([f for f in os.listdir(images) if not f.startswith(".")])
 print(f"\nreal set {images} ({n} files), psfm database {w}/psfm.db")
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]

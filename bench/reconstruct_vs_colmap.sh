@@ -31,11 +31,13 @@ for block in $BLOCKS; do
   GSD=$(python3 -c "import json; print(json.load(open('$W/block/ground_truth/synth_block.json'))['gsd_m'])")
   run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
     --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1
+  RSS_PAR=$(psfm_peak_mib "$W/parallel/report.json" "$RSS_PAR")
   "$PSFM" compare --model "$W/parallel/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/par_cmp.json" > /dev/null
   WALL_INC=0; RSS_INC=0
   if [[ "${SKIP_INCREMENTAL:-0}" != 1 ]]; then
     run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
       --mode incremental --threads "$THREADS" --seed 1
+    RSS_INC=$(psfm_peak_mib "$W/incremental/report.json" "$RSS_INC")
     "$PSFM" compare --model "$W/incremental/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/inc_cmp.json" > /dev/null
   fi
   WALL_COL=0; RSS_COL=0
@@ -53,14 +55,6 @@ def load(name):
     path = f"{w}/{name}_cmp.json"
     return json.load(open(path)) if os.path.exists(path) else {}
 cmp = [load("par"), load("inc"), load("col")]
-# psfm resets the kernel's peak-RSS mark per stage, which lowers what /usr/bin/time sees; the
-# run's true peak is the largest stage peak of report.json (its peak_memory_mb).
-def peak(name, rss):
-    path = f"{w}/{name}/report.json"
-    if not os.path.exists(path): return rss
-    stages = json.load(open(path))["stages"]
-    return str(max([int(float(rss))] + [round(s["peak_memory_mb"]) for s in stages]))
-rp, ri = peak("parallel", rp), peak("incremental", ri)
 rep = json.load(open(f"{w}/parallel/report.json"))
 rows = [("wall time [s]", wp, wi, wc), ("peak memory [MiB]", rp, ri, rc)]
 for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),
