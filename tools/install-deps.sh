@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
   libopengv-dev libopencv-dev libflann-dev liblz4-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev
+  libcli11-dev nlohmann-json3-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev ccache
 )
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(colmap chromium time)
