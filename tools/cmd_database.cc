@@ -11,7 +11,7 @@ namespace psfm::cli {
 namespace {
 
 int RunDatabaseInfo(const std::string& path) {
-  const Database database(path, /*must_exist=*/true);
+  const Database database(path, DatabaseMode::kReadOnly);
   const std::vector<ImageRecord> images = database.ReadAllImages();
   size_t num_features = 0, with_features = 0, with_gps = 0;
   for (const ImageRecord& image : images) {

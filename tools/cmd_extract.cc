@@ -20,7 +20,8 @@ struct ExtractCommandOptions {
 
 int RunExtract(const ExtractCommandOptions& o) {
   o.extraction.Check();
-  Database database(o.database_path);
+  Database database(o.database_path, DatabaseMode::kCreate);
+  database.QuickCheck();
   const ExtractionSummary s = ExtractFeatures(o.image_dir, &database, o.extraction, MakeProgress());
   for (const auto& [name, reason] : s.failed) Warn("skipped " + name + ": " + reason);
   char line[512];

@@ -51,7 +51,7 @@ void PrintPoints(const std::vector<PointResidual>& points, const char* kind) {
 }
 
 std::map<image_t, Eigen::Vector3d> ReadGps(const std::string& database_path, const Reconstruction& model) {
-  Database database(database_path, /*must_exist=*/true);
+  const Database database(database_path, DatabaseMode::kReadOnly);
   std::map<std::string, image_t> by_name;
   for (const auto& [id, image] : model.images) by_name[image.name] = id;
   std::map<image_t, Eigen::Vector3d> gps;

@@ -46,7 +46,7 @@ int Run(const GraphCommandOptions& o) {
   o.wcds.Check();
   o.clustering.Check();
   Timer timer;
-  Database db(o.database_path, /*must_exist=*/true);
+  const Database db(o.database_path, DatabaseMode::kReadOnly);
   fs::create_directories(o.output_dir);
   const MatchGraph graph = LoadMatchGraph(db, o.graph, MakeProgress());
   const auto components = ConnectedComponents(graph);

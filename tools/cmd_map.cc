@@ -149,7 +149,8 @@ int RunMap(const MapCommandOptions& o) {
   o.mapper.Check();
   if (!fs::exists(o.database_path)) throw InputError(o.database_path + ": database not found");
   Timer load_timer;
-  Database database(o.database_path, /*must_exist=*/true);
+  const Database database(o.database_path, DatabaseMode::kReadOnly);
+  database.QuickCheck();
   std::vector<image_t> ids;
   if (!o.image_list_path.empty()) ids = ReadImageList(o.image_list_path, database);
   const MapperInput input = LoadMapperInput(database, ids, o.mapper.min_num_matches);

@@ -23,7 +23,8 @@ struct MatchCommandOptions {
 
 int RunMatch(const MatchCommandOptions& o) {
   o.matching.Check();
-  Database database(o.database_path, /*must_exist=*/true);
+  Database database(o.database_path, DatabaseMode::kReadWrite);
+  database.QuickCheck();
   ImagePairList pairs;
   if (!o.pairs_path.empty()) {
     pairs = ReadImagePairsFile(o.pairs_path, database);

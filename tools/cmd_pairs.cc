@@ -29,7 +29,7 @@ struct PairsCommandOptions {
 
 int Run(const PairsCommandOptions& o) {
   Timer timer;
-  Database db(o.database_path, /*must_exist=*/true);
+  const Database db(o.database_path, DatabaseMode::kReadOnly);
   ImagePairList pairs;
   std::string detail;
   if (o.method == "exhaustive") {

@@ -29,7 +29,7 @@ int Run(VocabTrainCommandOptions o) {
   if (o.num_features < 1) throw InputError("--num-features must be >= 1");
   Timer timer;
   const ProgressCallback progress = MakeProgress();
-  Database db(o.database_path, /*must_exist=*/true);
+  const Database db(o.database_path, DatabaseMode::kReadOnly);
   std::vector<Descriptors> descriptors;
   const std::vector<ImageRecord> images = db.ReadAllImages();
   for (size_t i = 0; i < images.size(); ++i) {

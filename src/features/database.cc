@@ -87,12 +87,17 @@ std::vector<T> ColumnBlob(sqlite3_stmt* stmt, int col) {
 // Connection, schema, statements
 // ---------------------------------------------------------------------------------------------
 
-Database::Database(const std::string& path, bool must_exist) : path_(path), cache_(new StatementCache) {
+Database::Database(const std::string& path, DatabaseMode mode)
+    : path_(path), mode_(mode), cache_(new StatementCache) {
   bool exists_nonempty = false;
   if (!HasSqliteHeader(path, &exists_nonempty))
     throw InputError("database " + path + ": not an SQLite database (bad file header)");
-  if (must_exist && !exists_nonempty) throw InputError("database " + path + ": file does not exist or is empty");
-  if (sqlite3_open_v2(path.c_str(), &db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE, nullptr) != SQLITE_OK) {
+  if (mode != DatabaseMode::kCreate && !exists_nonempty)
+    throw InputError("database " + path + ": file does not exist or is empty");
+  const int flags = mode == DatabaseMode::kReadOnly   ? SQLITE_OPEN_READONLY
+                    : mode == DatabaseMode::kReadWrite ? SQLITE_OPEN_READWRITE
+                                                       : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
+  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
     const std::string msg = db_ != nullptr ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -101,8 +106,12 @@ Database::Database(const std::string& path, bool must_exist) : path_(path), cach
   sqlite3_busy_timeout(db_, 60000);
   try {
     CheckSchema();
-    Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL; PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;");
-    Exec(kSchemaSql);
+    // Per-connection settings only; journal_mode=WAL is stored in the file, so read-write only.
+    Exec("PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;");
+    if (mode != DatabaseMode::kReadOnly) {
+      Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
+      Exec(kSchemaSql);
+    }
   } catch (...) {
     sqlite3_close(db_);
     db_ = nullptr;
@@ -118,32 +127,48 @@ Database::~Database() {
   }
 }
 
-void Database::Exec(const std::string& sql) const {
-  char* err = nullptr;
-  if (sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err) != SQLITE_OK) {
-    const std::string msg = err != nullptr ? err : "unknown error";
-    sqlite3_free(err);
-    throw InputError("database " + path_ + ": " + msg);
+void Database::ThrowError(int rc, const std::string& doing) const {
+  const std::string msg = db_ != nullptr ? sqlite3_errmsg(db_) : sqlite3_errstr(rc);
+  const std::string head = "database " + path_ + ": ";
+  switch (rc & 0xFF) {
+    case SQLITE_CORRUPT:
+    case SQLITE_NOTADB:
+      throw InputError(head + "the database is corrupt (" + msg + ", while " + doing +
+                       "); check it with: sqlite3 " + path_ + " \"PRAGMA integrity_check\"");
+    case SQLITE_BUSY:
+    case SQLITE_LOCKED:
+      throw InputError(head + "locked by another process for more than 60 s (" + msg + ", while " + doing + ")");
+    case SQLITE_READONLY:
+      throw InputError(head + "cannot write (" + msg + ", while " + doing + ")" +
+                       (read_only() ? "; it was opened read-only" : ""));
+    default:
+      throw InputError(head + doing + " failed (" + msg + ")");
   }
 }
+
+void Database::Exec(const std::string& sql) const {
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db_, sql.c_str(), nullptr, nullptr, &err);
+  sqlite3_free(err);
+  if (rc != SQLITE_OK) ThrowError(rc, "running " + sql.substr(0, 40));
+}
+
+namespace {
+struct FinalizeStatement {
+  void operator()(sqlite3_stmt* stmt) const { sqlite3_finalize(stmt); }
+};
+using OwnedStatement = std::unique_ptr<sqlite3_stmt, FinalizeStatement>;
+}  // namespace
 
 void Database::CheckSchema() const {
   // Reading sqlite_master fails on a corrupt file ("file is not a database").
   std::set<std::string> tables;
   {
-    sqlite3_stmt* stmt = nullptr;
-    if (sqlite3_prepare_v2(db_, "SELECT name FROM sqlite_master WHERE type='table'", -1, &stmt, nullptr) !=
-        SQLITE_OK) {
-      const std::string msg = sqlite3_errmsg(db_);
-      sqlite3_finalize(stmt);
-      throw InputError("database " + path_ + ": not a valid SQLite database (" + msg + ")");
-    }
-    int rc;
-    while ((rc = sqlite3_step(stmt)) == SQLITE_ROW)
-      tables.insert(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0)));
-    sqlite3_finalize(stmt);
-    if (rc != SQLITE_DONE)
-      throw InputError("database " + path_ + ": corrupt SQLite database (" + sqlite3_errmsg(db_) + ")");
+    sqlite3_stmt* raw = nullptr;
+    const int rc = sqlite3_prepare_v2(db_, "SELECT name FROM sqlite_master WHERE type='table'", -1, &raw, nullptr);
+    OwnedStatement stmt(raw);
+    if (rc != SQLITE_OK) ThrowError(rc, "reading the list of tables");
+    while (Step(stmt.get())) tables.insert(reinterpret_cast<const char*>(sqlite3_column_text(stmt.get(), 0)));
   }
   tables.erase("sqlite_sequence");
   int num_colmap = 0;
@@ -151,11 +176,12 @@ void Database::CheckSchema() const {
     if (tables.count(table) == 0) continue;
     ++num_colmap;
     std::set<std::string> have;
-    sqlite3_stmt* stmt = nullptr;
     const std::string sql = "PRAGMA table_info(" + table + ")";
-    PSFM_CHECK(sqlite3_prepare_v2(db_, sql.c_str(), -1, &stmt, nullptr) == SQLITE_OK);
-    while (sqlite3_step(stmt) == SQLITE_ROW) have.insert(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 1)));
-    sqlite3_finalize(stmt);
+    sqlite3_stmt* raw = nullptr;
+    const int rc = sqlite3_prepare_v2(db_, sql.c_str(), -1, &raw, nullptr);
+    OwnedStatement stmt(raw);
+    if (rc != SQLITE_OK) ThrowError(rc, "reading the columns of table " + table);
+    while (Step(stmt.get())) have.insert(reinterpret_cast<const char*>(sqlite3_column_text(stmt.get(), 1)));
     for (const auto& c : columns)
       if (have.count(c) == 0)
         throw InputError("database " + path_ + ": table " + table + " has no column " + c +
@@ -164,14 +190,38 @@ void Database::CheckSchema() const {
   if (num_colmap == 0 && !tables.empty())
     throw InputError("database " + path_ + ": SQLite file with foreign tables (e.g. " + *tables.begin() +
                      "), not a COLMAP/psfm workspace database");
+  if (read_only())
+    for (const auto& [table, columns] : RequiredColumns())
+      if (tables.count(table) == 0)
+        throw InputError("database " + path_ + ": has no table " + table +
+                         " (not a complete COLMAP/psfm workspace database; it was opened read-only and "
+                         "not changed)");
+}
+
+void Database::QuickCheck() const {
+  sqlite3_stmt* raw = nullptr;
+  const int rc = sqlite3_prepare_v2(db_, "PRAGMA quick_check(5)", -1, &raw, nullptr);
+  OwnedStatement stmt(raw);
+  if (rc != SQLITE_OK) ThrowError(rc, "PRAGMA quick_check");
+  std::string problems;
+  while (Step(stmt.get())) {
+    const std::string line = reinterpret_cast<const char*>(sqlite3_column_text(stmt.get(), 0));
+    if (line != "ok") problems += (problems.empty() ? "" : "; ") + line;
+  }
+  if (!problems.empty())
+    throw InputError("database " + path_ + ": the database is corrupt (PRAGMA quick_check: " + problems +
+                     "); check it with: sqlite3 " + path_ + " \"PRAGMA integrity_check\"");
 }
 
 sqlite3_stmt* Database::Prepare(const char* sql) const {
   auto it = cache_->statements.find(sql);
   if (it == cache_->statements.end()) {
     sqlite3_stmt* stmt = nullptr;
-    if (sqlite3_prepare_v2(db_, sql, -1, &stmt, nullptr) != SQLITE_OK)
-      throw InputError("database " + path_ + ": cannot prepare statement (" + sqlite3_errmsg(db_) + "): " + sql);
+    const int rc = sqlite3_prepare_v2(db_, sql, -1, &stmt, nullptr);
+    if (rc != SQLITE_OK) {
+      sqlite3_finalize(stmt);
+      ThrowError(rc, std::string("preparing ") + sql);
+    }
     it = cache_->statements.emplace(sql, stmt).first;
   }
   sqlite3_reset(it->second);
@@ -179,11 +229,24 @@ sqlite3_stmt* Database::Prepare(const char* sql) const {
   return it->second;
 }
 
-// Steps a statement expecting SQLITE_DONE (writes) and resets it.
-void Database::StepDone(sqlite3_stmt* stmt) const {
+bool Database::Step(sqlite3_stmt* stmt) const {
   const int rc = sqlite3_step(stmt);
+  if (rc == SQLITE_ROW) return true;
+  if (rc == SQLITE_DONE) return false;
+  const std::string sql = sqlite3_sql(stmt) != nullptr ? sqlite3_sql(stmt) : "";
+  const bool write = sqlite3_stmt_readonly(stmt) == 0;
+  try {
+    ThrowError(rc, std::string(write ? "writing" : "reading") + " (" + sql.substr(0, 60) + ")");
+  } catch (...) {
+    sqlite3_reset(stmt);
+    throw;
+  }
+}
+
+void Database::StepDone(sqlite3_stmt* stmt) const {
+  const bool row = Step(stmt);
   sqlite3_reset(stmt);
-  if (rc != SQLITE_DONE) throw InputError("database " + path_ + ": write failed (" + sqlite3_errmsg(db_) + ")");
+  PSFM_CHECK_MSG(!row, "statement returned a row: " << sqlite3_sql(stmt));
 }
 
 void Database::BeginTransaction() {
@@ -260,7 +323,7 @@ Camera Database::CameraFromRow(sqlite3_stmt* stmt) const {
 std::vector<Camera> Database::ReadAllCameras() const {
   sqlite3_stmt* stmt = Prepare("SELECT camera_id, model, width, height, params FROM cameras ORDER BY camera_id");
   std::vector<Camera> cameras;
-  while (sqlite3_step(stmt) == SQLITE_ROW) cameras.push_back(CameraFromRow(stmt));
+  while (Step(stmt)) cameras.push_back(CameraFromRow(stmt));
   sqlite3_reset(stmt);
   return cameras;
 }
@@ -269,7 +332,7 @@ std::optional<Camera> Database::ReadCamera(camera_t camera_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT camera_id, model, width, height, params FROM cameras WHERE camera_id=?");
   sqlite3_bind_int64(stmt, 1, camera_id);
   std::optional<Camera> camera;
-  if (sqlite3_step(stmt) == SQLITE_ROW) camera = CameraFromRow(stmt);
+  if (Step(stmt)) camera = CameraFromRow(stmt);
   sqlite3_reset(stmt);
   return camera;
 }
@@ -277,7 +340,7 @@ std::optional<Camera> Database::ReadCamera(camera_t camera_id) const {
 bool Database::ReadCameraPriorFocalLength(camera_t camera_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT prior_focal_length FROM cameras WHERE camera_id=?");
   sqlite3_bind_int64(stmt, 1, camera_id);
-  const bool prior = sqlite3_step(stmt) == SQLITE_ROW && sqlite3_column_int(stmt, 0) != 0;
+  const bool prior = Step(stmt) && sqlite3_column_int(stmt, 0) != 0;
   sqlite3_reset(stmt);
   return prior;
 }
@@ -314,7 +377,7 @@ std::vector<ImageRecord> Database::ReadAllImages() const {
   sqlite3_stmt* stmt =
       Prepare("SELECT image_id, name, camera_id, prior_tx, prior_ty, prior_tz FROM images ORDER BY image_id");
   std::vector<ImageRecord> images;
-  while (sqlite3_step(stmt) == SQLITE_ROW) images.push_back(ImageFromRow(stmt));
+  while (Step(stmt)) images.push_back(ImageFromRow(stmt));
   sqlite3_reset(stmt);
   return images;
 }
@@ -324,7 +387,7 @@ std::optional<ImageRecord> Database::ReadImageByName(const std::string& name) co
       Prepare("SELECT image_id, name, camera_id, prior_tx, prior_ty, prior_tz FROM images WHERE name=?");
   sqlite3_bind_text(stmt, 1, name.c_str(), -1, SQLITE_TRANSIENT);
   std::optional<ImageRecord> image;
-  if (sqlite3_step(stmt) == SQLITE_ROW) image = ImageFromRow(stmt);
+  if (Step(stmt)) image = ImageFromRow(stmt);
   sqlite3_reset(stmt);
   return image;
 }
@@ -332,7 +395,7 @@ std::optional<ImageRecord> Database::ReadImageByName(const std::string& name) co
 size_t Database::CountRows(const char* sql) const {
   sqlite3_stmt* stmt = Prepare(sql);
   size_t n = 0;
-  if (sqlite3_step(stmt) == SQLITE_ROW) n = static_cast<size_t>(sqlite3_column_int64(stmt, 0));
+  if (Step(stmt)) n = static_cast<size_t>(sqlite3_column_int64(stmt, 0));
   sqlite3_reset(stmt);
   return n;
 }

@@ -7,6 +7,8 @@
 //   images.prior_tx/ty/tz hold the EXIF GPS (latitude deg, longitude deg, altitude m) as
 //   COLMAP 3.8's feature extractor does; NaN when unknown.
 // Writes happen inside explicit transactions; an interrupted run leaves a usable database.
+// Every SQLite error while reading is an InputError naming the file (a corrupt page is never
+// read as the end of a table); commands that only read open the file with kReadOnly.
 #pragma once
 
 #include <array>
@@ -71,16 +73,33 @@ struct TwoViewGeometryRecord {
   Eigen::Matrix3d F = Eigen::Matrix3d::Zero(), E = Eigen::Matrix3d::Zero(), H = Eigen::Matrix3d::Zero();
 };
 
+// How a Database is opened; callers choose.
+enum class DatabaseMode {
+  kCreate,     // read-write; the file and missing COLMAP tables are created (extract, synth-block)
+  kReadWrite,  // read-write; the file must exist (match); missing COLMAP tables are created
+  kReadOnly,   // SQLITE_OPEN_READONLY; the file must exist with all six COLMAP tables; schema,
+               // journal mode and content are never changed (database --info, pairs, graph, map)
+};
+
 class Database {
  public:
-  // Opens (creating if missing, unless must_exist) a database. Throws InputError naming the
-  // path if the file is not SQLite, is corrupt, or has tables that are not COLMAP's schema.
-  explicit Database(const std::string& path, bool must_exist = false);
+  // Opens a database. Throws InputError naming the path if the file is not SQLite, is corrupt,
+  // or has tables that are not COLMAP's schema (or, read-only, lacks one of them). Read-write
+  // connections switch the file to WAL journaling.
+  explicit Database(const std::string& path, DatabaseMode mode = DatabaseMode::kCreate);
+  // Shorthand: must_exist ? kReadWrite : kCreate.
+  Database(const std::string& path, bool must_exist)
+      : Database(path, must_exist ? DatabaseMode::kReadWrite : DatabaseMode::kCreate) {}
   ~Database();
   Database(const Database&) = delete;
   Database& operator=(const Database&) = delete;
 
   const std::string& path() const { return path_; }
+  bool read_only() const { return mode_ == DatabaseMode::kReadOnly; }
+
+  // Runs `PRAGMA quick_check` (reads every page once: seconds per GB); throws InputError naming
+  // the file and the first problem when the database is corrupt. For the start of long runs.
+  void QuickCheck() const;
 
   // Transactions (nestable: only the outermost commits).
   void BeginTransaction();
@@ -143,7 +162,12 @@ class Database {
   void Exec(const std::string& sql) const;
   void CheckSchema() const;
   sqlite3_stmt* Prepare(const char* sql) const;  // cached, reset, bindings cleared
-  void StepDone(sqlite3_stmt* stmt) const;
+  // The one way statements are stepped: true for a row, false when done; any other result
+  // resets the statement and throws InputError (ThrowError).
+  bool Step(sqlite3_stmt* stmt) const;
+  void StepDone(sqlite3_stmt* stmt) const;  // Step expecting no row (writes), then reset
+  // InputError naming the file for SQLite result code rc: corruption says so and how to check.
+  [[noreturn]] void ThrowError(int rc, const std::string& doing) const;
   Camera CameraFromRow(sqlite3_stmt* stmt) const;
   size_t CountRows(const char* sql) const;
   std::vector<image_pair_t> ReadPairIds(const char* table) const;
@@ -151,6 +175,7 @@ class Database {
       const std::function<bool(image_t, image_t)>& keep) const;
 
   std::string path_;
+  DatabaseMode mode_ = DatabaseMode::kCreate;
   sqlite3* db_ = nullptr;
   int transaction_depth_ = 0;
   std::unique_ptr<StatementCache> cache_;

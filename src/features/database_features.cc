@@ -101,7 +101,7 @@ std::vector<Keypoint> Database::ReadKeypoints(image_t image_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT rows, cols, data FROM keypoints WHERE image_id=?");
   sqlite3_bind_int64(stmt, 1, image_id);
   std::vector<Keypoint> keypoints;
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
+  if (Step(stmt)) {
     const int rows = sqlite3_column_int(stmt, 0), cols = sqlite3_column_int(stmt, 1);
     const std::vector<float> data = BlobAt<float>(stmt, 2);
     sqlite3_reset(stmt);
@@ -133,7 +133,7 @@ Descriptors Database::ReadDescriptors(image_t image_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT rows, cols, data FROM descriptors WHERE image_id=?");
   sqlite3_bind_int64(stmt, 1, image_id);
   Descriptors descriptors(0, 128);
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
+  if (Step(stmt)) {
     const int rows = sqlite3_column_int(stmt, 0), cols = sqlite3_column_int(stmt, 1);
     const int bytes = sqlite3_column_bytes(stmt, 2);
     const void* data = sqlite3_column_blob(stmt, 2);
@@ -156,7 +156,7 @@ Descriptors Database::ReadDescriptors(image_t image_id) const {
 bool Database::ExistsKeypoints(image_t image_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT 1 FROM keypoints WHERE image_id=?");
   sqlite3_bind_int64(stmt, 1, image_id);
-  const bool exists = sqlite3_step(stmt) == SQLITE_ROW;
+  const bool exists = Step(stmt);
   sqlite3_reset(stmt);
   return exists;
 }
@@ -164,7 +164,7 @@ bool Database::ExistsKeypoints(image_t image_id) const {
 bool Database::ExistsDescriptors(image_t image_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT 1 FROM descriptors WHERE image_id=?");
   sqlite3_bind_int64(stmt, 1, image_id);
-  const bool exists = sqlite3_step(stmt) == SQLITE_ROW;
+  const bool exists = Step(stmt);
   sqlite3_reset(stmt);
   return exists;
 }
@@ -173,7 +173,7 @@ size_t Database::NumKeypoints(image_t image_id) const {
   sqlite3_stmt* stmt = Prepare("SELECT rows FROM keypoints WHERE image_id=?");
   sqlite3_bind_int64(stmt, 1, image_id);
   size_t n = 0;
-  if (sqlite3_step(stmt) == SQLITE_ROW) n = static_cast<size_t>(sqlite3_column_int64(stmt, 0));
+  if (Step(stmt)) n = static_cast<size_t>(sqlite3_column_int64(stmt, 0));
   sqlite3_reset(stmt);
   return n;
 }
@@ -196,7 +196,7 @@ std::vector<FeatureMatch> Database::ReadMatches(image_t image_id1, image_t image
   sqlite3_stmt* stmt = Prepare("SELECT rows, cols, data FROM matches WHERE pair_id=?");
   sqlite3_bind_int64(stmt, 1, static_cast<sqlite3_int64>(PairId(image_id1, image_id2)));
   std::vector<FeatureMatch> matches;
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
+  if (Step(stmt)) {
     try {
       matches = MatchesFromRow(stmt, 0, 2, image_id1 > image_id2, "database " + path_ + ": matches");
     } catch (...) {
@@ -211,7 +211,7 @@ std::vector<FeatureMatch> Database::ReadMatches(image_t image_id1, image_t image
 bool Database::ExistsMatches(image_t image_id1, image_t image_id2) const {
   sqlite3_stmt* stmt = Prepare("SELECT 1 FROM matches WHERE pair_id=?");
   sqlite3_bind_int64(stmt, 1, static_cast<sqlite3_int64>(PairId(image_id1, image_id2)));
-  const bool exists = sqlite3_step(stmt) == SQLITE_ROW;
+  const bool exists = Step(stmt);
   sqlite3_reset(stmt);
   return exists;
 }
@@ -245,7 +245,7 @@ std::optional<TwoViewGeometryRecord> Database::ReadTwoViewGeometry(image_t image
   sqlite3_stmt* stmt = Prepare("SELECT rows, cols, data, config, F, E, H FROM two_view_geometries WHERE pair_id=?");
   sqlite3_bind_int64(stmt, 1, static_cast<sqlite3_int64>(PairId(image_id1, image_id2)));
   std::optional<TwoViewGeometryRecord> record;
-  if (sqlite3_step(stmt) == SQLITE_ROW) {
+  if (Step(stmt)) {
     const bool swap = image_id1 > image_id2;
     TwoViewGeometryRecord r;
     try {
@@ -272,7 +272,7 @@ std::optional<TwoViewGeometryRecord> Database::ReadTwoViewGeometry(image_t image
 bool Database::ExistsTwoViewGeometry(image_t image_id1, image_t image_id2) const {
   sqlite3_stmt* stmt = Prepare("SELECT 1 FROM two_view_geometries WHERE pair_id=?");
   sqlite3_bind_int64(stmt, 1, static_cast<sqlite3_int64>(PairId(image_id1, image_id2)));
-  const bool exists = sqlite3_step(stmt) == SQLITE_ROW;
+  const bool exists = Step(stmt);
   sqlite3_reset(stmt);
   return exists;
 }
@@ -280,7 +280,7 @@ bool Database::ExistsTwoViewGeometry(image_t image_id1, image_t image_id2) const
 std::vector<std::pair<image_pair_t, int>> Database::ReadTwoViewGeometryNumInliers() const {
   sqlite3_stmt* stmt = Prepare("SELECT pair_id, rows FROM two_view_geometries WHERE rows > 0 ORDER BY pair_id");
   std::vector<std::pair<image_pair_t, int>> out;
-  while (sqlite3_step(stmt) == SQLITE_ROW)
+  while (Step(stmt))
     out.emplace_back(static_cast<image_pair_t>(sqlite3_column_int64(stmt, 0)), sqlite3_column_int(stmt, 1));
   sqlite3_reset(stmt);
   return out;
@@ -290,7 +290,7 @@ std::vector<image_pair_t> Database::ReadPairIds(const char* table) const {
   const std::string sql = std::string("SELECT pair_id FROM ") + table + " ORDER BY pair_id";
   sqlite3_stmt* stmt = Prepare(sql.c_str());
   std::vector<image_pair_t> out;
-  while (sqlite3_step(stmt) == SQLITE_ROW) out.push_back(static_cast<image_pair_t>(sqlite3_column_int64(stmt, 0)));
+  while (Step(stmt)) out.push_back(static_cast<image_pair_t>(sqlite3_column_int64(stmt, 0)));
   sqlite3_reset(stmt);
   return out;
 }
@@ -304,7 +304,7 @@ std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> Database::ReadIn
       Prepare("SELECT pair_id, rows, cols, data FROM two_view_geometries WHERE rows > 0 ORDER BY pair_id");
   std::vector<std::pair<image_pair_t, std::vector<FeatureMatch>>> out;
   try {
-    while (sqlite3_step(stmt) == SQLITE_ROW) {
+    while (Step(stmt)) {
       const image_pair_t pair_id = static_cast<image_pair_t>(sqlite3_column_int64(stmt, 0));
       const auto [id1, id2] = PairIdToImages(pair_id);
       if (!keep(id1, id2)) continue;  // the blob column is not fetched for skipped pairs

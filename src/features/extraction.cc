@@ -14,24 +14,45 @@
 namespace psfm {
 namespace fs = std::filesystem;
 
-void ExtractionOptions::Check() const { sift.Check(); }
+void ExtractionOptions::Check() const {
+  sift.Check();
+  if (min_image_side_px < 1) throw InputError("extraction: min_image_side_px must be >= 1 (pixels)");
+  if (min_num_features < 0) throw InputError("extraction: min_num_features must be >= 0");
+}
 
 std::vector<std::string> ListImageFiles(const std::string& image_dir) {
   std::error_code ec;
   if (!fs::is_directory(image_dir, ec)) throw InputError("image folder " + image_dir + ": not a directory");
   std::vector<std::string> names;
-  const fs::path root(image_dir);
-  for (auto it = fs::recursive_directory_iterator(root, fs::directory_options::skip_permission_denied, ec);
-       it != fs::recursive_directory_iterator(); it.increment(ec)) {
-    if (ec) break;
+  std::string root_name = image_dir;  // without trailing separators, for lexically_relative
+  while (root_name.size() > 1 && root_name.back() == '/') root_name.pop_back();
+  const fs::path root(root_name);
+  // Canonical paths of the folders from the root down to the one being listed: a folder (a
+  // symbolic link) that resolves to one of them is a loop and is not entered.
+  std::vector<fs::path> chain = {fs::canonical(root, ec)};
+  const auto options = fs::directory_options::skip_permission_denied | fs::directory_options::follow_directory_symlink;
+  auto it = fs::recursive_directory_iterator(root, options, ec);
+  for (; !ec && it != fs::recursive_directory_iterator(); it.increment(ec)) {
+    chain.resize(static_cast<size_t>(it.depth()) + 1);
     const std::string leaf = it->path().filename().string();
+    std::error_code entry_ec;  // a dangling link is no folder and no file, not an error
+    const bool is_dir = it->is_directory(entry_ec);
     if (!leaf.empty() && leaf[0] == '.') {
-      if (it->is_directory(ec)) it.disable_recursion_pending();
+      if (is_dir) it.disable_recursion_pending();
       continue;
     }
-    if (!it->is_regular_file(ec)) continue;
-    names.push_back(fs::relative(it->path(), root, ec).generic_string());
+    if (is_dir) {
+      const fs::path canonical = fs::canonical(it->path(), entry_ec);
+      if (entry_ec || std::find(chain.begin(), chain.end(), canonical) != chain.end())
+        it.disable_recursion_pending();  // a symbolic-link loop (or a dangling link)
+      else
+        chain.push_back(canonical);
+      continue;
+    }
+    if (!it->is_regular_file(entry_ec)) continue;  // follows links to files
+    names.push_back(it->path().lexically_relative(root).generic_string());
   }
+  if (ec) throw InputError("image folder " + image_dir + ": cannot list it (" + ec.message() + ")");
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -95,14 +116,24 @@ class CameraRegistry {
   std::vector<std::pair<Camera, bool>> known_;
 };
 
-ImageResult ProcessImage(const std::string& path, const SiftOptions& sift) {
+ImageResult ProcessImage(const std::string& path, const ExtractionOptions& options) {
   ImageResult r;
   std::optional<GrayImage> image = ReadGrayImage(path, &r.error);
   if (!image) return r;
   r.width = image->width;
   r.height = image->height;
+  if (std::min(r.width, r.height) < options.min_image_side_px) {
+    r.error = "image is " + std::to_string(r.width) + "x" + std::to_string(r.height) + " pixels, too small (at least " +
+              std::to_string(options.min_image_side_px) + " pixels a side)";
+    return r;
+  }
   r.exif = ReadImageExif(path);
-  r.features = ExtractSift(*image, sift);
+  r.features = ExtractSift(*image, options.sift);
+  if (r.features.keypoints.size() < static_cast<size_t>(options.min_num_features)) {
+    r.error = "only " + std::to_string(r.features.keypoints.size()) + " features found (at least " +
+              std::to_string(options.min_num_features) + " needed): a blank or featureless image";
+    return r;
+  }
   r.ok = true;
   return r;
 }
@@ -140,7 +171,7 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
     std::vector<ImageResult> results(end - begin);
     std::atomic<size_t> finished{done};
     ParallelFor(begin, end, threads, [&](size_t i) {
-      results[i - begin] = ProcessImage((fs::path(image_dir) / todo[i]).string(), options.sift);
+      results[i - begin] = ProcessImage((fs::path(image_dir) / todo[i]).string(), options);
       ReportProgress(progress, "extract", ++finished, todo.size());
     });
     // Sequential writes in name order: one transaction per image.

@@ -1,8 +1,11 @@
 // Feature extraction over a folder of images into the workspace database (issue 3).
 //
-// Images: every regular file under the folder (recursively, hidden files excluded), named by
+// Images: every regular file under the folder (recursively, following symbolic links to files
+// and folders, a link back to an enclosing folder excepted; hidden files excluded), named by
 // their path relative to the folder with '/' separators, processed in name order. Files that
-// are not decodable images (or truncated JPEGs) are skipped and reported by name.
+// are not decodable images (or truncated JPEGs), images smaller than min_image_side_px and
+// images with fewer than min_num_features features (blank, featureless) are skipped and
+// reported by name with the reason.
 // Cameras, in this order:
 //   1) a camera file (COLMAP cameras.txt): with one camera every image uses it; with several, an
 //      image uses the first camera of its width x height. In both cases an image whose size
@@ -34,6 +37,8 @@ struct ExtractionOptions {
   SiftOptions sift;
   std::string camera_file;  // optional COLMAP cameras.txt; empty = EXIF / default focal
   int num_threads = 0;      // worker threads; <= 0 means all cores
+  int min_image_side_px = 32;  // smaller images (width or height, pixels) are skipped
+  int min_num_features = 16;   // images with fewer features (count) are skipped as featureless
   void Check() const;       // throws InputError naming the bad field
 };
 
@@ -53,7 +58,7 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
                                   const ProgressCallback& progress = {});
 
 // The relative names of the candidate files of ExtractFeatures, sorted. Throws InputError if
-// the folder does not exist.
+// the folder does not exist or cannot be listed.
 std::vector<std::string> ListImageFiles(const std::string& image_dir);
 
 }  // namespace psfm

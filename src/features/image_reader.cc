@@ -1,5 +1,7 @@
 #include "features/image_reader.h"
 
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <iterator>
 #include <map>
@@ -48,6 +50,49 @@ void SilenceOpenCvLogging() {
     return true;
   }();
   (void)done;
+}
+
+// Why a camera of a camera file cannot be a real camera ("" when it can): the principal point
+// outside the image, an aspect ratio fy/fx outside [0.5, 2], tangential terms above 0.1, or a
+// radial distortion that, up to the image corner, folds over (r_d = r (1 + k1 r^2 + k2 r^4 +
+// k3 r^6) not increasing) or scales radii by more than 50% (e.g. k1 = 5).
+std::string PhysicalCameraProblem(const Camera& c) {
+  std::ostringstream s;
+  if (!(c.cx() >= 0 && c.cx() <= c.width && c.cy() >= 0 && c.cy() <= c.height)) {
+    s << "principal point (" << c.cx() << ", " << c.cy() << ") is outside the " << c.width << "x" << c.height
+      << " image";
+    return s.str();
+  }
+  const double aspect = c.fy() / c.fx();
+  if (!(aspect >= 0.5 && aspect <= 2)) {
+    s << "fy / fx = " << aspect << " (pixels far from square; expected 0.5 .. 2)";
+    return s.str();
+  }
+  if (std::abs(c.params[kP1]) > 0.1 || std::abs(c.params[kP2]) > 0.1) {
+    s << "tangential distortion p1 = " << c.params[kP1] << ", p2 = " << c.params[kP2] << " (|p| > 0.1 is not physical)";
+    return s.str();
+  }
+  // Normalized radius of the farthest image corner (distorted coordinates).
+  double corner = 0;
+  for (double u : {0.0, static_cast<double>(c.width)})
+    for (double v : {0.0, static_cast<double>(c.height)})
+      corner = std::max(corner, std::hypot((u - c.cx()) / c.fx(), (v - c.cy()) / c.fy()));
+  const double k1 = c.params[kK1], k2 = c.params[kK2], k3 = c.params[kK3];
+  double previous = 0;
+  for (int i = 1; i <= 4000; ++i) {
+    const double r = 2.0 * corner * i / 4000, r2 = r * r;
+    const double radial = 1 + r2 * (k1 + r2 * (k2 + r2 * k3));
+    const double rd = r * radial;
+    if (rd <= previous || std::abs(radial - 1) > 0.5) {
+      s << "radial distortion k1 = " << k1 << ", k2 = " << k2 << ", k3 = " << k3 << " is not physical: "
+        << (rd <= previous ? "it folds the image over" : "it scales radii by " + std::to_string(radial))
+        << " before the image corner";
+      return s.str();
+    }
+    if (rd >= corner) return "";
+    previous = rd;
+  }
+  return "";
 }
 
 }  // namespace
@@ -121,6 +166,8 @@ std::vector<Camera> ReadCamerasText(const std::string& path) {
     } catch (const InputError& e) {
       throw InputError(where + e.what());
     }
+    const std::string problem = PhysicalCameraProblem(cameras.back());
+    if (!problem.empty()) throw InputError(where + "camera " + std::to_string(id) + ": " + problem);
   }
   if (cameras.empty()) throw InputError("camera file " + path + ": no camera lines");
   return cameras;

@@ -123,7 +123,7 @@ JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallb
   result.num_images = job.image_ids.size();
   MapperResult mapped;
   {
-    const Database database(job.database_path, /*must_exist=*/true);
+    const Database database(job.database_path, DatabaseMode::kReadOnly);
     const MapperInput input = LoadMapperInput(database, job.image_ids, job.mapper.min_num_matches);
     mapped = RunIncrementalMapper(input, job.mapper, progress);
   }

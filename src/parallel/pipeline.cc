@@ -234,7 +234,9 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
   Timer total;
   PipelineReport report;
   fs::create_directories(o.output_dir);
-  Database db(DatabasePath(o), /*must_exist=*/o.image_dir.empty());
+  // Without an image folder the database is only read (and never changed).
+  Database db(DatabasePath(o), o.image_dir.empty() ? DatabaseMode::kReadOnly : DatabaseMode::kCreate);
+  db.QuickCheck();
   PrepareDatabase(o, &db, &report, progress);
   Stage graph_stage("graph", &report);
   MatchGraphOptions graph_options = o.graph;

@@ -3,8 +3,10 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <random>
+#include <sstream>
 
 #include <gtest/gtest.h>
 
@@ -24,6 +26,36 @@ void ExecSql(const std::string& path, const std::string& sql) {
   EXPECT_EQ(rc, SQLITE_OK) << (err ? err : "");
   sqlite3_free(err);
   sqlite3_close(db);
+}
+
+std::string QuerySql(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  std::string out;
+  if (sqlite3_open_v2(path.c_str(), &db, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* stmt = nullptr;
+    if (sqlite3_prepare_v2(db, sql.c_str(), -1, &stmt, nullptr) == SQLITE_OK)
+      while (sqlite3_step(stmt) == SQLITE_ROW)
+        out += std::string(reinterpret_cast<const char*>(sqlite3_column_text(stmt, 0))) + "\n";
+    sqlite3_finalize(stmt);
+  }
+  sqlite3_close(db);
+  return out;
+}
+
+std::string FileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+std::string InputErrorOf(const std::function<void()>& fn) {
+  try {
+    fn();
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
 }
 
 TEST(Database, CamerasRoundTrip) {
@@ -260,6 +292,98 @@ TEST(Database, ForeignSqliteFileIsInputError) {
   const std::string other = dir.File("other.db");
   ExecSql(other, "CREATE TABLE images (id INTEGER, file TEXT);");
   EXPECT_THROW(Database db(other), InputError);
+}
+
+// A database whose two_view_geometries spans many pages, one leaf page overwritten: every
+// read that reaches the page is an InputError naming the file and the check to run, never a
+// silently shorter table (the loops used to stop at the first non-row result).
+TEST(Database, CorruptPageMidTableIsInputErrorNotShortRead) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("db.db");
+  {
+    Database db(path);
+    std::vector<FeatureMatch> inliers(100);
+    for (uint32_t i = 0; i < inliers.size(); ++i) inliers[i] = {i, i};
+    TwoViewGeometryRecord g;
+    g.config = TwoViewConfig::kCalibrated;
+    g.inliers = inliers;
+    for (image_t i = 1; i <= 66; ++i) db.WriteTwoViewGeometry(i, i + 100, g);
+    EXPECT_EQ(db.ReadTwoViewGeometryNumInliers().size(), 66u);
+  }
+  ASSERT_FALSE(std::filesystem::exists(path + "-wal"));  // checkpointed on close
+  const size_t num_pages = std::filesystem::file_size(path) / 4096;
+  ASSERT_GT(num_pages, 12u);
+  {
+    // The table was written last: the pages before the end are its leaves.
+    std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+    f.seekp(static_cast<std::streamoff>((num_pages - 4) * 4096));
+    for (int i = 0; i < 16; ++i) f.put(static_cast<char>(0xFF));
+  }
+  ASSERT_NE(QuerySql(path, "PRAGMA integrity_check"), "ok\n");  // the file is corrupt indeed
+  Database db(path, DatabaseMode::kReadOnly);  // schema pages are intact: opening works
+  for (const auto& read : std::vector<std::function<void()>>{
+           [&] { db.ReadTwoViewGeometryNumInliers(); }, [&] { db.ReadTwoViewGeometryPairIds(); },
+           [&] { db.NumVerifiedPairs(); }, [&] { db.ReadInlierMatchesAmong({1, 2, 3}); },
+           [&] { db.QuickCheck(); }}) {
+    const std::string error = InputErrorOf(read);
+    EXPECT_NE(error.find(path), std::string::npos) << error;
+    EXPECT_NE(error.find("corrupt"), std::string::npos) << error;
+    EXPECT_NE(error.find("PRAGMA integrity_check"), std::string::npos) << error;
+  }
+  // The statement was reset: the connection stays usable for rows before the bad page.
+  EXPECT_TRUE(db.ReadTwoViewGeometry(1, 101).has_value());
+}
+
+TEST(Database, QuickCheckPassesOnHealthyDatabase) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+  EXPECT_NO_THROW(db.QuickCheck());
+}
+
+// Another tool's database (two of COLMAP's tables, rollback journal): read-only opening
+// refuses it by name and leaves the file byte for byte as it was, in its journal mode.
+TEST(Database, ReadOnlyNeverChangesSchemaOrJournalMode) {
+  FeaturesTempDir dir;
+  const std::string partial = dir.File("partial.db");
+  ExecSql(partial,
+          "CREATE TABLE cameras (camera_id INTEGER PRIMARY KEY AUTOINCREMENT NOT NULL, model INTEGER NOT NULL, "
+          "width INTEGER NOT NULL, height INTEGER NOT NULL, params BLOB, prior_focal_length INTEGER NOT NULL);"
+          "CREATE TABLE images (image_id INTEGER PRIMARY KEY AUTOINCREMENT NOT NULL, name TEXT NOT NULL UNIQUE, "
+          "camera_id INTEGER NOT NULL, prior_qw REAL, prior_qx REAL, prior_qy REAL, prior_qz REAL, prior_tx REAL, "
+          "prior_ty REAL, prior_tz REAL);");
+  const std::string before = FileBytes(partial);
+  const std::string error = InputErrorOf([&] { Database db(partial, DatabaseMode::kReadOnly); });
+  EXPECT_NE(error.find(partial), std::string::npos) << error;
+  EXPECT_NE(error.find("no table"), std::string::npos) << error;
+  EXPECT_EQ(FileBytes(partial), before);
+  EXPECT_EQ(QuerySql(partial, "PRAGMA journal_mode"), "delete\n");
+  EXPECT_FALSE(std::filesystem::exists(partial + "-wal"));
+
+  // A complete database in rollback-journal mode: read, and a write attempt refused.
+  const std::string full = dir.File("full.db");
+  {
+    Database db(full);
+    db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+  }
+  ExecSql(full, "PRAGMA journal_mode=DELETE;");
+  const std::string full_before = FileBytes(full);
+  {
+    Database db(full, DatabaseMode::kReadOnly);
+    EXPECT_TRUE(db.read_only());
+    EXPECT_EQ(db.NumCameras(), 1u);
+    EXPECT_NO_THROW(db.QuickCheck());
+    const std::string write_error =
+        InputErrorOf([&] { db.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5)); });
+    EXPECT_NE(write_error.find("read-only"), std::string::npos) << write_error;
+  }
+  EXPECT_EQ(FileBytes(full), full_before);
+  EXPECT_EQ(QuerySql(full, "PRAGMA journal_mode"), "delete\n");
+  EXPECT_EQ(QuerySql(full, "SELECT count(*) FROM cameras"), "1\n");
+  // A read-write opening does switch to WAL (and is what writing commands use).
+  { Database db(full, DatabaseMode::kReadWrite); }
+  EXPECT_EQ(QuerySql(full, "PRAGMA journal_mode"), "wal\n");
+  EXPECT_THROW(Database db(dir.File("missing.db"), DatabaseMode::kReadOnly), InputError);
 }
 
 TEST(Database, MustExist) {
