@@ -157,6 +157,13 @@ if(PSFM_BUILD_TESTS)
                                PSFM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
   endforeach()
+  # Shell tests of the psfm binary: tests/tools/*_test.sh, given the binary's path.
+  file(GLOB PSFM_SHELL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/tools/*_test.sh)
+  foreach(test_sh ${PSFM_SHELL_TESTS})
+    get_filename_component(test_name ${test_sh} NAME_WE)
+    add_test(NAME tools_${test_name} COMMAND bash ${test_sh} $<TARGET_FILE:psfm>)
+    set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600)
+  endforeach()
 endif()
 
 if(PSFM_BUILD_BENCH)

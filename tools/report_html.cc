@@ -269,6 +269,31 @@ std::string CheckPointCharts(const json& run) {
   return out;
 }
 
+// Control points flagged as outliers by geo-referencing (far off the others after the BA).
+std::string FlaggedControlPoints(const json& run) {
+  if (!run.is_object() || !run.contains("georef") || !run["georef"].is_object()) return "";
+  const json& g = run["georef"];
+  if (!g.contains("control_points") || !g["control_points"].is_array()) return "";
+  std::ostringstream s;
+  size_t n = 0;
+  for (const auto& cp : g["control_points"]) {
+    if (!cp.is_object() || !cp.value("flagged", false)) continue;
+    if (n++ == 0)
+      s << "<p class=\"flagged\"><b>Control points flagged as outliers</b> (residual after the absolute BA "
+           "&gt; 5&times; the median and &gt; 3 GSD: a wrong surveyed coordinate or image measurement; "
+        << (g.value("refit_without_flagged", false) ? "left out, the adjustment was re-run without them"
+                                                    : "kept, the model may be distorted")
+        << ")</p><table><tr><th>control point</th><th>residual (m)</th></tr>";
+    double norm = 0;
+    if (cp.contains("residual_m") && cp["residual_m"].is_array() && cp["residual_m"].size() == 3)
+      for (int a = 0; a < 3; ++a) norm += cp["residual_m"][a].get<double>() * cp["residual_m"][a].get<double>();
+    s << "<tr><td>" << Escape(cp.value("name", std::string("?"))) << "</td><td>"
+      << (cp.contains("residual_m") ? Fmt(std::sqrt(norm), 3) : std::string("not triangulated")) << "</td></tr>";
+  }
+  if (n > 0) s << "</table>";
+  return s.str();
+}
+
 std::string Section(const std::string& title, const std::string& body) {
   return "<section><h2>" + Escape(title) + "</h2>\n" +
          (body.empty() ? "<p class=\"missing\">Not available for this run.</p>" : body) + "\n</section>\n";
@@ -376,7 +401,7 @@ std::string RenderReportHtml(const ReportInputs& in) {
        "h1{font-size:22px}h2{font-size:18px;border-bottom:1px solid #ccc;padding-bottom:4px}"
        "table{border-collapse:collapse}th,td{border:1px solid #ccc;padding:3px 10px;text-align:left}"
        "th{background:#f2f2f2}svg{margin:6px;border:1px solid #e4e4e4;vertical-align:top}"
-       ".missing{color:#999}.legend span{display:inline-block;margin-right:14px}</style></head><body>\n";
+       ".missing{color:#999}.flagged{color:#b00}.legend span{display:inline-block;margin-right:14px}</style></head><body>\n";
   h << "<h1>" << Escape(in.title) << "</h1>\n";
   h << Section(titles[0], SummaryTable(in));
   h << Section(titles[1], StageCharts(in.run));
@@ -388,7 +413,7 @@ std::string RenderReportHtml(const ReportInputs& in) {
   h << Section(titles[4], DrawTopView(in.model));
   h << Section(titles[5], FailedImages(in));
   h << Section(titles[6], ErrorCharts(in.model));
-  const std::string cp = CheckPointCharts(in.run);
+  const std::string cp = FlaggedControlPoints(in.run) + CheckPointCharts(in.run);
   h << Section(titles[7], cp.empty() ? "<p>No GCPs were used in this run.</p>" : cp);
   h << "</body></html>\n";
   return h.str();

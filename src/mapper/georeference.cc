@@ -189,6 +189,8 @@ void GeoreferenceOptions::Check() const {
     throw InputError("georef: gcp_image_long_side_px must be >= 0 (pixels; 0 = full resolution)");
   if (!(gps_ransac.max_error > 0)) throw InputError("georef: gps_ransac.max_error must be > 0 (metres)");
   if (!(triangulation.min_angle_deg >= 0)) throw InputError("georef: triangulation.min_angle_deg must be >= 0");
+  if (!(outlier_ratio > 1)) throw InputError("georef: outlier_ratio must be > 1 (x the median residual)");
+  if (!(outlier_min_gsd >= 0)) throw InputError("georef: outlier_min_gsd must be >= 0 (GSD)");
   ba.Check();
 }
 
@@ -197,7 +199,7 @@ ResidualStatistics ComputeResidualStatistics(const std::vector<PointResidual>& r
   Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum_sq = Eigen::Vector3d::Zero();
   double sum_norm_sq = 0;
   for (const auto& r : residuals) {
-    if (!r.valid) continue;
+    if (!r.valid || r.flagged) continue;
     const Eigen::Vector3d a = r.residual_m.cwiseAbs();
     ++s.count;
     s.max_abs_m = s.max_abs_m.cwiseMax(a);
@@ -233,15 +235,13 @@ double EstimateGsd(const Reconstruction& rec) {
   return Median(per_image);
 }
 
-GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
-                                        const std::vector<std::string>& control_names,
-                                        const GeoreferenceOptions& options) {
-  options.Check();
-  GeoreferenceResult result;
-  GeoreferenceReport& report = result.report;
-  report.mode = "gcp";
-  const std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, options.gcp_image_long_side_px,
-                                                          &report.frame, &report.warnings);
+namespace {
+
+// Similarity on the GCPs of `resolved` marked control, absolute BA, comparison of all GCPs.
+// report->frame must be set; false with report->message when the geometry is degenerate.
+bool AdjustToControlPoints(const Reconstruction& rec, const std::vector<ResolvedGcp>& resolved,
+                           const GeoreferenceOptions& options, GeoreferenceResult* result) {
+  GeoreferenceReport& report = result->report;
   // Similarity on the control points triangulated in the unreferenced model (Eq. 7).
   std::vector<Eigen::Vector3d> model_xyz, local_xyz;
   std::vector<ControlPointConstraint> constraints;
@@ -262,27 +262,114 @@ GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList
     constraints.push_back(c);
   }
   const std::optional<Sim3d> sim = EstimateSim3d(model_xyz, local_xyz);
-  result.model = rec;
+  result->model = rec;
   if (!sim) {
     report.message = "the control points are degenerate (collinear or coincident); no similarity";
-    return result;
+    return false;
   }
   report.local_from_model = *sim;
-  TransformReconstruction(*sim, &result.model);
+  TransformReconstruction(*sim, &result->model);
   for (size_t i = 0; i < constraints.size(); ++i) constraints[i].xyz = *sim * model_xyz[i];
   if (options.run_ba) {
     report.ba_run = true;
-    report.ba = AbsoluteBundleAdjust(options.ba, &constraints, {}, &result.model);
+    report.ba = AbsoluteBundleAdjust(options.ba, &constraints, {}, &result->model);
     if (!report.ba.success) {
       report.message = "absolute bundle adjustment failed: " + report.ba.message;
-      return result;
+      return false;
     }
   }
-  CompareGcps(result.model, resolved, options, &report);
-  report.gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(result.model);
+  CompareGcps(result->model, resolved, options, &report);
+  report.gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(result->model);
+  return true;
+}
+
+// Control points whose residual is > outlier_ratio x the median and > outlier_min_gsd GSD.
+std::set<std::string> FindControlOutliers(const GeoreferenceReport& report, const GeoreferenceOptions& options) {
+  std::vector<double> norms;
+  for (const auto& r : report.control_points)
+    if (r.valid) norms.push_back(r.residual_m.norm());
+  const double median = Median(norms);
+  std::set<std::string> out;
+  for (const auto& r : report.control_points)
+    if (r.valid && r.residual_m.norm() > options.outlier_ratio * median &&
+        r.residual_m.norm() > options.outlier_min_gsd * report.gsd_m)
+      out.insert(r.name);
+  return out;
+}
+
+std::string FormatLength(double m, double gsd_m) {
+  char buf[96];
+  std::snprintf(buf, sizeof(buf), "%.3f m (%.1f GSD)", m, gsd_m > 0 ? m / gsd_m : 0.0);
+  return buf;
+}
+
+}  // namespace
+
+GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
+                                        const std::vector<std::string>& control_names,
+                                        const GeoreferenceOptions& options) {
+  options.Check();
+  GeoreferenceResult result;
+  GeoreferenceReport& report = result.report;
+  report.mode = "gcp";
+  std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, options.gcp_image_long_side_px,
+                                                  &report.frame, &report.warnings);
+  if (!AdjustToControlPoints(rec, resolved, options, &result)) return result;
+  const std::set<std::string> flagged = FindControlOutliers(report, options);
+  if (!flagged.empty()) {
+    std::vector<double> norms;
+    for (const auto& r : report.control_points)
+      if (r.valid) norms.push_back(r.residual_m.norm());
+    const double median = Median(norms);
+    const bool refit = options.refit_without_flagged && report.control_points.size() - flagged.size() >= kMinControlPoints;
+    for (const auto& r : report.control_points) {
+      if (flagged.count(r.name) == 0) continue;
+      std::ostringstream s;
+      s << "control point '" << r.name << "' is off by " << FormatLength(r.residual_m.norm(), report.gsd_m)
+        << " after the absolute BA (median of the control points " << FormatLength(median, report.gsd_m)
+        << ", BA reprojection RMSE " << report.ba.final_rmse_px
+        << " px): probably a wrong surveyed coordinate or image measurement; "
+        << (refit ? "left out, the adjustment was re-run without it"
+                  : "kept (fewer than 3 control points would remain), the model may be distorted");
+      report.warnings.push_back(s.str());
+    }
+    if (refit) {
+      for (auto& g : resolved)
+        if (flagged.count(g.name) > 0) g.control = false;
+      GeoreferenceResult second;
+      second.report.mode = report.mode;
+      second.report.frame = report.frame;
+      second.report.warnings = report.warnings;
+      if (!AdjustToControlPoints(rec, resolved, options, &second)) {
+        second.report.message += " (re-run without the flagged control points)";
+        return second;
+      }
+      // The flagged points were compared as check points: list them as flagged control points.
+      auto& checks = second.report.check_points;
+      for (auto it = checks.begin(); it != checks.end();) {
+        if (flagged.count(it->name) == 0) {
+          ++it;
+          continue;
+        }
+        second.report.control_points.push_back(*it);
+        it = checks.erase(it);
+      }
+      second.report.refit_without_flagged = true;
+      result = std::move(second);
+    }
+    for (auto& r : report.control_points)
+      if (flagged.count(r.name) > 0) {
+        r.flagged = r.control = true;
+      }
+    report.flagged_control_points.assign(flagged.begin(), flagged.end());
+    report.control_stats = ComputeResidualStatistics(report.control_points);
+    report.check_stats = ComputeResidualStatistics(report.check_points);
+  }
   report.success = true;
   report.message = FormatStats("check points", report.check_stats) + "; " +
                    FormatStats("control points", report.control_stats);
+  if (!flagged.empty())
+    report.message += "; " + std::to_string(flagged.size()) + " control point(s) flagged as outliers";
   return result;
 }
 
@@ -379,15 +466,26 @@ nlohmann::json ResidualsJson(const std::vector<PointResidual>& list, const Geore
       j["residual_gsd"] = Vec(r.residual_m / SafeGsd(report));
     }
     if (report.mode == "gps") j["inlier"] = r.control;
+    else if (r.control) j["flagged"] = r.flagged;
     out.push_back(j);
   }
   return out;
 }
 
+// Outputs are written to PATH.tmp and renamed over PATH by CloseAndCommit, so an interrupted
+// run never leaves a half-written file (a truncated report.json would block the rerun).
 std::ofstream OpenForWriting(const std::string& path) {
-  std::ofstream out(path);
-  if (!out) throw InputError("cannot write '" + path + "'");
+  std::ofstream out(path + ".tmp");
+  if (!out) throw InputError("cannot write '" + path + ".tmp'");
   return out;
+}
+
+void CloseAndCommit(std::ofstream* out, const std::string& path) {
+  out->close();
+  if (!*out) throw InputError("error writing '" + path + ".tmp'");
+  std::error_code ec;
+  std::filesystem::rename(path + ".tmp", path, ec);
+  if (ec) throw InputError("cannot rename '" + path + ".tmp' to '" + path + "': " + ec.message());
 }
 
 }  // namespace
@@ -397,7 +495,7 @@ void WriteOffsetFile(const LocalFrame& frame, const std::string& path) {
   char buf[128];
   std::snprintf(buf, sizeof(buf), "%.6f %.6f %.6f\n", frame.offset.x(), frame.offset.y(), frame.offset.z());
   out << frame.crs << "\n" << buf;
-  if (!out) throw InputError("error writing '" + path + "'");
+  CloseAndCommit(&out, path);
 }
 
 LocalFrame ReadOffsetFile(const std::string& path) {
@@ -432,27 +530,28 @@ void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path
       } else {
         std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,,,,,,,,,\n", s.x(), s.y(), s.z());
       }
-      out << r.name << "," << (other_type != nullptr && !r.control ? other_type : type) << "," << (r.valid ? 1 : 0)
+      const char* row_type = r.flagged ? "control_flagged" : other_type != nullptr && !r.control ? other_type : type;
+      out << r.name << "," << row_type << "," << (r.valid ? 1 : 0)
           << "," << r.num_observations << buf;
     }
   };
   rows(report.control_points, "control", nullptr);
   rows(report.check_points, "check", nullptr);
   rows(report.cameras, "gps_inlier", "gps_outlier");
-  if (!out) throw InputError("error writing '" + path + "'");
+  CloseAndCommit(&out, path);
 }
 
 void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path) {
   std::ofstream out = OpenForWriting(path);
-  out << "set,unit,count,max_x,max_y,max_z,mean_x,mean_y,mean_z,std_x,std_y,std_z\n";
-  auto row = [&](const char* set, const ResidualStatistics& s) {
+  out << "set,unit,count,max_x,max_y,max_z,mean_x,mean_y,mean_z,std_x,std_y,std_z,flagged\n";
+  auto row = [&](const char* set, const ResidualStatistics& s, const std::string& flagged = "") {
     for (const char* unit : {"m", "gsd"}) {
       const double k = unit[0] == 'm' ? 1.0 : 1.0 / SafeGsd(report);
       const Eigen::Vector3d mx = s.max_abs_m * k, mn = s.mean_abs_m * k, sd = s.std_abs_m * k;
       char buf[256];
-      std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f\n", mx.x(), mx.y(), mx.z(), mn.x(),
+      std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,", mx.x(), mx.y(), mx.z(), mn.x(),
                     mn.y(), mn.z(), sd.x(), sd.y(), sd.z());
-      out << set << "," << unit << "," << s.count << buf;
+      out << set << "," << unit << "," << s.count << buf << flagged << "\n";
     }
   };
   if (report.mode == "gps") {
@@ -460,8 +559,19 @@ void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path)
   } else {
     row("check_points", report.check_stats);
     row("control_points", report.control_stats);
+    if (!report.flagged_control_points.empty()) {
+      std::vector<PointResidual> flagged;
+      for (PointResidual r : report.control_points)
+        if (r.flagged) {
+          r.flagged = false;  // counted in this set
+          flagged.push_back(r);
+        }
+      std::string names;
+      for (const auto& n : report.flagged_control_points) names += (names.empty() ? "" : ";") + n;
+      row("flagged_control_points", ComputeResidualStatistics(flagged), names);
+    }
   }
-  if (!out) throw InputError("error writing '" + path + "'");
+  CloseAndCommit(&out, path);
 }
 
 std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
@@ -492,6 +602,8 @@ std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
     j["accuracy"] = {{"gps_cameras", StatsJson(report.camera_stats, gsd)}};
   } else {
     j["control_points"] = ResidualsJson(report.control_points, report);
+    j["flagged_control_points"] = report.flagged_control_points;
+    j["refit_without_flagged"] = report.refit_without_flagged;
     j["check_points"] = ResidualsJson(report.check_points, report);
     j["accuracy"] = {{"check_points", StatsJson(report.check_stats, gsd)},
                      {"control_points", StatsJson(report.control_stats, gsd)}};
@@ -519,7 +631,7 @@ void WriteGeoreferenceOutputs(const std::string& dir, const GeoreferenceResult& 
   report["georef"] = nlohmann::json::parse(GeoreferenceReportJson(result.report));
   std::ofstream out = OpenForWriting(report_path);
   out << report.dump(2) << "\n";
-  if (!out) throw InputError("error writing '" + report_path + "'");
+  CloseAndCommit(&out, report_path);
 }
 
 }  // namespace psfm

@@ -43,6 +43,15 @@ struct GeoreferenceOptions {
   std::string gps_crs;              // GPS mode: metric CRS definition; empty: UTM zone of the mean position
   RansacOptions gps_ransac;         // GPS mode: max_error is the inlier distance in metres
   TriangulationOptions triangulation;  // GCP triangulation (angle in degrees)
+  // GCP mode: a control point whose residual after the absolute BA exceeds both
+  // outlier_ratio x the median control-point residual and outlier_min_gsd GSDs is flagged
+  // (a wrong survey coordinate or image measurement) and warned about by name.
+  double outlier_ratio = 5.0;          // x the median control-point residual
+  double outlier_min_gsd = 3.0;        // GSD
+  // Flagged control points are left out and the similarity + BA re-run on the others (when at
+  // least 3 remain), so that one bad point does not distort the model; they are still listed
+  // (flagged) with their residual against the re-run model.
+  bool refit_without_flagged = true;
   AbsoluteBundleAdjustmentOptions ba;
   GeoreferenceOptions() {
     gps_ransac.max_error = 10.0;  // metres: a few GPS sigmas
@@ -56,13 +65,16 @@ struct PointResidual {
   std::string name;                                      // GCP name or image name
   bool control = false;                                  // GCP used as a constraint / GPS inlier
   bool valid = false;                                    // triangulated (GCPs); always true for GPS
+  bool flagged = false;                                  // control point far off the others (see
+                                                         // outlier_ratio); not in the statistics
   size_t num_observations = 0;                           // registered images seeing the GCP
   Eigen::Vector3d surveyed = Eigen::Vector3d::Zero();    // local frame, metres
   Eigen::Vector3d estimated = Eigen::Vector3d::Zero();   // local frame, metres
   Eigen::Vector3d residual_m = Eigen::Vector3d::Zero();  // estimated - surveyed, metres
 };
 
-// Table 3's columns: max, mean and std. dev. of |X|, |Y|, |Z| (metres) over the valid points.
+// Table 3's columns: max, mean and std. dev. of |X|, |Y|, |Z| (metres) over the valid points
+// that are not flagged.
 struct ResidualStatistics {
   size_t count = 0;
   Eigen::Vector3d max_abs_m = Eigen::Vector3d::Zero();
@@ -86,6 +98,8 @@ struct GeoreferenceReport {
   bool ba_run = false;
   BundleAdjustmentSummary ba;
   std::vector<std::string> warnings;  // e.g. a check point that could not be triangulated
+  std::vector<std::string> flagged_control_points;  // names (see GeoreferenceOptions::outlier_ratio)
+  bool refit_without_flagged = false;  // the model is the re-run without them
 };
 
 struct GeoreferenceResult {
@@ -98,8 +112,9 @@ struct GeoreferenceResult {
 // than 3 control points, an ambiguous GCP image name (matched by full name, else by a unique
 // basename), a control point seen in fewer than 2 registered images or that cannot be
 // triangulated. Warned about in report.warnings instead: an observation on an image that is
-// not in the model (ignored), and a check point seen in fewer than 2 registered images (listed
-// as not valid, left out of the statistics).
+// not in the model (ignored), a check point seen in fewer than 2 registered images (listed
+// as not valid, left out of the statistics), and a control point far off the others after the
+// BA (flagged; see GeoreferenceOptions::outlier_ratio).
 GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
                                         const std::vector<std::string>& control_names,
                                         const GeoreferenceOptions& options);
@@ -122,10 +137,12 @@ double EstimateGsd(const Reconstruction& rec);
 void WriteOffsetFile(const LocalFrame& frame, const std::string& path);
 LocalFrame ReadOffsetFile(const std::string& path);
 // residuals.csv: one row per GCP (type control/check) or GPS camera (type gps_inlier /
-// gps_outlier): surveyed and estimated CRS coordinates, residuals in metres and in GSD.
+// gps_outlier; a flagged control point is control_flagged): surveyed and estimated CRS
+// coordinates, residuals in metres and in GSD.
 void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path);
 // accuracy.csv: Table 3's columns (max, mean, std of |X| |Y| |Z|) per point set, in metres
-// and in GSD.
+// and in GSD; with flagged control points also a flagged_control_points set, whose rows name
+// them in a last column "flagged" (empty on the other rows).
 void WriteAccuracyCsv(const GeoreferenceReport& report, const std::string& path);
 // The report as JSON text (the "georef" section of report.json).
 std::string GeoreferenceReportJson(const GeoreferenceReport& report);

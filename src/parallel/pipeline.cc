@@ -198,10 +198,15 @@ void WriteOutputs(const PipelineOptions& o, const Reconstruction& model, Pipelin
   const fs::path out(o.output_dir);
   const fs::path sparse = out / "sparse";
   const fs::path tmp = out / "sparse.tmp";
+  const fs::path old = out / "sparse.old";
   fs::remove_all(tmp);
   WriteColmapModel(model, tmp.string(), ColmapFormat::kBoth);
-  fs::remove_all(sparse);
+  // An earlier sparse/ is moved aside before the new one takes its place, so that some model
+  // exists under sparse/ (or sparse.old/) at every instant, even if the process is killed.
+  fs::remove_all(old);
+  if (fs::exists(sparse)) fs::rename(sparse, old);
   fs::rename(tmp, sparse);
+  fs::remove_all(old);
   const fs::path ply_tmp = out / "model.ply.tmp";
   WritePly(model, ply_tmp.string());
   fs::rename(ply_tmp, out / "model.ply");

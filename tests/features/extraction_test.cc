@@ -131,5 +131,57 @@ TEST(ListImageFiles, RecursiveSortedWithoutHiddenFiles) {
   EXPECT_EQ(ListImageFiles(dir.File("x")), (std::vector<std::string>{"1.jpg", "b/2.jpg"}));
 }
 
+// Images in a symbolically linked folder (and a linked file) are listed under the link's name;
+// a link back to an enclosing folder is not followed (no endless recursion).
+TEST(ListImageFiles, FollowsSymlinksButNotLoops) {
+  FeaturesTempDir dir;
+  namespace fs = std::filesystem;
+  fs::create_directories(dir.File("elsewhere/flight2"));
+  std::ofstream(dir.File("elsewhere/flight2/3.jpg")) << "";
+  std::ofstream(dir.File("elsewhere/4.jpg")) << "";
+  fs::create_directories(dir.File("x/b"));
+  std::ofstream(dir.File("x/1.jpg")) << "";
+  fs::create_directory_symlink(dir.File("elsewhere/flight2"), dir.File("x/flight2"));
+  fs::create_symlink(dir.File("elsewhere/4.jpg"), dir.File("x/b/4.jpg"));
+  fs::create_directory_symlink(dir.File("x"), dir.File("x/b/loop"));
+  fs::create_symlink(dir.File("missing"), dir.File("x/dangling"));
+  EXPECT_EQ(ListImageFiles(dir.File("x")), (std::vector<std::string>{"1.jpg", "b/4.jpg", "flight2/3.jpg"}));
+  EXPECT_EQ(ListImageFiles(dir.File("x") + "/"), ListImageFiles(dir.File("x")));
+}
+
+// A 1x1 image and a blank one are left out with a reason naming what is wrong, never written
+// to the database as images without features.
+TEST(ExtractFeatures, TinyAndFeaturelessImagesAreSkippedWithReason) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("images"));
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/good.png"), testing::MakeTexturedImage(200, 150, 50)));
+  GrayImage tiny;
+  tiny.width = tiny.height = 1;
+  tiny.pixels = {128};
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/tiny.png"), tiny));
+  GrayImage blank;
+  blank.width = 200;
+  blank.height = 150;
+  blank.pixels.assign(200 * 150, 90);
+  ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/blank.png"), blank));
+  Database db(dir.File("db.db"));
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  const ExtractionSummary s = ExtractFeatures(dir.File("images"), &db, options);
+  EXPECT_EQ(s.num_extracted, 1u);
+  ASSERT_EQ(s.failed.size(), 2u);
+  EXPECT_EQ(s.failed[0].first, "blank.png");
+  EXPECT_NE(s.failed[0].second.find("0 features"), std::string::npos) << s.failed[0].second;
+  EXPECT_NE(s.failed[0].second.find("featureless"), std::string::npos) << s.failed[0].second;
+  EXPECT_EQ(s.failed[1].first, "tiny.png");
+  EXPECT_NE(s.failed[1].second.find("1x1 pixels, too small"), std::string::npos) << s.failed[1].second;
+  const auto images = db.ReadAllImages();
+  ASSERT_EQ(images.size(), 1u);
+  EXPECT_EQ(images[0].name, "good.png");
+  ExtractionOptions bad = options;
+  bad.min_image_side_px = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+}
+
 }  // namespace
 }  // namespace psfm

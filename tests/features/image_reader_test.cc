@@ -85,6 +85,39 @@ TEST(ReadCamerasText, ErrorsNameFileAndLine) {
   EXPECT_THROW(ReadCamerasText(dir.File("missing.txt")), InputError);
 }
 
+// Parameters no real camera has are refused with the reason (they used to run and "succeed").
+TEST(ReadCamerasText, RejectsUnphysicalParameters) {
+  FeaturesTempDir dir;
+  auto error_of = [&](const std::string& line) -> std::string {
+    const std::string path = dir.File("c.txt");
+    std::ofstream(path) << "# c\n" << line << "\n";
+    try {
+      ReadCamerasText(path);
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  const std::string path = dir.File("c.txt");
+  std::string e = error_of("1 PINHOLE 4000 3000 3500 3500 9000 1500");
+  EXPECT_NE(e.find(path + ":2:"), std::string::npos) << e;
+  EXPECT_NE(e.find("principal point (9000, 1500) is outside the 4000x3000 image"), std::string::npos) << e;
+  e = error_of("1 PINHOLE 4000 3000 3500 3500 2000 -10");
+  EXPECT_NE(e.find("principal point"), std::string::npos) << e;
+  e = error_of("1 SIMPLE_RADIAL 4000 3000 3500 2000 1500 5");
+  EXPECT_NE(e.find("k1 = 5"), std::string::npos) << e;
+  EXPECT_NE(e.find("not physical"), std::string::npos) << e;
+  e = error_of("1 RADIAL 4000 3000 3500 2000 1500 -2 0");  // folds over inside the image
+  EXPECT_NE(e.find("folds"), std::string::npos) << e;
+  e = error_of("1 OPENCV 4000 3000 3500 3500 2000 1500 0 0 0.5 0");
+  EXPECT_NE(e.find("tangential"), std::string::npos) << e;
+  e = error_of("1 PINHOLE 4000 3000 3500 350 2000 1500");
+  EXPECT_NE(e.find("fy / fx"), std::string::npos) << e;
+  // Real lenses pass: a DJI-like wide angle and a strong barrel distortion.
+  EXPECT_EQ(error_of("1 OPENCV 4000 3000 2900 2900 1990 1510 -0.27 0.11 0.001 -0.0005"), "");
+  EXPECT_EQ(error_of("1 RADIAL 4000 3000 2000 2000 1500 -0.3 0.1"), "");
+}
+
 TEST(CenteredPinholeCamera, CentreInPixelCentreConvention) {
   const Camera c = CenteredPinholeCamera(100, 50, 120);
   EXPECT_EQ(c.cx(), 49.5);

@@ -79,6 +79,75 @@ TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
               report.check_stats.max_abs_m.y() / gsd, report.check_stats.max_abs_m.z() / gsd, gsd);
 }
 
+// One of five control points surveyed 50 m off: flagged by name (warning, report, CSV), left
+// out, and the re-run on the other four meets the accuracy of the clean run.
+TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
+  const auto& scene = Scene();
+  const double gsd = scene.block.gsd_m;
+  GcpList gcps = scene.gcps;
+  gcps.points[gcps.Find("gcp_9")].xyz += Eigen::Vector3d(30, 40, 0);
+  const std::vector<std::string> control = {"gcp_1", "gcp_3", "gcp_5", "gcp_7", "gcp_9"};
+  GeoreferenceOptions keep;
+  keep.refit_without_flagged = false;
+  const GeoreferenceResult kept = GeoreferenceWithGcps(scene.model, gcps, control, keep);
+  ASSERT_TRUE(kept.report.success) << kept.report.message;
+  std::printf("bad control point kept: BA RMSE %.2f px, check mean |X| %.2f |Y| %.2f |Z| %.2f GSD\n",
+              kept.report.ba.final_rmse_px, kept.report.check_stats.mean_abs_m.x() / gsd,
+              kept.report.check_stats.mean_abs_m.y() / gsd, kept.report.check_stats.mean_abs_m.z() / gsd);
+  for (const auto& r : kept.report.control_points)
+    std::printf("  %s residual %.3f m\n", r.name.c_str(), r.residual_m.norm());
+  EXPECT_EQ(kept.report.flagged_control_points, std::vector<std::string>{"gcp_9"});
+  EXPECT_FALSE(kept.report.refit_without_flagged);
+
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, control, {});
+  const GeoreferenceReport& report = result.report;
+  ASSERT_TRUE(report.success) << report.message;
+  EXPECT_EQ(report.flagged_control_points, std::vector<std::string>{"gcp_9"});
+  EXPECT_TRUE(report.refit_without_flagged);
+  bool warned = false;
+  for (const auto& w : report.warnings) warned |= w.find("control point 'gcp_9' is off by") != std::string::npos;
+  EXPECT_TRUE(warned);
+  ASSERT_EQ(report.control_points.size(), 5u);
+  for (const auto& r : report.control_points) {
+    EXPECT_EQ(r.flagged, r.name == "gcp_9") << r.name;
+    if (r.flagged) EXPECT_NEAR(r.residual_m.norm(), 50.0, 1.0);  // the re-run model is not pulled by it
+  }
+  EXPECT_EQ(report.control_stats.count, 4u);
+  EXPECT_EQ(report.check_stats.count, 4u);
+  EXPECT_LT(report.ba.final_rmse_px, 0.8);
+  const Eigen::Vector3d mean_gsd = report.check_stats.mean_abs_m / gsd;
+  EXPECT_LE(mean_gsd.x(), 1.5);
+  EXPECT_LE(mean_gsd.y(), 1.5);
+  EXPECT_LE(mean_gsd.z(), 2.5);
+  std::printf("re-run without it: BA RMSE %.2f px, check mean |X| %.2f |Y| %.2f |Z| %.2f GSD\n",
+              report.ba.final_rmse_px, mean_gsd.x(), mean_gsd.y(), mean_gsd.z());
+  // The clean run flags nothing.
+  EXPECT_TRUE(MainResult().report.flagged_control_points.empty());
+
+  // Written out: residuals.csv type, accuracy.csv set and column, report.json flag.
+  const std::filesystem::path dir = testing::GeorefTempDir("georef_flagged");
+  WriteGeoreferenceOutputs(dir.string(), result, ColmapFormat::kText);
+  std::ifstream residuals(dir / "residuals.csv");
+  std::stringstream all;
+  all << residuals.rdbuf();
+  EXPECT_NE(all.str().find("gcp_9,control_flagged,"), std::string::npos) << all.str();
+  std::ifstream accuracy(dir / "accuracy.csv");
+  std::string line, flagged_row;
+  std::getline(accuracy, line);
+  EXPECT_NE(line.find(",flagged"), std::string::npos) << line;
+  while (std::getline(accuracy, line))
+    if (line.rfind("flagged_control_points,m,1,", 0) == 0) flagged_row = line;
+  EXPECT_NE(flagged_row.find(",gcp_9"), std::string::npos) << flagged_row;
+  std::ifstream json_in(dir / "report.json");
+  const nlohmann::json j = nlohmann::json::parse(json_in);
+  EXPECT_EQ(j["georef"]["flagged_control_points"], nlohmann::json::array({"gcp_9"}));
+  bool json_flag = false;
+  for (const auto& cp : j["georef"]["control_points"])
+    if (cp["name"] == "gcp_9") json_flag = cp["flagged"].get<bool>();
+  EXPECT_TRUE(json_flag);
+  std::filesystem::remove_all(dir);
+}
+
 TEST(GeoreferenceWithGcps, InputModelIsNotTouched) {
   const auto& scene = Scene();
   const Reconstruction copy = scene.model;

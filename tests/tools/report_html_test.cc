@@ -110,5 +110,20 @@ TEST(LoadReportInputs, ReadsAnOutputFolder) {
   std::filesystem::remove_all(dir);
 }
 
+// A control point flagged by geo-referencing is named, with its residual, in the GCP section.
+TEST(RenderReportHtml, ShowsFlaggedControlPoints) {
+  ReportInputs in = MakeInputs();
+  in.run["georef"]["refit_without_flagged"] = true;
+  in.run["georef"]["control_points"] = {{{"name", "gcp_1"}, {"flagged", false}, {"residual_m", {0.01, 0, 0}}},
+                                        {{"name", "gcp_9"}, {"flagged", true}, {"residual_m", {30.0, 40.0, 0.0}}}};
+  const std::string html = RenderReportHtml(in);
+  EXPECT_EQ(Count(html, "Control points flagged as outliers"), 1u);
+  EXPECT_NE(html.find("<td>gcp_9</td><td>50.000</td>"), std::string::npos);
+  EXPECT_EQ(html.find("<td>gcp_1</td>"), std::string::npos);
+  EXPECT_NE(html.find("re-run without them"), std::string::npos);
+  in.run["georef"]["control_points"][1]["flagged"] = false;
+  EXPECT_EQ(Count(RenderReportHtml(in), "flagged as outliers"), 0u);
+}
+
 }  // namespace
 }  // namespace psfm::report
