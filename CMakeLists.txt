@@ -87,6 +87,7 @@ add_library(psfm_cli OBJECT ${PSFM_CLI_SOURCES})
 target_include_directories(psfm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(psfm_cli PUBLIC psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
                       PkgConfig::PROJ TBB::tbb opencv_imgcodecs opencv_imgproc)
+target_compile_definitions(psfm_cli PRIVATE PSFM_VERSION="${PROJECT_VERSION}")
 add_executable(psfm ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
 target_link_libraries(psfm PRIVATE psfm_cli)
 
@@ -157,6 +158,10 @@ if(PSFM_BUILD_TESTS)
                                PSFM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
   endforeach()
+  # tests/tools/cli_test.cc runs the psfm binary itself.
+  if(TARGET tools_cli_test)
+    add_dependencies(tools_cli_test psfm)
+  endif()
 endif()
 
 if(PSFM_BUILD_BENCH)

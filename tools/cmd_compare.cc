@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -16,6 +17,7 @@
 #include "parallel/run_report.h"
 #include "synth/model_compare.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -42,8 +44,26 @@ double ResolveGsd(const CompareCommandOptions& o) {
   }
 }
 
+// The JSON file to write, checked before any work: new, or an earlier output of psfm compare.
+std::string CheckedOutput(const CompareCommandOptions& o, const char* default_name) {
+  RequireInputFolder("--model", o.model_dir);
+  if (!o.ground_truth_dir.empty()) RequireInputFolder("--ground-truth", o.ground_truth_dir);
+  const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / default_name).string() : o.output_path;
+  std::vector<std::string> inputs;  // the files of both models
+  for (const std::string& d : {o.model_dir, o.ground_truth_dir}) {
+    if (d.empty()) continue;
+    for (const char* f : {"cameras.bin", "images.bin", "points3D.bin", "cameras.txt", "images.txt", "points3D.txt",
+                          "synth_block.json"})
+      inputs.push_back((fs::path(d) / f).string());
+  }
+  CheckOutputFile(o.output_path.empty() ? "--model" : "--output", out, "compare",
+                  [](const fs::path& p) { return IsJsonObjectWithKey(p, "mean_reprojection_error_px"); }, inputs);
+  return out;
+}
+
 // Registered images, points, observations, track length and reprojection error of a model.
 int RunModelStatistics(const CompareCommandOptions& o) {
+  const std::string out = CheckedOutput(o, "statistics.json");
   Reconstruction estimate = ReadColmapModel(o.model_dir);
   const double error = UpdateReprojectionErrors(&estimate);
   const nlohmann::json j = {{"num_images", estimate.images.size()},
@@ -52,8 +72,7 @@ int RunModelStatistics(const CompareCommandOptions& o) {
                             {"num_observations", NumObservations(estimate)},
                             {"mean_track_length", MeanTrackLength(estimate)},
                             {"mean_reprojection_error_px", error}};
-  const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / "statistics.json").string() : o.output_path;
-  WriteTextFileAtomic(out, j.dump(2) + "\n");
+  WriteTextAtomically(out, j.dump(2) + "\n");
   std::printf("compare: %zu / %zu images registered, %zu points, mean track length %.2f, mean reprojection "
               "error %.3f px (no ground truth); JSON in %s\n",
               NumRegisteredImages(estimate), estimate.images.size(), estimate.points3D.size(), MeanTrackLength(estimate),
@@ -62,15 +81,16 @@ int RunModelStatistics(const CompareCommandOptions& o) {
 }
 
 int Run(const CompareCommandOptions& o) {
+  o.compare.Check();
   if (o.ground_truth_dir.empty()) return RunModelStatistics(o);
+  const std::string out = CheckedOutput(o, "comparison.json");
   const double gsd = ResolveGsd(o);
   const Reconstruction estimate = ReadColmapModel(o.model_dir);
   const Reconstruction truth = ReadColmapModel(o.ground_truth_dir);
   const ModelComparison c = CompareToGroundTruth(estimate, truth, gsd, o.compare);
-  const std::string out = o.output_path.empty() ? (fs::path(o.model_dir) / "comparison.json").string() : o.output_path;
-  std::ofstream file(out);
-  if (!file) throw InputError("cannot write '" + out + "'");
-  file << ModelComparisonToJson(c) << "\n";
+  std::ostringstream json;
+  json << ModelComparisonToJson(c) << "\n";
+  WriteTextAtomically(out, json.str());
   std::printf("compare: %zu / %zu images registered (%.1f%%), %zu alignment inliers%s\n", c.num_registered,
               c.num_ground_truth_images, 100 * c.registered_ratio, c.num_alignment_inliers,
               c.success ? "" : " -- alignment FAILED");
@@ -91,16 +111,18 @@ const RegisterCommand kRegisterCompare(
        auto o = std::make_shared<CompareCommandOptions>();
        app.add_option("--model", o->model_dir, "Reconstructed COLMAP model folder (.bin or .txt)")->required();
        app.add_option("--ground-truth", o->ground_truth_dir,
-                      "Ground-truth COLMAP model folder (without it: the model's own statistics only)");
+                      "Ground-truth COLMAP model folder; none: the model's own statistics only");
        app.add_option("--gsd", o->gsd_m,
-                      "Ground sampling distance of the ground truth (m/pixel); default: from synth_block.json");
+                      "Ground sampling distance of the ground truth (m/pixel); 0: from <ground-truth>/synth_block.json");
        app.add_option("--output", o->output_path,
-                      "JSON output file (default: <model>/comparison.json, or statistics.json without ground truth)");
+                      "JSON output file; none: <model>/comparison.json, or <model>/statistics.json without ground truth");
        app.add_option("--max-alignment-error-gsd", o->compare.max_alignment_error_gsd,
                       "Alignment inlier threshold on camera-centre distance (GSD units)");
        app.add_option("--seed", o->compare.ransac.seed, "Seed of the alignment RANSAC");
        return [o]() { return Run(*o); };
-     }});
+     },
+     {{"ModelCompareOptions.max_alignment_error_gsd", "--max-alignment-error-gsd"},
+      {"CompareToGroundTruth: gsd_m", "--gsd"}}});
 
 }  // namespace
 }  // namespace psfm::cli

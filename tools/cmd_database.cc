@@ -6,11 +6,13 @@
 #include "core/check.h"
 #include "features/database.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
 
 int RunDatabaseInfo(const std::string& path) {
+  RequireInputFile("--database", path);
   const Database database(path, /*must_exist=*/true);
   const std::vector<ImageRecord> images = database.ReadAllImages();
   size_t num_features = 0, with_features = 0, with_gps = 0;

@@ -8,6 +8,7 @@
 #include "features/database.h"
 #include "features/extraction.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -20,6 +21,10 @@ struct ExtractCommandOptions {
 
 int RunExtract(const ExtractCommandOptions& o) {
   o.extraction.Check();
+  RequireInputFolder("--images", o.image_dir);
+  if (!o.extraction.camera_file.empty()) RequireInputFile("--camera", o.extraction.camera_file);
+  // The database is created, or one that exists is added to: it must be an SQLite database.
+  CheckOutputFile("--database", o.database_path, "extract", IsSqliteFile, {o.image_dir, o.extraction.camera_file});
   Database database(o.database_path);
   const ExtractionSummary s = ExtractFeatures(o.image_dir, &database, o.extraction, MakeProgress());
   for (const auto& [name, reason] : s.failed) Warn("skipped " + name + ": " + reason);
@@ -44,16 +49,16 @@ const RegisterCommand kRegisterExtract({"extract", "Extract SIFT features of an 
   app.add_option("--database", o->database_path, "Workspace database (COLMAP schema), created if missing")
       ->required();
   app.add_option("--camera", o->extraction.camera_file,
-                 "COLMAP cameras.txt with the calibrated camera(s); default: EXIF focal length, else 1.2 x max side");
+                 "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
   app.add_option("--max-features", o->extraction.sift.max_num_features,
                  "Features kept per image (the largest scales)")
       ->capture_default_str();
   app.add_option("--max-image-size", o->extraction.sift.max_image_size,
                  "Downscale images whose larger side exceeds this many pixels before detection")
       ->capture_default_str();
-  app.add_option("--threads", o->extraction.num_threads, "Worker threads (<= 0: all cores)")->capture_default_str();
+  AddThreadsOption(app, &o->extraction.num_threads);
   return [o]() { return RunExtract(*o); };
-}});
+}, {{"SiftOptions.max_num_features", "--max-features"}, {"SiftOptions.max_image_size", "--max-image-size"}}});
 
 }  // namespace
 }  // namespace psfm::cli

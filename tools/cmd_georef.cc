@@ -11,6 +11,7 @@
 #include "mapper/gcp.h"
 #include "mapper/georeference.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 #include "tools/georef_plot.h"
 
 namespace psfm::cli {
@@ -62,13 +63,10 @@ std::map<image_t, Eigen::Vector3d> ReadGps(const std::string& database_path, con
   return gps;
 }
 
-GeoreferenceResult Run(const GeorefCommandOptions& o, const Reconstruction& model) {
+GeoreferenceResult Run(const GeorefCommandOptions& o, const GcpList& gcps, std::vector<std::string> control,
+                       const Reconstruction& model) {
   if (!o.gcp_path.empty()) {
-    const GcpList gcps = ReadGcpList(o.gcp_path);
-    std::vector<std::string> control;
-    if (!o.control_path.empty()) {
-      control = ReadControlList(o.control_path);
-    } else {
+    if (o.control_path.empty()) {
       for (const auto& p : gcps.points) control.push_back(p.name);
       Warn("no --control list: all " + std::to_string(control.size()) +
            " GCPs are control points, so there are no check points to assess accuracy");
@@ -88,16 +86,36 @@ int RunGeoref(const GeorefCommandOptions& o) {
   }
   if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
   o.georef.Check();
+  // Every input is read, and the output checked, before the model is loaded.
+  RequireInputFolder("--model", o.model_dir);
+  GcpList gcps;
+  std::vector<std::string> control;
+  if (!o.gcp_path.empty()) {
+    RequireInputFile("--gcps", o.gcp_path);
+    gcps = ReadGcpList(o.gcp_path);
+    if (!o.control_path.empty()) {
+      RequireInputFile("--control", o.control_path);
+      control = ReadControlList(o.control_path);
+    }
+  } else {
+    RequireInputFile("--database", o.database_path);
+  }
+  const OutputFolderKind kind{"georef",
+                              {"cameras.bin", "images.bin", "points3D.bin", "cameras.txt", "images.txt",
+                               "points3D.txt", "offset.txt", "residuals.csv", "accuracy.csv", "report.json", "*.svg"},
+                              {"offset.txt", "accuracy.csv", "report.json"}};
+  CheckOutputFolder("--output", o.output_dir, kind, {o.model_dir, o.gcp_path, o.control_path, o.database_path});
   const Reconstruction model = ReadColmapModel(o.model_dir);
   Info("model: " + std::to_string(NumRegisteredImages(model)) + " images, " + std::to_string(model.points3D.size()) +
        " points");
-  const GeoreferenceResult result = Run(o, model);
+  const GeoreferenceResult result = Run(o, gcps, control, model);
   const GeoreferenceReport& report = result.report;
   for (const auto& w : report.warnings) Warn(w);
   if (!report.success) {
     std::fprintf(stderr, "psfm georef: failed: %s\n", report.message.c_str());
     return 1;
   }
+  MarkOutputFolder(o.output_dir, kind);
   WriteGeoreferenceOutputs(o.output_dir, result, o.text ? ColmapFormat::kText : ColmapFormat::kBinary);
   const std::vector<std::string> plots = WriteGeoreferencePlots(report, o.output_dir);
   if (report.ba_run) {
@@ -123,11 +141,11 @@ int RunGeoref(const GeorefCommandOptions& o) {
 RegisterCommand reg({"georef", "Geo-reference a model with GCPs (gcp_list.txt) or image GPS", [](CLI::App& app) {
   auto o = std::make_shared<GeorefCommandOptions>();
   app.add_option("--model", o->model_dir, "Input sparse model folder (COLMAP text or binary)")->required();
-  app.add_option("--gcps", o->gcp_path, "GCP file in OpenDroneMap gcp_list.txt format (first line: CRS)");
+  app.add_option("--gcps", o->gcp_path, "GCP file in OpenDroneMap gcp_list.txt format (first line: CRS); none: GPS mode with --database");
   app.add_option("--control", o->control_path,
                  "File with the names of the control points, one per line; the other GCPs are check points "
-                 "(default: all GCPs control, no check points)");
-  app.add_option("--database", o->database_path, "Workspace database with the images' EXIF GPS (GPS mode, no --gcps)");
+                 "(none: all GCPs control, no check points)");
+  app.add_option("--database", o->database_path, "Workspace database with the images' EXIF GPS (GPS mode); none: --gcps is required");
   app.add_option("--output", o->output_dir, "Output folder: geo-referenced model, offset.txt, residuals, report, plots")
       ->required();
   app.add_option("--gcp-sigma-m", o->georef.gcp_sigma_m, "Std. dev. of the surveyed control points, metres")
@@ -141,16 +159,16 @@ RegisterCommand reg({"georef", "Geo-reference a model with GCPs (gcp_list.txt) o
   app.add_option("--gps-inlier-m", o->georef.gps_ransac.max_error,
                  "RANSAC inlier distance between camera centre and GPS position, metres")
       ->capture_default_str();
-  app.add_option("--gps-crs", o->georef.gps_crs, "Metric CRS for GPS mode (default: UTM zone of the images)");
+  app.add_option("--gps-crs", o->georef.gps_crs, "Metric CRS for GPS mode (none: UTM zone of the images)");
   app.add_option("--gsd", o->georef.gsd_m, "Ground sampling distance for the GSD columns, metres (0: from the model)")
       ->capture_default_str();
   app.add_flag("--no-ba", [o](int64_t) { o->georef.run_ba = false; o->georef.gps_priors_in_ba = false; },
                "Similarity only, no absolute bundle adjustment");
-  app.add_option("--threads", o->georef.ba.num_threads, "Ceres threads for the absolute BA (<= 0: all cores)")
-      ->capture_default_str();
+  AddThreadsOption(app, &o->georef.ba.num_threads, "Ceres threads of the absolute BA");
   app.add_flag("--text", o->text, "Write the model as COLMAP text files instead of binary");
   return [o]() { return RunGeoref(*o); };
-}});
+}, {{"georef: gcp_sigma_m", "--gcp-sigma-m"}, {"georef: gps_sigma_m", "--gps-sigma-m"}, {"georef: gsd_m", "--gsd"},
+    {"georef: gcp_image_long_side_px", "--gcp-image-size"}, {"georef: gps_ransac.max_error", "--gps-inlier-m"}}});
 
 }  // namespace
 }  // namespace psfm::cli

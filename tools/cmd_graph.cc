@@ -16,6 +16,7 @@
 #include "parallel/normalized_cut.h"
 #include "parallel/wcds.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -30,24 +31,20 @@ struct GraphCommandOptions {
   NormalizedCutOptions clustering;
 };
 
-void WriteText(const fs::path& path, const std::string& text) {
-  const fs::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw InputError("cannot write '" + tmp.string() + "'");
-    out << text;
-    if (!out) throw InputError("error while writing '" + tmp.string() + "'");
-  }
-  fs::rename(tmp, path);
-}
+const OutputFolderKind kGraphOutput{
+    "graph", {"match_graph.json", "match_graph.graphml", "wcds.json", "clusters.json"}, {"match_graph.json", "wcds.json"}};
+
+void WriteText(const fs::path& path, const std::string& text) { WriteTextAtomically(path.string(), text); }
 
 int Run(const GraphCommandOptions& o) {
   o.graph.Check();
   o.wcds.Check();
   o.clustering.Check();
+  RequireInputFile("--database", o.database_path);
+  CheckOutputFolder("--output", o.output_dir, kGraphOutput, {o.database_path});
   Timer timer;
   Database db(o.database_path, /*must_exist=*/true);
-  fs::create_directories(o.output_dir);
+  MarkOutputFolder(o.output_dir, kGraphOutput);
   const MatchGraph graph = LoadMatchGraph(db, o.graph, MakeProgress());
   const auto components = ConnectedComponents(graph);
   const WcdsResult wcds = ExtractWcds(graph, o.wcds);
@@ -87,9 +84,13 @@ const RegisterCommand kRegisterGraph(
            ->capture_default_str();
        app.add_option("--cluster-size", o->clustering.cluster_size, "Maximum images per normalized-cut cluster")
            ->capture_default_str();
-       app.add_option("--threads", o->graph.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
+       AddThreadsOption(app, &o->graph.num_threads);
        return [o]() { return Run(*o); };
-     }});
+     },
+     {{"match graph option min_num_inliers", "--min-inliers"},
+      {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
+      {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
+      {"normalized cut option cluster_size", "--cluster-size"}}});
 
 }  // namespace
 }  // namespace psfm::cli

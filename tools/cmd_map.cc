@@ -1,7 +1,8 @@
 // `psfm map`: incremental reconstruction from a workspace database (COLMAP schema) alone.
 // Writes DIR/<k>/ (COLMAP binary + text model, points.ply) for every model and DIR/stats.json;
-// everything is written into DIR.partial and renamed over DIR at the end, so a failure leaves
-// earlier output intact.
+// everything is written into a hidden temporary folder next to DIR and renamed to DIR at the end,
+// so a failure leaves earlier output intact. DIR must be new, empty or an earlier `psfm map`
+// output (tools/output_guard.h); it is checked, like every input, before the reconstruction.
 #include <unistd.h>
 
 #include <cstdio>
@@ -22,6 +23,7 @@
 #include "mapper/mapper_input.h"
 #include "mapper/ply.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -134,20 +136,20 @@ void WriteOutputs(const MapCommandOptions& o, MapperResult* result, const nlohma
   }
   std::ofstream out(dir / "stats.json");
   out << stats.dump(2) << "\n";
+  out.close();
   if (!out) throw InputError((dir / "stats.json").string() + ": write failed");
 }
 
-// Replaces `final_dir` by `partial` (the old output is removed only after the rename).
-void CommitOutput(const fs::path& partial, const fs::path& final_dir) {
-  const fs::path old = final_dir.string() + ".old-" + std::to_string(getpid());
-  if (fs::exists(final_dir)) fs::rename(final_dir, old);
-  fs::rename(partial, final_dir);
-  if (fs::exists(old)) fs::remove_all(old);
-}
+const OutputFolderKind kMapOutput{"map", {"#", "stats.json"}, {"stats.json"}, /*replaced_whole=*/true};
+
+std::vector<std::string> Inputs(const MapCommandOptions& o) { return {o.database_path, o.image_list_path, o.image_dir}; }
 
 int RunMap(const MapCommandOptions& o) {
   o.mapper.Check();
-  if (!fs::exists(o.database_path)) throw InputError(o.database_path + ": database not found");
+  RequireInputFile("--database", o.database_path);
+  if (!o.image_list_path.empty()) RequireInputFile("--image-list", o.image_list_path);
+  if (!o.image_dir.empty()) RequireInputFolder("--images", o.image_dir);
+  CheckOutputFolder("--output", o.output_dir, kMapOutput, Inputs(o));
   Timer load_timer;
   Database database(o.database_path, /*must_exist=*/true);
   std::vector<image_t> ids;
@@ -171,13 +173,14 @@ int RunMap(const MapCommandOptions& o) {
   }
   const nlohmann::json stats = StatsJson(result, input.images.size(), load_s);
   const fs::path final_dir = fs::absolute(o.output_dir).lexically_normal();
-  const fs::path partial = final_dir.string() + ".partial";
-  fs::remove_all(partial);
+  const fs::path partial = TemporarySibling(final_dir.string());  // new: ours to remove
   try {
     WriteOutputs(o, &result, stats, partial);
-    CommitOutput(partial, final_dir);
+    MarkOutputFolder(partial.string(), kMapOutput);
+    ReplaceOutputFolder(partial.string(), final_dir.string(), kMapOutput, Inputs(o));
   } catch (...) {
-    fs::remove_all(partial);
+    std::error_code ec;
+    fs::remove_all(partial, ec);
     throw;
   }
   for (size_t k = 0; k < result.models.size(); ++k)
@@ -188,14 +191,25 @@ int RunMap(const MapCommandOptions& o) {
   return 0;
 }
 
+// Names of IncrementalMapperOptions fields in Check() messages -> flags of map and reconstruct.
+std::vector<std::pair<std::string, std::string>> MapperFlags() {
+  return {{"IncrementalMapperOptions.min_num_matches", "--min-num-matches"},
+          {"IncrementalMapperOptions.init_min_num_inliers", "--init-min-num-inliers"},
+          {"IncrementalMapperOptions.init_min_tri_angle_deg", "--init-min-tri-angle"},
+          {"IncrementalMapperOptions.abs_pose_max_error_px", "--abs-pose-max-error"},
+          {"IncrementalMapperOptions.abs_pose_min_num_inliers", "--abs-pose-min-num-inliers"},
+          {"IncrementalMapperOptions.global_ba_growth", "--global-ba-growth"},
+          {"IncrementalMapperOptions.local_ba_num_images", "--local-ba-images"}};
+}
+
 const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a workspace database", [](CLI::App& app) {
   auto o = std::make_shared<MapCommandOptions>();
   app.add_option("--database", o->database_path, "Workspace database (COLMAP schema)")->required();
   app.add_option("--output", o->output_dir, "Output folder: <k>/ per model (COLMAP binary, text/, points.ply), stats.json")
       ->required();
-  app.add_option("--image-list", o->image_list_path, "Reconstruct only the images named in this file (one per line)");
-  app.add_option("--images", o->image_dir, "Image folder, only used to colour the points");
-  app.add_option("--threads", o->mapper.num_threads, "Threads for bundle adjustment (<= 0: all cores)");
+  app.add_option("--image-list", o->image_list_path, "Reconstruct only the images named in this file (one per line); none: all images");
+  app.add_option("--images", o->image_dir, "Image folder, only used to colour the points; none: grey points");
+  AddThreadsOption(app, &o->mapper.num_threads, "bundle adjustment");
   app.add_option("--seed", o->mapper.seed, "Seed of every RANSAC stream");
   app.add_option("--min-num-matches", o->mapper.min_num_matches, "Ignore pairs with fewer verified matches");
   app.add_option("--init-min-num-inliers", o->mapper.init_min_num_inliers, "Initial pair: minimum relative-pose inliers");
@@ -213,7 +227,7 @@ const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a wo
     o->mapper.multiple_models = !*single;
     return RunMap(*o);
   };
-}});
+}, MapperFlags()});
 
 }  // namespace
 }  // namespace psfm::cli

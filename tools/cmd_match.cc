@@ -9,6 +9,7 @@
 #include "features/matcher.h"
 #include "features/pairs_io.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -23,6 +24,9 @@ struct MatchCommandOptions {
 
 int RunMatch(const MatchCommandOptions& o) {
   o.matching.Check();
+  RequireInputFile("--database", o.database_path);
+  if (!IsSqliteFile(o.database_path)) throw InputError("--database " + o.database_path + ": not an SQLite database");
+  if (!o.pairs_path.empty()) RequireInputFile("--pairs", o.pairs_path);
   Database database(o.database_path, /*must_exist=*/true);
   ImagePairList pairs;
   if (!o.pairs_path.empty()) {
@@ -54,8 +58,8 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
   auto o = std::make_shared<MatchCommandOptions>();
   app.add_option("--database", o->database_path, "Workspace database with features (psfm extract)")->required();
   app.add_option("--pairs", o->pairs_path,
-                 "Pair list, one \"name1 name2\" line per pair (psfm pairs); default: all pairs if <= 50 images");
-  app.add_option("--threads", o->matching.num_threads, "Worker threads (<= 0: all cores)")->capture_default_str();
+                 "Pair list, one \"name1 name2\" line per pair (psfm pairs); none: all pairs if <= 50 images");
+  AddThreadsOption(app, &o->matching.num_threads);
   app.add_option("--ratio", o->matching.matching.max_ratio, "Lowe ratio test: max nearest / second-nearest distance")
       ->capture_default_str();
   app.add_option("--max-distance", o->matching.matching.max_distance,
@@ -72,7 +76,8 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
     o->matching.matching.seed = o->matching.verification.seed;
     return RunMatch(*o);
   };
-}});
+}, {{"FeatureMatchingOptions.max_ratio", "--ratio"}, {"FeatureMatchingOptions.max_distance", "--max-distance"},
+    {"TwoViewOptions.min_num_inliers", "--min-inliers"}, {"TwoViewOptions.max_error_px", "--max-error-px"}}});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -2,6 +2,9 @@
 // retrieval (default; a tree is trained on the dataset itself when --vocab-tree is not given),
 // exhaustive or sequential — and writes them as "name1 name2" lines (features/pairs_io.h).
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
 #include <memory>
 #include <optional>
 #include <string>
@@ -13,9 +16,12 @@
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
+
+namespace fs = std::filesystem;
 
 struct PairsCommandOptions {
   std::string database_path;
@@ -27,8 +33,22 @@ struct PairsCommandOptions {
   AutoTreeOptions auto_tree;
 };
 
+// First line of every pair list psfm writes (a comment for the reader), by which an earlier list is
+// recognised as psfm's own.
+constexpr const char* kPairsHeader = "# psfm pairs:";
+
 int Run(const PairsCommandOptions& o) {
   Timer timer;
+  RequireInputFile("--database", o.database_path);
+  if (!o.vocab_tree_path.empty()) RequireInputFile("--vocab-tree", o.vocab_tree_path);
+  CheckOutputFile("--output", o.output_path, "pairs", [](const fs::path& p) { return FileStartsWith(p, kPairsHeader); },
+                  {o.database_path, o.vocab_tree_path});
+  if (o.method == "retrieval") {
+    o.retrieval.Check();
+    o.auto_tree.Check();
+  }
+  std::optional<VocabTree> tree;
+  if (o.method == "retrieval" && !o.vocab_tree_path.empty()) tree = VocabTree::Read(o.vocab_tree_path);
   Database db(o.database_path, /*must_exist=*/true);
   ImagePairList pairs;
   std::string detail;
@@ -40,10 +60,6 @@ int Run(const PairsCommandOptions& o) {
     pairs = SequentialPairs(db.ReadAllImages(), o.overlap);
     detail = ", overlap " + std::to_string(o.overlap);
   } else if (o.method == "retrieval") {
-    o.retrieval.Check();
-    o.auto_tree.Check();
-    std::optional<VocabTree> tree;
-    if (!o.vocab_tree_path.empty()) tree = VocabTree::Read(o.vocab_tree_path);
     const RetrievalReport report =
         SelectRetrievalPairs(db, tree ? &*tree : nullptr, o.retrieval, o.auto_tree, MakeProgress());
     pairs = report.pairs;
@@ -52,7 +68,16 @@ int Run(const PairsCommandOptions& o) {
   } else {
     throw InputError("--method must be retrieval, exhaustive or sequential, not '" + o.method + "'");
   }
-  WriteImagePairsFile(o.output_path, pairs, db);
+  WriteFileAtomically(o.output_path, [&](const std::string& tmp) {
+    WriteImagePairsFile(tmp, pairs, db);
+    std::ostringstream text;
+    text << kPairsHeader << " " << pairs.size() << " pairs, method " << o.method << ", database " << o.database_path
+         << "\n" << std::ifstream(tmp).rdbuf();
+    std::ofstream out(tmp, std::ios::trunc);
+    out << text.str();
+    out.close();
+    if (!out) throw InputError("pair list " + tmp + ": write failed");
+  });
   std::printf("pairs: %zu pairs for %zu images (%s%s) in %.1f s -> %s\n", pairs.size(), db.NumImages(),
               o.method.c_str(), detail.c_str(), timer.ElapsedSeconds(), o.output_path.c_str());
   return 0;
@@ -67,7 +92,7 @@ const RegisterCommand kRegisterPairs(
            ->check(CLI::IsMember({"retrieval", "exhaustive", "sequential"}))
            ->capture_default_str();
        app.add_option("--vocab-tree", o->vocab_tree_path,
-                      "Vocabulary tree file from `psfm vocab-train` (default: train one on this dataset)");
+                      "Vocabulary tree file from `psfm vocab-train`; none: a tree is trained on this dataset");
        app.add_option("--top-k", o->retrieval.top_k, "Images retrieved per query image (capped by N - 1)")
            ->capture_default_str();
        app.add_option("--num-features", o->retrieval.num_features,
@@ -79,12 +104,14 @@ const RegisterCommand kRegisterPairs(
                       "Descriptors sampled to train the tree when --vocab-tree is not given")
            ->capture_default_str();
        app.add_option("--seed", o->auto_tree.tree.seed, "Seed of the automatic tree training")->capture_default_str();
-       app.add_option("--threads", o->retrieval.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
+       AddThreadsOption(app, &o->retrieval.num_threads);
        return [o]() {
          o->auto_tree.tree.num_threads = o->retrieval.num_threads;
          return Run(*o);
        };
-     }});
+     },
+     {{"retrieval option top_k", "--top-k"}, {"retrieval option num_features", "--num-features"},
+      {"auto tree option max_descriptors", "--max-descriptors"}, {"sequential pairs option overlap", "--overlap"}}});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -15,6 +15,7 @@
 #include "mapper/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 #include "tools/report_html.h"
 
 namespace psfm::cli {
@@ -31,7 +32,14 @@ struct ReconstructCommandOptions {
   std::string job_spec_path;
 };
 
+const OutputFolderKind kReconstructOutput{
+    "reconstruct",
+    {"database.db", "database.db-wal", "database.db-shm", "database.db-journal", "sparse", "model.ply",
+     "match_graph.json", "wcds.json", "clusters.json", "report.json", "report.html", "jobs", "georef", "*.tmp"},
+    {"report.json", "match_graph.json", "sparse"}};
+
 int RunJobSpec(const std::string& path) {
+  RequireInputFile("--job", path);
   std::ifstream in(path);
   if (!in) throw InputError(path + ": cannot open the job spec");
   nlohmann::json spec;
@@ -63,14 +71,8 @@ void PrintSummary(const PipelineReport& report) {
   if (report.num_jobs_reused > 0) std::printf("reused %zu finished job(s)\n", report.num_jobs_reused);
 }
 
-int Georeference(const ReconstructCommandOptions& o, const Reconstruction& model) {
-  const GcpList gcps = ReadGcpList(o.gcp_path);
-  std::vector<std::string> control;
-  if (!o.control_path.empty()) {
-    control = ReadControlList(o.control_path);
-  } else {
-    for (const auto& p : gcps.points) control.push_back(p.name);
-  }
+int Georeference(const ReconstructCommandOptions& o, const GcpList& gcps, const std::vector<std::string>& control,
+                 const Reconstruction& model) {
   GeoreferenceOptions options;
   options.gcp_image_long_side_px = o.gcp_image_long_side_px;
   const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, options);
@@ -93,6 +95,31 @@ int Run(ReconstructCommandOptions& o) {
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
   o.pipeline.merge.ba.refine_intrinsics = o.pipeline.mapper.ba.refine_intrinsics;
   if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
+  // Every input is read or checked, and the output folder claimed, before the first stage.
+  PipelineOptions& p = o.pipeline;
+  p.Check();
+  if (!p.image_dir.empty()) RequireInputFolder("--images", p.image_dir);
+  if (!p.database_path.empty() && (p.image_dir.empty() || fs::exists(p.database_path)))
+    RequireInputFile("--database", p.database_path);
+  if (!p.extraction.camera_file.empty()) RequireInputFile("--camera", p.extraction.camera_file);
+  GcpList gcps;
+  std::vector<std::string> control;
+  if (!o.gcp_path.empty()) {
+    RequireInputFile("--gcps", o.gcp_path);
+    gcps = ReadGcpList(o.gcp_path);
+    if (!o.control_path.empty()) {
+      RequireInputFile("--control", o.control_path);
+      control = ReadControlList(o.control_path);
+    } else {
+      for (const auto& point : gcps.points) control.push_back(point.name);
+    }
+  }
+  std::vector<std::string> user_inputs = {p.image_dir, p.extraction.camera_file, o.gcp_path, o.control_path};
+  const fs::path own_db = fs::weakly_canonical(fs::absolute(fs::path(p.output_dir) / "database.db"));
+  if (!p.database_path.empty() && fs::weakly_canonical(fs::absolute(p.database_path)) != own_db)
+    user_inputs.push_back(p.database_path);
+  CheckOutputFolder("--output", p.output_dir, kReconstructOutput, user_inputs);
+  MarkOutputFolder(p.output_dir, kReconstructOutput);
   Reconstruction model;
   const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress());
   PrintSummary(report);
@@ -100,21 +127,33 @@ int Run(ReconstructCommandOptions& o) {
     std::fprintf(stderr, "psfm reconstruct: no model could be reconstructed\n");
     return 1;
   }
-  const int rc = o.gcp_path.empty() ? 0 : Georeference(o, model);
+  const int rc = o.gcp_path.empty() ? 0 : Georeference(o, gcps, control, model);
   report::ReportInputs inputs = report::LoadReportInputs(o.pipeline.output_dir);
   Info("report: " + report::WriteReportHtml(o.pipeline.output_dir, inputs));
   return rc;
+}
+
+std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
+  return {{"match graph option min_num_inliers", "--min-inliers"},
+          {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
+          {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
+          {"normalized cut option cluster_size", "--cluster-size"},
+          {"retrieval option top_k", "--top-k"},
+          {"alignment.max_error_px", "--merge-max-error"},
+          {"georef: gcp_image_long_side_px", "--gcp-image-size"}};
 }
 
 const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",
                                  [](CLI::App& app) {
   auto o = std::make_shared<ReconstructCommandOptions>();
   PipelineOptions& p = o->pipeline;
-  app.add_option("--images", p.image_dir, "Image folder (optional with a --database that has verified matches)");
+  app.add_option("--images", p.image_dir, "Image folder; none: start from --database, which must have verified matches");
   app.add_option("--output", p.output_dir,
-                 "Output folder: sparse/, model.ply, match_graph.json, wcds.json, clusters.json, report.json, jobs/");
-  app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; default <output>/database.db)");
-  app.add_option("--camera", p.extraction.camera_file, "COLMAP cameras.txt with the calibrated camera(s)");
+                 "Output folder (required unless --job): sparse/, model.ply, match_graph.json, wcds.json, "
+                 "clusters.json, report.json, jobs/; a new or empty folder, or an earlier reconstruct output "
+                 "(resumed)");
+  app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; none: <output>/database.db)");
+  app.add_option("--camera", p.extraction.camera_file, "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
   app.add_option("--mode", o->mode, "parallel (WCDS + clusters + merging) or incremental (one mapper on all images)")
       ->check(CLI::IsMember({"parallel", "incremental"}));
   app.add_option("--cluster-size", p.clustering.cluster_size, "Maximum images per normalized-cut cluster");
@@ -122,25 +161,25 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--edge-weight-ratio", p.graph.edge_weight_ratio, "R_ew of Eq. 2, in [0, 1]");
   app.add_option("--min-inliers", p.graph.min_num_inliers, "Match-graph edges need this many verified inliers");
   app.add_option("--top-k", p.retrieval.top_k, "Images retrieved per query image (vocabulary tree)");
-  app.add_option("--threads", p.num_threads, "Parallel jobs and threads of single-job stages (<= 0: all cores)");
+  AddThreadsOption(app, &p.num_threads, "parallel jobs, and threads of single-job stages");
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
                  "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
   app.add_flag("--refine-intrinsics", p.mapper.ba.refine_intrinsics,
                "Refine fx, fy, k1, k2 in every BA (fixed by default, as in the paper). Experimental: "
                "from an EXIF prior it registered fewer images than fixed intrinsics on a real set");
-  app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
-  app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
+  app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef; none: no geo-referencing");
+  app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points); none: all GCPs are control points");
   app.add_option("--gcp-image-size", o->gcp_image_long_side_px,
                  "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on "
                  "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
       ->capture_default_str();
-  app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit; for batch/MPI runners");
+  app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit, for batch/MPI runners; none: the whole pipeline");
   return [o]() {
     if (o->job_spec_path.empty() && o->pipeline.output_dir.empty()) throw InputError("--output is required");
     return Run(*o);
   };
-}});
+}, ReconstructFlags()});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -1,9 +1,11 @@
 // `psfm report --output DIR`: (re)writes DIR/report.html from a finished `psfm reconstruct`
 // output folder (report.json, match_graph.json, wcds.json, clusters.json, sparse/).
+#include <filesystem>
 #include <memory>
 #include <string>
 
 #include "tools/command.h"
+#include "tools/output_guard.h"
 #include "tools/report_html.h"
 
 namespace psfm::cli {
@@ -22,6 +24,9 @@ RegisterCommand reg({"report", "Write report.html (summary, stage times, match g
                            ->required();
                        app.add_option("--title", o->title, "Title shown at the top of the report");
                        return [o]() {
+                         RequireInputFolder("--output", o->output_dir);
+                         const std::string html = (std::filesystem::path(o->output_dir) / "report.html").string();
+                         CheckOutputFile("--output", html, "report", report::IsReportHtml, {});
                          report::ReportInputs in = report::LoadReportInputs(o->output_dir);
                          in.title = o->title;
                          const std::string path = report::WriteReportHtml(o->output_dir, in);

@@ -8,6 +8,7 @@
 #include "core/check.h"
 #include "synth/survey.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -33,7 +34,13 @@ int RunSynth(SynthCommandOptions o) {
     o.survey.render.texel_m = o.texel_m;
   }
   o.survey.Check();
-  const SurveyReport r = WriteSurvey(o.survey, o.output_dir, o.overwrite, MakeProgress());
+  // The survey is written into a temporary folder and swapped in: the output must be new, empty
+  // or an earlier survey of psfm synth (replaced; --overwrite is no longer needed).
+  const OutputFolderKind kind{"synth", {"images", "cameras.txt", "gcp_list.txt", "control.txt", "ground_truth"},
+                              {"images", "cameras.txt", "ground_truth"}, /*replaced_whole=*/true};
+  CheckOutputFolder("--output", o.output_dir, kind, {});
+  const SurveyReport r = WriteSurvey(o.survey, o.output_dir, /*overwrite=*/true, MakeProgress());
+  if (r.success) MarkOutputFolder(r.output_dir, kind);
   char line[768];
   std::snprintf(line, sizeof(line),
                 "synth: %d images (%s rig, %dx%d) in %s, GSD %.1f cm, texture %.1f cm/texel, terrain "
@@ -52,26 +59,35 @@ const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey wi
   auto o = std::make_shared<SynthCommandOptions>();
   SurveyOptions& s = o->survey;
   app.add_option("--output", o->output_dir,
-                 "New survey directory (images/, cameras.txt, gcp_list.txt, control.txt, ground_truth/)")
+                 "New survey folder (images/, cameras.txt, gcp_list.txt, control.txt, ground_truth/); an earlier survey of "
+      "psfm synth there is replaced")
       ->required();
   app.add_option("--rig", o->rig, "Camera rig: nadir (one camera) or oblique (nadir + four 45 deg cameras)")
       ->capture_default_str();
   app.add_option("--images", s.num_images, "Approximate number of images (rounded to full strips)")
       ->capture_default_str();
   app.add_option("--width", s.flight.image_width, "Image width, pixels")->capture_default_str();
-  app.add_option("--height", s.flight.image_height, "Image height, pixels")->capture_default_str();
+  app.add_option("--height", s.flight.image_height, "Image height, pixels (the flight height is --height-m)")
+      ->capture_default_str();
   app.add_option("--focal-px", s.flight.focal_px, "Focal length, pixels")->capture_default_str();
   app.add_option("--height-m", s.flight.flight_height_m, "Flight height above the mean ground, metres")
       ->capture_default_str();
-  app.add_option("--overlap-forward", s.flight.forward_overlap, "Forward overlap of nadir footprints (0..1)")
+  app.add_option("--forward-overlap", s.flight.forward_overlap, "Forward overlap of nadir footprints (0..1)")
       ->capture_default_str();
-  app.add_option("--overlap-side", s.flight.side_overlap, "Side overlap of nadir footprints (0..1)")
+  app.add_option("--side-overlap", s.flight.side_overlap, "Side overlap of nadir footprints (0..1)")
       ->capture_default_str();
+  // Deprecated spellings, hidden from --help.
+  app.add_option("--overlap-forward", s.flight.forward_overlap)->group("");
+  app.add_option("--overlap-side", s.flight.side_overlap)->group("");
   app.add_option("--pose-jitter-deg", s.flight.pose_jitter_deg, "Std dev of the attitude jitter, degrees")
       ->capture_default_str();
-  app.add_option("--gcps", s.num_gcps, "Ground control targets painted into the scene")->capture_default_str();
-  app.add_option("--control", s.num_control, "GCPs listed as control points in control.txt (rest: check points)")
+  app.add_option("--num-gcps", s.num_gcps, "Number of ground control targets painted into the scene")
       ->capture_default_str();
+  app.add_option("--num-control", s.num_control,
+                 "Number of GCPs listed as control points in control.txt (the rest: check points)")
+      ->capture_default_str();
+  app.add_option("--gcps", s.num_gcps)->group("");        // deprecated: a count here, a file elsewhere
+  app.add_option("--control", s.num_control)->group("");  // deprecated: likewise
   app.add_option("--gps-sigma-m", s.gps_sigma_horizontal_m, "Std dev of the simulated GPS noise east/north, metres")
       ->capture_default_str();
   app.add_option("--relief-m", s.terrain.relief_m, "Peak-to-peak height of the terrain relief, metres")
@@ -82,7 +98,7 @@ const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey wi
       ->capture_default_str();
   app.add_option("--noise-dn", s.render.noise_sigma_dn, "Std dev of the sensor noise, 8-bit digital numbers")
       ->capture_default_str();
-  app.add_option("--texel-m", o->texel_m, "Baked texture resolution, metres (default: 0.8 x GSD)");
+  app.add_option("--texel-m", o->texel_m, "Baked texture resolution, metres (0: 0.8 x GSD)")->capture_default_str();
   app.add_option("--format", s.image_format, "Image format: jpg (with EXIF GPS) or png")->capture_default_str();
   app.add_option("--quality", s.jpeg_quality, "JPEG quality (1..100)")->capture_default_str();
   app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras (no Brown distortion)");
@@ -91,10 +107,14 @@ const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey wi
       ->capture_default_str();
   app.add_option("--terrain-seed", s.terrain.seed, "Seed of the terrain (relief, buildings, texture)")
       ->capture_default_str();
-  app.add_option("--threads", s.num_threads, "Images rendered in parallel (<= 0: all cores)")->capture_default_str();
-  app.add_flag("--overwrite", o->overwrite, "Replace a non-empty output directory");
+  AddThreadsOption(app, &s.num_threads, "images rendered in parallel");
+  // Deprecated: an earlier survey of psfm synth is replaced without it; nothing else ever is.
+  app.add_flag("--overwrite", o->overwrite)->group("");
   return [o]() { return RunSynth(*o); };
-}});
+},
+{{"SurveyOptions.num_images", "--images"}, {"SurveyOptions.num_gcps", "--num-gcps"},
+ {"SurveyOptions.num_control", "--num-control"}, {"SurveyOptions.gps_sigma_horizontal_m / gps_sigma_vertical_m", "--gps-sigma-m"},
+ {"SurveyOptions.image_format", "--format"}, {"SurveyOptions.jpeg_quality", "--quality"}}});
 
 }  // namespace
 }  // namespace psfm::cli

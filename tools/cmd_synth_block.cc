@@ -17,6 +17,7 @@
 #include "mapper/ply.h"
 #include "synth/synthetic_block.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -55,24 +56,32 @@ int Run(SynthBlockCommandOptions& o) {
   else throw InputError("--rig must be 'nadir' or 'oblique', got '" + o.rig + "'");
   o.block.distortion = !o.no_distortion;
   o.block.Check();
+  // Output: new, empty or an earlier psfm synth-block output (whose database.db and ground_truth/
+  // are replaced; --overwrite is no longer needed). The database is written under a temporary
+  // name and renamed, so an interrupted run leaves the earlier one.
+  const OutputFolderKind kind{"synth-block",
+                              {"database.db", "database.db-wal", "database.db-shm", "database.db-journal", "ground_truth"},
+                              {"database.db", "ground_truth"}};
+  CheckOutputFolder("--output", o.output_dir, kind, {});
   const fs::path out(o.output_dir);
   const fs::path db_path = out / "database.db";
-  if (fs::exists(db_path)) {
-    if (!o.overwrite) throw InputError(db_path.string() + " exists (pass --overwrite to replace it)");
-    fs::remove(db_path);
-  }
-  fs::create_directories(out);
   Timer timer;
   const SyntheticBlock block = GenerateSyntheticBlock(o.block);
   const double gen_s = timer.ElapsedSeconds();
-  {
-    Database db(db_path.string());
-    WriteSyntheticBlockToDatabase(block, &db);
-  }
+  MarkOutputFolder(out.string(), kind);
+  WriteFileAtomically(db_path.string(), [&](const std::string& tmp) {
+    {
+      Database db(tmp);
+      WriteSyntheticBlockToDatabase(block, &db);
+    }
+    // A journal left by an interrupted earlier run belongs to the old database, not to this one.
+    std::error_code ec;
+    for (const char* suffix : {"-wal", "-shm", "-journal"}) fs::remove(db_path.string() + suffix, ec);
+  });
   const fs::path gt = out / "ground_truth";
   WriteColmapModel(block.ground_truth, gt.string(), ColmapFormat::kBoth);
-  WritePly(block.ground_truth, (gt / "points.ply").string());
-  std::ofstream(gt / "synth_block.json") << StatsJson(block).dump(2) << "\n";
+  WriteFileAtomically((gt / "points.ply").string(), [&](const std::string& tmp) { WritePly(block.ground_truth, tmp); });
+  WriteTextAtomically((gt / "synth_block.json").string(), StatsJson(block).dump(2) + "\n");
   const SyntheticBlockStats& s = block.stats;
   std::printf("synth-block: %zu images (%s rig), %zu points, %zu observations, %zu pairs (%zu true + %zu outlier matches)\n",
               s.num_images, o.rig.c_str(), s.num_points3D, s.num_observations, s.num_pairs, s.num_true_matches,
@@ -92,16 +101,23 @@ const RegisterCommand kRegisterSynthBlock(
        app.add_option("--noise-px", o->block.noise_px, "Std dev of the Gaussian noise on observations (pixels)");
        app.add_option("--outlier-ratio", o->block.outlier_ratio, "Fraction of wrong matches in every pair (0..0.9)");
        app.add_option("--points-per-image", o->block.points_per_image, "Approximate visible 3D points per image");
-       app.add_option("--height", o->block.flight_height_m, "Flight height above mean ground (m)");
+       app.add_option("--height-m", o->block.flight_height_m, "Flight height above the mean ground, metres");
+       app.add_option("--height", o->block.flight_height_m)->group("");  // deprecated: pixels in synth
        app.add_option("--forward-overlap", o->block.forward_overlap, "Along-strip overlap (0..1)");
        app.add_option("--side-overlap", o->block.side_overlap, "Across-strip overlap (0..1)");
        app.add_option("--min-pair-matches", o->block.min_pair_matches, "Drop pairs sharing fewer true points");
        app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras without Brown distortion");
-       app.add_option("--threads", o->block.num_threads, "Worker threads (<= 0: all cores)");
+       AddThreadsOption(app, &o->block.num_threads);
        app.add_option("--seed", o->block.seed, "Seed of the generator (same seed, same block)");
-       app.add_flag("--overwrite", o->overwrite, "Replace an existing database.db in the output folder");
+       app.add_flag("--overwrite", o->overwrite)->group("");  // deprecated: an earlier output is replaced anyway
        return [o]() { return Run(*o); };
-     }});
+     },
+     {{"SyntheticBlockOptions.num_images", "--images"},
+      {"SyntheticBlockOptions.points_per_image", "--points-per-image"},
+      {"SyntheticBlockOptions.noise_px", "--noise-px"},
+      {"SyntheticBlockOptions.outlier_ratio", "--outlier-ratio"},
+      {"SyntheticBlockOptions.min_pair_matches", "--min-pair-matches"},
+      {"SyntheticBlockOptions.flight_height_m", "--height-m"}}});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -2,6 +2,7 @@
 // a seeded sample of the top-scale descriptors of a database's images, sets the idf weights
 // from those images, and writes the versioned binary tree file.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
 #include "tools/command.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {
@@ -27,6 +29,10 @@ int Run(VocabTrainCommandOptions o) {
   o.train.adapt_depth = false;
   o.train.Check();
   if (o.num_features < 1) throw InputError("--num-features must be >= 1");
+  RequireInputFile("--database", o.database_path);
+  // An earlier tree is recognised by the magic bytes of the tree file format.
+  CheckOutputFile("--output", o.output_path, "vocab-train",
+                  [](const std::filesystem::path& p) { return FileStartsWith(p, "PSFMVOCT"); }, {o.database_path});
   Timer timer;
   const ProgressCallback progress = MakeProgress();
   Database db(o.database_path, /*must_exist=*/true);
@@ -43,7 +49,7 @@ int Run(VocabTrainCommandOptions o) {
   std::vector<std::vector<word_t>> words;
   for (const Descriptors& d : descriptors) words.push_back(tree.Quantize(d));
   tree.ComputeIdf(words);
-  tree.Write(o.output_path);
+  WriteFileAtomically(o.output_path, [&](const std::string& tmp) { tree.Write(tmp); });
   std::printf("vocab-train: %zu words (%zu nodes, branching %d, depth %d) from %zu images in %.1f s -> %s\n",
               tree.NumWords(), tree.NumNodes(), tree.branching(), tree.depth(), descriptors.size(),
               timer.ElapsedSeconds(), o.output_path.c_str());
@@ -67,9 +73,12 @@ const RegisterCommand kRegisterVocabTrain(
        app.add_option("--max-iterations", o->train.tree.max_iterations, "Lloyd iterations per k-means")
            ->capture_default_str();
        app.add_option("--seed", o->train.tree.seed, "Random seed (sampling and k-means++)")->capture_default_str();
-       app.add_option("--threads", o->train.tree.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
+       AddThreadsOption(app, &o->train.tree.num_threads);
        return [o]() { return Run(*o); };
-     }});
+     },
+     {{"vocab tree options branching^depth", "--branching^--depth"}, {"vocab tree option branching", "--branching"},
+      {"vocab tree option depth", "--depth"}, {"vocab tree option max_iterations", "--max-iterations"},
+      {"auto tree option max_descriptors", "--max-descriptors"}}});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -21,6 +21,21 @@ std::vector<CommandSpec>& CommandTable() {
   return table;
 }
 
+std::string VersionString() {
+#ifdef PSFM_VERSION
+  return std::string("psfm ") + PSFM_VERSION;
+#else
+  return "psfm (unknown version)";
+#endif
+}
+
+CLI::Option* AddThreadsOption(CLI::App& app, int* value, const std::string& what) {
+  *value = 0;
+  return app.add_option("--threads", *value, std::string(kThreadsHelp) + (what.empty() ? "" : " (" + what + ")"))
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
+}
+
 Verbosity GetVerbosity() { return static_cast<Verbosity>(g_verbosity.load()); }
 void SetVerbosity(Verbosity v) { g_verbosity.store(static_cast<int>(v)); }
 

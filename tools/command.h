@@ -7,7 +7,14 @@
 //   }});
 //
 // The setup function binds flags to an options struct and returns the runner; flags never
-// reach library code. Library errors (psfm::InputError) are caught in main and printed.
+// reach library code. Library errors (psfm::InputError) are caught in main and printed, with the
+// library's names of option fields replaced by the command's flags (CommandSpec::flags).
+//
+// Conventions of every command: `--threads N` is N worker threads, 0 (the default) = all cores;
+// every option shows its default in --help; outputs and inputs are checked before any work
+// (tools/output_guard.h). Exit codes: 0 success, 1 the run finished without a result (e.g. no
+// model could be reconstructed), 2 bad input (command line, input files, refused outputs),
+// 3 internal error (a bug: please report it).
 #pragma once
 
 #include <functional>
@@ -26,7 +33,19 @@ struct CommandSpec {
   std::string name;
   std::string description;
   std::function<Runner(CLI::App&)> setup;
+  // (text of a library error naming an option field, flag): e.g. {"SiftOptions.max_num_features",
+  // "--max-features"}; the text is replaced by the flag in error messages.
+  std::vector<std::pair<std::string, std::string>> flags = {};
 };
+
+// "psfm <version>" (the CMake project version).
+std::string VersionString();
+
+// The help text of --threads, identical for every command.
+inline constexpr const char* kThreadsHelp = "Worker threads, 0 = all cores";
+
+// Adds `--threads` bound to `value` (set to 0 = all cores, the convention of every command).
+CLI::Option* AddThreadsOption(CLI::App& app, int* value, const std::string& what = "");
 
 std::vector<CommandSpec>& CommandTable();
 

@@ -371,7 +371,7 @@ ReportInputs LoadReportInputs(const std::string& output_dir) {
 std::string RenderReportHtml(const ReportInputs& in) {
   const auto titles = ReportSectionTitles();
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(in.title)
+  h << kReportHtmlPrefix << "<title>" << Escape(in.title)
     << "</title>\n<style>body{font-family:sans-serif;margin:24px;max-width:1600px;color:#222}"
        "h1{font-size:22px}h2{font-size:18px;border-bottom:1px solid #ccc;padding-bottom:4px}"
        "table{border-collapse:collapse}th,td{border:1px solid #ccc;padding:3px 10px;text-align:left}"
@@ -392,6 +392,17 @@ std::string RenderReportHtml(const ReportInputs& in) {
   h << Section(titles[7], cp.empty() ? "<p>No GCPs were used in this run.</p>" : cp);
   h << "</body></html>\n";
   return h.str();
+}
+
+bool IsReportHtml(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(4096, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  if (head.rfind(kReportHtmlPrefix, 0) == 0) return true;
+  // Reports of older versions: no generator tag, the same head and the first section title.
+  const std::string old_prefix = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>";
+  return head.rfind(old_prefix, 0) == 0 && head.find(ReportSectionTitles()[0]) != std::string::npos;
 }
 
 std::string WriteReportHtml(const std::string& output_dir, const ReportInputs& inputs) {

@@ -11,6 +11,7 @@
 // Drawing code lives in tools/ (with svg_plot.h), never in the engine libraries.
 #pragma once
 
+#include <filesystem>
 #include <map>
 #include <string>
 #include <vector>
@@ -41,6 +42,13 @@ ReportInputs LoadReportInputs(const std::string& output_dir);
 
 // The HTML document.
 std::string RenderReportHtml(const ReportInputs& inputs);
+
+// How every report.html psfm writes begins (by which `psfm report` recognises its own file).
+inline constexpr const char* kReportHtmlPrefix =
+    "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"generator\" content=\"psfm\">";
+
+// True if `path` is a report.html written by psfm (this version or an older one).
+bool IsReportHtml(const std::filesystem::path& path);
 
 // Writes <output_dir>/report.html atomically (temp file + rename); returns its path.
 std::string WriteReportHtml(const std::string& output_dir, const ReportInputs& inputs);
