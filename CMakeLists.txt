@@ -87,6 +87,7 @@ add_library(psfm_cli OBJECT ${PSFM_CLI_SOURCES})
 target_include_directories(psfm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(psfm_cli PUBLIC psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
                       PkgConfig::PROJ TBB::tbb opencv_imgcodecs opencv_imgproc)
+target_compile_definitions(psfm_cli PRIVATE PSFM_VERSION="${PROJECT_VERSION}")
 add_executable(psfm ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
 target_link_libraries(psfm PRIVATE psfm_cli)
 
@@ -164,6 +165,10 @@ if(PSFM_BUILD_TESTS)
     add_test(NAME tools_${test_name} COMMAND bash ${test_sh} $<TARGET_FILE:psfm>)
     set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600)
   endforeach()
+  # tests/tools/cli_test.cc runs the psfm binary itself.
+  if(TARGET tools_cli_test)
+    add_dependencies(tools_cli_test psfm)
+  endif()
 endif()
 
 if(PSFM_BUILD_BENCH)
