@@ -15,6 +15,19 @@ endif()
 option(PSFM_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(PSFM_BUILD_BENCH "Build the Google Benchmark micro-benchmarks" ON)
 set(PSFM_SANITIZE "" CACHE STRING "Comma-separated sanitizers, e.g. address,undefined")
+# libFuzzer targets tests/fuzz/<name>_fuzz.cc (clang only; tools/run-fuzz.sh builds and runs them).
+# Everything is compiled with fuzzer coverage and, unless PSFM_SANITIZE says otherwise, ASan + UBSan
+# with UB made fatal; only the libraries the targets link are built (target psfm_fuzz).
+option(PSFM_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(PSFM_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PSFM_FUZZ needs clang: configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  if(NOT PSFM_SANITIZE)
+    set(PSFM_SANITIZE address,undefined)
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link -fno-sanitize-recover=all)
+endif()
 
 add_compile_options(-Wall -Wextra)
 if(PSFM_SANITIZE)
@@ -156,6 +169,23 @@ if(PSFM_BUILD_TESTS)
     target_compile_definitions(${target} PRIVATE PSFM_BINARY_DIR="${CMAKE_BINARY_DIR}"
                                PSFM_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
     gtest_discover_tests(${target} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS ${layer})
+  endforeach()
+endif()
+
+if(PSFM_FUZZ)
+  add_custom_target(psfm_fuzz)
+  # The library each target needs (default psfm_mapper, which includes features and geometry).
+  # The job-spec target compiles the JSON (de)serialisation alone rather than all of psfm_parallel.
+  set(fuzz_sources_job_json ${CMAKE_CURRENT_SOURCE_DIR}/src/parallel/jobs_json.cc)
+  file(GLOB PSFM_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/*_fuzz.cc)
+  foreach(fuzz_src ${PSFM_FUZZERS})
+    get_filename_component(fuzz_target ${fuzz_src} NAME_WE)
+    string(REGEX REPLACE "_fuzz$" "" fuzz_name ${fuzz_target})
+    add_executable(${fuzz_target} ${fuzz_src} ${fuzz_sources_${fuzz_name}})
+    target_include_directories(${fuzz_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src)
+    target_link_libraries(${fuzz_target} PRIVATE psfm_mapper PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
+    target_link_options(${fuzz_target} PRIVATE -fsanitize=fuzzer)
+    add_dependencies(psfm_fuzz ${fuzz_target})
   endforeach()
 endif()
 

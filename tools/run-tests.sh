@@ -1,8 +1,32 @@
 #!/usr/bin/env bash
-# The test command of the README: installs what is missing, builds, runs the whole ctest suite.
-set -euo pipefail
+# The test command of the README (= .ci/run): installs what is missing, then
+#   1. builds (Release) and runs the whole ctest suite          -> the test results come first
+#   2. the ASan + UBSan lane (tools/run-sanitizers.sh asan)     -> build-asan
+#   3. the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s (tools/run-fuzz.sh)
+# Every part runs even if an earlier one failed; the exit status is non-zero if any failed.
+# PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check).
+set -uo pipefail
 cd "$(dirname "$0")/.."
-tools/install-deps.sh
-tools/build.sh
-BUILD_DIR=${BUILD_DIR:-build}
-cd "$BUILD_DIR" && ctest --output-on-failure -j "$(nproc)" --timeout 600
+tools/install-deps.sh || exit 1
+failed=()
+part() {  # part NAME COMMAND...: runs one part, timing it
+  local name=$1 start=$SECONDS
+  shift
+  echo "=== run-tests: $name"
+  "$@" || failed+=("$name")
+  echo "=== run-tests: $name took $((SECONDS - start)) s"
+}
+release_tests() {
+  tools/build.sh || return 1
+  (cd "${BUILD_DIR:-build}" && ctest --output-on-failure -j "$(nproc)" --timeout 600)
+}
+part "release build + tests" release_tests
+if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
+  part "ASan+UBSan lane" env -u BUILD_DIR tools/run-sanitizers.sh asan
+  part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
+fi
+if [[ ${#failed[@]} -gt 0 ]]; then
+  echo "run-tests: FAILED: ${failed[*]}"
+  exit 1
+fi
+echo "run-tests: all parts passed"

@@ -299,10 +299,13 @@ image_t Database::WriteImage(const ImageRecord& image) {
 }
 
 namespace {
-ImageRecord ImageFromRow(sqlite3_stmt* stmt) {
+ImageRecord ImageFromRow(sqlite3_stmt* stmt, const std::string& path) {
   ImageRecord image;
   image.image_id = static_cast<image_t>(sqlite3_column_int64(stmt, 0));
-  image.name = reinterpret_cast<const char*>(sqlite3_column_text(stmt, 1));
+  const unsigned char* name = sqlite3_column_text(stmt, 1);  // NULL in a foreign schema without NOT NULL
+  if (name == nullptr)
+    throw InputError("database " + path + ": image " + std::to_string(image.image_id) + " has no name");
+  image.name = reinterpret_cast<const char*>(name);
   image.camera_id = static_cast<camera_t>(sqlite3_column_int64(stmt, 2));
   for (int k = 0; k < 3; ++k)
     if (sqlite3_column_type(stmt, 3 + k) != SQLITE_NULL) image.gps_prior[k] = sqlite3_column_double(stmt, 3 + k);
@@ -314,7 +317,7 @@ std::vector<ImageRecord> Database::ReadAllImages() const {
   sqlite3_stmt* stmt =
       Prepare("SELECT image_id, name, camera_id, prior_tx, prior_ty, prior_tz FROM images ORDER BY image_id");
   std::vector<ImageRecord> images;
-  while (sqlite3_step(stmt) == SQLITE_ROW) images.push_back(ImageFromRow(stmt));
+  while (sqlite3_step(stmt) == SQLITE_ROW) images.push_back(ImageFromRow(stmt, path_));
   sqlite3_reset(stmt);
   return images;
 }
@@ -324,7 +327,7 @@ std::optional<ImageRecord> Database::ReadImageByName(const std::string& name) co
       Prepare("SELECT image_id, name, camera_id, prior_tx, prior_ty, prior_tz FROM images WHERE name=?");
   sqlite3_bind_text(stmt, 1, name.c_str(), -1, SQLITE_TRANSIENT);
   std::optional<ImageRecord> image;
-  if (sqlite3_step(stmt) == SQLITE_ROW) image = ImageFromRow(stmt);
+  if (sqlite3_step(stmt) == SQLITE_ROW) image = ImageFromRow(stmt, path_);
   sqlite3_reset(stmt);
   return image;
 }

@@ -57,37 +57,54 @@ Exiv2::URational ToURational(double v, uint32_t denominator) {
 
 }  // namespace
 
-ImageExif ReadImageExif(const std::string& path) {
-  MuteExiv2();
+namespace {
+
+// The fields psfm uses from an opened image (readMetadata may throw on a corrupt block).
+ImageExif ExifOfImage(Exiv2::Image* image) {
   ImageExif exif;
-  try {
-    auto image = Exiv2::ImageFactory::open(path);
-    if (image.get() == nullptr) return exif;
-    image->readMetadata();
-    const Exiv2::ExifData& data = image->exifData();
-    if (data.empty()) return exif;
-    exif.focal_length_mm = RationalAt(data, "Exif.Photo.FocalLength");
-    if (const auto f35 = LongAt(data, "Exif.Photo.FocalLengthIn35mmFilm"); f35 && *f35 > 0)
-      exif.focal_length_35mm = static_cast<double>(*f35);
-    if (const auto res = RationalAt(data, "Exif.Photo.FocalPlaneXResolution"); res && *res > 0) {
-      // FocalPlaneResolutionUnit: 2 inch (default), 3 cm, 4 mm, 5 um.
-      const long unit = LongAt(data, "Exif.Photo.FocalPlaneResolutionUnit").value_or(2);
-      const double unit_mm = unit == 3 ? 10.0 : unit == 4 ? 1.0 : unit == 5 ? 1e-3 : 25.4;
-      exif.focal_plane_px_per_mm = *res / unit_mm;
-      exif.focal_plane_reference_width_px =
-          static_cast<int>(LongAt(data, "Exif.Photo.PixelXDimension").value_or(0));
-    }
-    const auto lat = GpsAngle(data, "Exif.GPSInfo.GPSLatitude", "Exif.GPSInfo.GPSLatitudeRef", 'S');
-    const auto lon = GpsAngle(data, "Exif.GPSInfo.GPSLongitude", "Exif.GPSInfo.GPSLongitudeRef", 'W');
-    if (lat && lon) {
-      double alt = RationalAt(data, "Exif.GPSInfo.GPSAltitude").value_or(std::nan(""));
-      if (LongAt(data, "Exif.GPSInfo.GPSAltitudeRef").value_or(0) == 1) alt = -alt;
-      exif.gps = Eigen::Vector3d(*lat, *lon, alt);
-    }
-  } catch (const std::exception&) {
-    // Not an image exiv2 knows, or a corrupt EXIF block: no metadata.
+  if (image == nullptr) return exif;
+  image->readMetadata();
+  const Exiv2::ExifData& data = image->exifData();
+  if (data.empty()) return exif;
+  exif.focal_length_mm = RationalAt(data, "Exif.Photo.FocalLength");
+  if (const auto f35 = LongAt(data, "Exif.Photo.FocalLengthIn35mmFilm"); f35 && *f35 > 0)
+    exif.focal_length_35mm = static_cast<double>(*f35);
+  if (const auto res = RationalAt(data, "Exif.Photo.FocalPlaneXResolution"); res && *res > 0) {
+    // FocalPlaneResolutionUnit: 2 inch (default), 3 cm, 4 mm, 5 um.
+    const long unit = LongAt(data, "Exif.Photo.FocalPlaneResolutionUnit").value_or(2);
+    const double unit_mm = unit == 3 ? 10.0 : unit == 4 ? 1.0 : unit == 5 ? 1e-3 : 25.4;
+    exif.focal_plane_px_per_mm = *res / unit_mm;
+    exif.focal_plane_reference_width_px =
+        static_cast<int>(LongAt(data, "Exif.Photo.PixelXDimension").value_or(0));
+  }
+  const auto lat = GpsAngle(data, "Exif.GPSInfo.GPSLatitude", "Exif.GPSInfo.GPSLatitudeRef", 'S');
+  const auto lon = GpsAngle(data, "Exif.GPSInfo.GPSLongitude", "Exif.GPSInfo.GPSLongitudeRef", 'W');
+  if (lat && lon) {
+    double alt = RationalAt(data, "Exif.GPSInfo.GPSAltitude").value_or(std::nan(""));
+    if (LongAt(data, "Exif.GPSInfo.GPSAltitudeRef").value_or(0) == 1) alt = -alt;
+    exif.gps = Eigen::Vector3d(*lat, *lon, alt);
   }
   return exif;
+}
+
+}  // namespace
+
+ImageExif ReadImageExif(const std::string& path) {
+  MuteExiv2();
+  try {
+    return ExifOfImage(Exiv2::ImageFactory::open(path).get());
+  } catch (const std::exception&) {
+    return {};  // not an image exiv2 knows, or a corrupt EXIF block: no metadata
+  }
+}
+
+ImageExif ParseImageExif(const uint8_t* data, size_t size) {
+  MuteExiv2();
+  try {
+    return ExifOfImage(Exiv2::ImageFactory::open(data, static_cast<long>(size)).get());
+  } catch (const std::exception&) {
+    return {};
+  }
 }
 
 bool WriteImageExif(const std::string& path, const ImageExif& exif) {

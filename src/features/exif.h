@@ -2,6 +2,8 @@
 // 35 mm equivalent focal length and GPS position. Only the fields psfm uses.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -24,6 +26,8 @@ struct ImageExif {
 // Reads the EXIF block of `path`. Files without EXIF, or that exiv2 cannot parse, give an
 // empty ImageExif (never throws; the image reader reports unreadable files itself).
 ImageExif ReadImageExif(const std::string& path);
+// Same, for an image file's bytes held in memory.
+ImageExif ParseImageExif(const uint8_t* data, size_t size);
 
 // Writes the given fields into the file's EXIF block (the others are kept). Returns false if
 // the file cannot be opened or written. Used by the synthetic renderer and the tests.

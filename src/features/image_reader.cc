@@ -87,6 +87,10 @@ std::optional<GrayImage> ReadGrayImage(const std::string& path, std::string* err
 std::vector<Camera> ReadCamerasText(const std::string& path) {
   std::ifstream file(path);
   if (!file) throw InputError("camera file " + path + ": cannot open");
+  return ParseCamerasText(file, path);
+}
+
+std::vector<Camera> ParseCamerasText(std::istream& file, const std::string& path) {
   std::vector<Camera> cameras;
   std::map<camera_t, int> seen;
   std::string line;

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <istream>
 #include <optional>
 #include <string>
 #include <vector>
@@ -39,6 +40,8 @@ bool IsTruncatedJpeg(const std::string& path);
 // 0.5-pixel shift of the principal point). Throws InputError naming the file and line number
 // for an unknown model, a wrong parameter count, a non-number, a duplicate id or an empty file.
 std::vector<Camera> ReadCamerasText(const std::string& path);
+// Same, for the content of such a file; `source` names it in messages.
+std::vector<Camera> ParseCamerasText(std::istream& in, const std::string& source);
 
 // Fallback focal length when neither a camera file nor EXIF gives one, in pixels:
 // 1.2 * max(width, height) (COLMAP's default_focal_length_factor). Such cameras are written

@@ -157,10 +157,8 @@ class LineParser {
   std::vector<std::string> tokens_;
 };
 
-// Reads all lines of a file; throws InputError if it cannot be opened.
-std::vector<std::string> ReadLines(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw InputError("cannot open '" + path + "'");
+// All lines of a stream, without a trailing '\r'.
+std::vector<std::string> ReadLines(std::istream& in) {
   std::vector<std::string> lines;
   std::string line;
   while (std::getline(in, line)) {
@@ -177,8 +175,8 @@ bool IsSkippable(const std::string& line) {
 
 constexpr int64_t kMaxU32 = 0xFFFFFFFFLL;
 
-void ReadCamerasText(const std::string& path, Reconstruction* rec) {
-  const std::vector<std::string> lines = ReadLines(path);
+void ReadCamerasText(std::istream& in, const std::string& path, Reconstruction* rec) {
+  const std::vector<std::string> lines = ReadLines(in);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (IsSkippable(lines[i])) continue;
     const LineParser p(path, i + 1, lines[i]);
@@ -197,8 +195,8 @@ void ReadCamerasText(const std::string& path, Reconstruction* rec) {
   }
 }
 
-void ReadImagesText(const std::string& path, Reconstruction* rec) {
-  const std::vector<std::string> lines = ReadLines(path);
+void ReadImagesText(std::istream& in, const std::string& path, Reconstruction* rec) {
+  const std::vector<std::string> lines = ReadLines(in);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (IsSkippable(lines[i])) continue;
     const LineParser p(path, i + 1, lines[i]);
@@ -227,9 +225,9 @@ void ReadImagesText(const std::string& path, Reconstruction* rec) {
 }
 
 // Reads points3D.txt; returns the line number of each point for the consistency check.
-std::unordered_map<point3D_t, size_t> ReadPointsText(const std::string& path, Reconstruction* rec) {
+std::unordered_map<point3D_t, size_t> ReadPointsText(std::istream& in, const std::string& path, Reconstruction* rec) {
   std::unordered_map<point3D_t, size_t> where;
-  const std::vector<std::string> lines = ReadLines(path);
+  const std::vector<std::string> lines = ReadLines(in);
   for (size_t i = 0; i < lines.size(); ++i) {
     if (IsSkippable(lines[i])) continue;
     const LineParser p(path, i + 1, lines[i]);
@@ -296,14 +294,17 @@ void FinishRead(Reconstruction* rec) {
 
 // ---------------------------------------------------------------- binary
 
-// Little-endian reader over a whole file held in memory, with bounds checks.
+std::string ReadFileBytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw InputError("cannot open '" + path + "'");
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+}
+
+// Little-endian reader over a whole file held in memory, with bounds checks; `path` names the
+// file in messages.
 class BinaryReader {
  public:
-  explicit BinaryReader(const std::string& path) : path_(path) {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw InputError("cannot open '" + path + "'");
-    data_.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  BinaryReader(const std::string& data, const std::string& path) : path_(path), data_(data) {}
   void SetRecord(const std::string& what, uint64_t index) {
     what_ = what;
     index_ = index;
@@ -336,7 +337,9 @@ class BinaryReader {
   const std::string& path() const { return path_; }
 
  private:
-  std::string path_, data_, what_ = "header";
+  std::string path_;
+  const std::string& data_;  // owned by the caller
+  std::string what_ = "header";
   size_t pos_ = 0;
   uint64_t index_ = 0;
 };
@@ -503,13 +506,25 @@ std::string ToText(const Fn& fn, const Reconstruction& rec) {
 }  // namespace
 
 Reconstruction ReadColmapModelText(const std::string& dir) {
+  std::ifstream files[3];
+  const char* names[3] = {"cameras.txt", "images.txt", "points3D.txt"};
+  for (int k = 0; k < 3; ++k) {
+    const std::string path = (fs::path(dir) / names[k]).string();
+    files[k].open(path);
+    if (!files[k]) throw InputError("cannot open '" + path + "'");
+  }
+  return ParseColmapModelText(files[0], files[1], files[2], dir);
+}
+
+Reconstruction ParseColmapModelText(std::istream& cameras, std::istream& images, std::istream& points,
+                                    const std::string& dir) {
   Reconstruction rec;
   const std::string cams = (fs::path(dir) / "cameras.txt").string();
   const std::string ims = (fs::path(dir) / "images.txt").string();
   const std::string pts = (fs::path(dir) / "points3D.txt").string();
-  ReadCamerasText(cams, &rec);
-  ReadImagesText(ims, &rec);
-  const auto point_line = ReadPointsText(pts, &rec);
+  ReadCamerasText(cameras, cams, &rec);
+  ReadImagesText(images, ims, &rec);
+  const auto point_line = ReadPointsText(points, pts, &rec);
   ValidateLinks(
       rec, [&](point3D_t id) { return pts + ":" + std::to_string(point_line.at(id)); },
       [&](image_t id) { return ims + " (image " + std::to_string(id) + ")"; });
@@ -518,12 +533,20 @@ Reconstruction ReadColmapModelText(const std::string& dir) {
 }
 
 Reconstruction ReadColmapModelBinary(const std::string& dir) {
+  std::string bytes[3];
+  const char* names[3] = {"cameras.bin", "images.bin", "points3D.bin"};
+  for (int k = 0; k < 3; ++k) bytes[k] = ReadFileBytes((fs::path(dir) / names[k]).string());
+  return ParseColmapModelBinary(bytes[0], bytes[1], bytes[2], dir);
+}
+
+Reconstruction ParseColmapModelBinary(const std::string& cameras, const std::string& images,
+                                      const std::string& points, const std::string& dir) {
   Reconstruction rec;
-  BinaryReader cams((fs::path(dir) / "cameras.bin").string());
+  BinaryReader cams(cameras, (fs::path(dir) / "cameras.bin").string());
   ReadCamerasBinary(&cams, &rec);
-  BinaryReader ims((fs::path(dir) / "images.bin").string());
+  BinaryReader ims(images, (fs::path(dir) / "images.bin").string());
   const auto image_rec = ReadImagesBinary(&ims, &rec);
-  BinaryReader pts((fs::path(dir) / "points3D.bin").string());
+  BinaryReader pts(points, (fs::path(dir) / "points3D.bin").string());
   const auto point_rec = ReadPointsBinary(&pts, &rec);
   ValidateLinks(
       rec, [&](point3D_t id) { return pts.path() + ": point " + std::to_string(point_rec.at(id)); },

@@ -17,6 +17,7 @@
 // and binary round trips are exact.
 #pragma once
 
+#include <istream>
 #include <string>
 
 #include "mapper/scene.h"
@@ -30,6 +31,12 @@ enum class ColmapFormat { kText, kBinary, kBoth };
 Reconstruction ReadColmapModel(const std::string& dir);
 Reconstruction ReadColmapModelText(const std::string& dir);
 Reconstruction ReadColmapModelBinary(const std::string& dir);
+// The same readers on the files' contents (streams for text, bytes for binary); `dir` names the
+// files in messages. ReadColmapModelText / Binary open the files and call these.
+Reconstruction ParseColmapModelText(std::istream& cameras, std::istream& images, std::istream& points,
+                                    const std::string& dir);
+Reconstruction ParseColmapModelBinary(const std::string& cameras, const std::string& images,
+                                      const std::string& points, const std::string& dir);
 
 // Writes the model into `dir` (created if missing). Files are first written to a temporary
 // directory inside `dir` and then renamed into place, so readers never see half-written files.

@@ -102,6 +102,10 @@ void WritePly(const Reconstruction& rec, const std::string& path, PlyFormat form
 std::vector<PlyPoint> ReadPly(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError("cannot open '" + path + "'");
+  return ParsePly(in, path);
+}
+
+std::vector<PlyPoint> ParsePly(std::istream& in, const std::string& path) {
   auto fail = [&](size_t line, const std::string& msg) -> InputError {
     return InputError(path + ":" + std::to_string(line) + ": " + msg);
   };

@@ -2,6 +2,7 @@
 // ASCII, one "vertex" element with double x, y, z and uchar red, green, blue.
 #pragma once
 
+#include <istream>
 #include <string>
 #include <vector>
 
@@ -28,5 +29,7 @@ void WritePly(const Reconstruction& rec, const std::string& path, PlyFormat form
 // red, green, blue (uchar); other vertex properties of scalar type are skipped, later elements are
 // ignored. Throws InputError naming the file (and line for ASCII) on malformed input.
 std::vector<PlyPoint> ReadPly(const std::string& path);
+// Same, for the content of a PLY file (opened in binary mode); `source` names it in messages.
+std::vector<PlyPoint> ParsePly(std::istream& in, const std::string& source);
 
 }  // namespace psfm

@@ -1,5 +1,8 @@
 // JSON (de)serialisation of job specs and results (declared in jobs.h).
+#include <cstdint>
+#include <limits>
 #include <sstream>
+#include <type_traits>
 
 #include "core/check.h"
 #include "parallel/jobs.h"
@@ -7,9 +10,38 @@
 namespace psfm {
 namespace {
 
+// v as a T. nlohmann's get<int>() of 1e300 is undefined behaviour and get<uint32_t>() of -1 wraps
+// silently, so integer fields must hold integers in the field's range.
+template <typename T>
+T As(const nlohmann::json& v, const char* key) {
+  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
+    const bool fits = v.is_number_unsigned()
+                          ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
+                          : v.is_number_integer() && v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
+                                (v.get<int64_t>() < 0 ||
+                                 static_cast<uint64_t>(v.get<int64_t>()) <= static_cast<uint64_t>(std::numeric_limits<T>::max()));
+    if (!fits)
+      throw InputError(std::string("job spec: '") + key + "' must be an integer in [" +
+                       std::to_string(std::numeric_limits<T>::min()) + ", " +
+                       std::to_string(std::numeric_limits<T>::max()) + "], got " + v.dump());
+  }
+  return v.get<T>();
+}
+
 template <typename T>
 void Get(const nlohmann::json& j, const char* key, T* value) {
-  if (j.contains(key)) *value = j.at(key).get<T>();
+  if (j.contains(key)) *value = As<T>(j.at(key), key);
+}
+
+// An enum stored as its integer value; values outside [0, count) are rejected.
+template <typename E>
+void GetEnum(const nlohmann::json& j, const char* key, int count, E* value) {
+  int v = static_cast<int>(*value);
+  Get(j, key, &v);
+  if (v < 0 || v >= count)
+    throw InputError(std::string("job spec: '") + key + "' must be in [0, " + std::to_string(count - 1) + "], got " +
+                     std::to_string(v));
+  *value = static_cast<E>(v);
 }
 
 nlohmann::json BaToJson(const BundleAdjustmentOptions& o) {
@@ -23,11 +55,8 @@ nlohmann::json BaToJson(const BundleAdjustmentOptions& o) {
 
 BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
   BundleAdjustmentOptions o;
-  int loss = static_cast<int>(o.loss), solver = static_cast<int>(o.solver);
-  Get(j, "loss", &loss);
-  Get(j, "solver", &solver);
-  o.loss = static_cast<LossType>(loss);
-  o.solver = static_cast<BASolver>(solver);
+  GetEnum(j, "loss", 3, &o.loss);      // LossType: trivial, Huber, Cauchy
+  GetEnum(j, "solver", 4, &o.solver);  // BASolver: auto, sparse Schur, iterative Schur, dense Schur
   Get(j, "loss_scale_px", &o.loss_scale_px);
   Get(j, "refine_intrinsics", &o.refine_intrinsics);
   Get(j, "max_iterations", &o.max_iterations);
@@ -98,7 +127,9 @@ ReconstructionJob JobFromJson(const nlohmann::json& j) {
   try {
     job.name = j.at("name").get<std::string>();
     job.database_path = j.at("database_path").get<std::string>();
-    job.image_ids = j.at("image_ids").get<std::vector<image_t>>();
+    const nlohmann::json& ids = j.at("image_ids");
+    if (!ids.is_array()) throw InputError("job spec: 'image_ids' must be an array of image ids");
+    for (const nlohmann::json& id : ids) job.image_ids.push_back(As<image_t>(id, "image_ids"));
     job.output_dir = j.at("output_dir").get<std::string>();
     if (j.contains("mapper")) job.mapper = MapperOptionsFromJson(j.at("mapper"));
   } catch (const nlohmann::json::exception& e) {
