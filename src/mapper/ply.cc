@@ -1,6 +1,7 @@
 #include "mapper/ply.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -135,8 +136,7 @@ std::vector<PlyPoint> ParsePly(std::istream& in, const std::string& path) {
     } else if (key == "element") {
       std::string name;
       long long count = -1;
-      s >> name >> count;
-      if (count < 0) throw fail(line_no, "bad element count");
+      if (!(s >> name >> count) || count < 0) throw fail(line_no, "bad element count");
       if (name == "vertex") {
         if (seen_vertex) throw fail(line_no, "duplicate vertex element");
         seen_vertex = in_vertex = true;
@@ -165,7 +165,9 @@ std::vector<PlyPoint> ParsePly(std::istream& in, const std::string& path) {
     if (slot) *slot = static_cast<int>(k);
   }
   if (ix < 0 || iy < 0 || iz < 0) throw fail(line_no, "vertex element lacks x, y or z");
-  std::vector<PlyPoint> points(num_vertices);
+  // The count comes from the file: grow with the data read rather than allocating it up front.
+  std::vector<PlyPoint> points;
+  points.reserve(std::min<size_t>(num_vertices, 1 << 16));
   std::vector<double> values(props.size());
   size_t record_bytes = 0;
   for (const auto& p : props) record_bytes += p.bytes;
@@ -187,10 +189,12 @@ std::vector<PlyPoint> ParsePly(std::istream& in, const std::string& path) {
         off += props[k].bytes;
       }
     }
-    points[v].xyz = Eigen::Vector3d(values[ix], values[iy], values[iz]);
+    PlyPoint& point = points.emplace_back();
+    point.xyz = Eigen::Vector3d(values[ix], values[iy], values[iz]);
     const int rgb_idx[3] = {ir, ig, ib};
-    for (int c = 0; c < 3; ++c)
-      if (rgb_idx[c] >= 0) points[v].rgb[c] = static_cast<uint8_t>(std::clamp(values[rgb_idx[c]], 0.0, 255.0));
+    for (int c = 0; c < 3; ++c)  // NaN colours (float properties) read as 0, not as an undefined cast
+      if (rgb_idx[c] >= 0 && !std::isnan(values[rgb_idx[c]]))
+        point.rgb[c] = static_cast<uint8_t>(std::clamp(values[rgb_idx[c]], 0.0, 255.0));
   }
   return points;
 }
