@@ -1,5 +1,6 @@
 #include "core/timer.h"
 
+#include <chrono>
 #include <thread>
 #include <vector>
 
@@ -8,12 +9,33 @@
 namespace psfm {
 namespace {
 
+double Seconds(std::chrono::steady_clock::time_point a, std::chrono::steady_clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+// Bracketed by the steady clock read around each call, so the bounds hold however loaded the
+// machine is: a timer that runs slow or fast, or a Restart that does not reset, fails.
 TEST(Timer, MeasuresElapsedTime) {
+  const auto before_start = std::chrono::steady_clock::now();
   Timer t;
+  const auto after_start = std::chrono::steady_clock::now();
   std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  EXPECT_GE(t.ElapsedSeconds(), 0.015);
+  const auto before_read = std::chrono::steady_clock::now();
+  const double elapsed = t.ElapsedSeconds();
+  const auto after_read = std::chrono::steady_clock::now();
+  EXPECT_GE(elapsed, 0.020);  // sleep_for waits at least its duration
+  EXPECT_GE(elapsed, Seconds(after_start, before_read));
+  EXPECT_LE(elapsed, Seconds(before_start, after_read));
+
+  std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  const auto before_restart = std::chrono::steady_clock::now();
   t.Restart();
-  EXPECT_LT(t.ElapsedSeconds(), 0.015);
+  const auto after_restart = std::chrono::steady_clock::now();
+  const double since_restart = t.ElapsedSeconds();
+  const auto after_second_read = std::chrono::steady_clock::now();
+  EXPECT_LE(since_restart, Seconds(before_restart, after_second_read));  // >= 25 ms if not reset
+  EXPECT_GE(since_restart, 0.0);
+  EXPECT_GE(t.ElapsedSeconds(), Seconds(after_restart, after_second_read));
 }
 
 TEST(PeakMemory, GrowsWithAllocation) {

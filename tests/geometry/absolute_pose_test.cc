@@ -1,5 +1,8 @@
 #include "geometry/absolute_pose.h"
 
+#include <algorithm>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -27,20 +30,31 @@ TEST(EstimateAbsolutePose, ExactDataRecoversPose) {
   EXPECT_LT((ProjectionCenter(report.cam_from_world) - ProjectionCenter(s.cam_from_world)).norm(), 1e-6);
 }
 
+// Measured worst of three seeds: rotation 0.0065 / 0.0074 deg, centre 1.22 / 1.22 mm at 30% / 50%.
+constexpr double kAbsRotBoundDeg = 0.022, kAbsCenterBoundM = 0.0036;
+
 class AbsolutePoseNoisy : public ::testing::TestWithParam<double> {};
 
+// Bounds: 3x the worst of the three seeds as measured (README "Measured figures").
 TEST_P(AbsolutePoseNoisy, AccurateWithNoiseAndOutliers) {
+  double worst_rot = 0, worst_center = 0;
   for (uint64_t seed = 20; seed < 23; ++seed) {
     const auto s = MakeSyntheticAbsolute(seed, 300, GetParam(), 0.5);
     const auto report = EstimateAbsolutePose(s.bearings, s.points_world, AngularOptions(2.0, seed));
     ASSERT_TRUE(report.success) << seed;
-    EXPECT_LT(RotationErrorDeg(report.cam_from_world.rotation, s.cam_from_world.rotation), 0.1) << seed;
+    const double rot = RotationErrorDeg(report.cam_from_world.rotation, s.cam_from_world.rotation);
     // Points 8-12 m away with 0.5 px noise at f = 3000 px: the centre is good to a few mm.
-    EXPECT_LT((ProjectionCenter(report.cam_from_world) - ProjectionCenter(s.cam_from_world)).norm(), 0.02) << seed;
+    const double center = (ProjectionCenter(report.cam_from_world) - ProjectionCenter(s.cam_from_world)).norm();
+    worst_rot = std::max(worst_rot, rot);
+    worst_center = std::max(worst_center, center);
+    EXPECT_LT(rot, kAbsRotBoundDeg) << seed;
+    EXPECT_LT(center, kAbsCenterBoundM) << seed;
     size_t agree = 0;
     for (size_t i = 0; i < s.is_inlier.size(); ++i) agree += (s.is_inlier[i] != 0) == (report.inlier_mask[i] != 0);
     EXPECT_GE(agree, s.is_inlier.size() - 3) << seed;  // only 2-sigma-plus noise tails disagree
   }
+  std::printf("absolute pose, %.0f%% outliers: worst rotation %.4f deg, centre %.2f mm\n", 100 * GetParam(), worst_rot,
+              1000 * worst_center);
 }
 
 INSTANTIATE_TEST_SUITE_P(OutlierRatios, AbsolutePoseNoisy, ::testing::Values(0.3, 0.5));

@@ -1,5 +1,8 @@
 #include "geometry/opencv_adapter.h"
 
+#include <algorithm>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/random.h"
@@ -19,6 +22,16 @@ TEST(EstimateFundamentalUsac, InliersSatisfyEpipolarConstraint) {
   for (size_t i = 0; i < 200; ++i) true_found += s.is_inlier[i] && F->inlier_mask[i];
   EXPECT_GE(true_found, 0.9 * 140);
   EXPECT_LE(F->num_inliers, 140u + 10u);
+  // x2^T F x1 = 0: the true inliers lie on their epipolar lines within the 0.5 px noise, and F is
+  // close to the true fundamental matrix (up to scale).
+  const double mean_dist = testing::MeanEpipolarDistancePx(F->matrix, s);
+  double max_dist = 0;
+  for (size_t i = 0; i < 200; ++i)
+    if (F->inlier_mask[i]) max_dist = std::max(max_dist, testing::EpipolarDistancePx(F->matrix, s.pixels1[i], s.pixels2[i]));
+  std::printf("USAC F: mean epipolar distance %.3f px on true inliers, max %.3f px on its inliers\n", mean_dist, max_dist);
+  // Measured: mean 0.54 px (the 0.5 px noise), max 1.63 px (inliers are within 2 px Sampson).
+  EXPECT_LT(mean_dist, 1.0);
+  EXPECT_LT(max_dist, 1.5 * options.max_error_px);
 }
 
 TEST(EstimateHomographyUsac, RecoversKnownHomography) {

@@ -145,7 +145,27 @@ TEST(Ransac, RefitImprovesModel) {
   const auto plain = Ransac(options, e);
   ASSERT_TRUE(refit.success && plain.success);
   EXPECT_EQ(refit.num_inliers, 8u);
-  EXPECT_LE(std::abs(refit.model.a - 2.0), std::abs(plain.model.a - 2.0) + 1e-12);
+  // The refit is the least-squares line through exactly the 8 inliers (all but 3 and 7),
+  // computed here independently by the normal equations.
+  double sx = 0, sy = 0, sxx = 0, sxy = 0, n = 0;
+  for (size_t i = 0; i < e.x.size(); ++i) {
+    if (i == 3 || i == 7) continue;
+    sx += e.x[i]; sy += e.y[i]; sxx += e.x[i] * e.x[i]; sxy += e.x[i] * e.y[i]; n += 1;
+  }
+  const double a = (n * sxy - sx * sy) / (n * sxx - sx * sx), b = (sy - a * sx) / n;
+  EXPECT_NEAR(refit.model.a, a, 1e-12);
+  EXPECT_NEAR(refit.model.b, b, 1e-12);
+  // The minimal-sample model differs from it (so a refit that changed nothing would fail above),
+  // and its inlier residual sum is strictly larger.
+  EXPECT_GT(std::abs(plain.model.a - a) + std::abs(plain.model.b - b), 1e-4);
+  auto inlier_sse = [&](const LineEstimator::Model& m) {
+    std::vector<double> r2;
+    e.Residuals(m, &r2);
+    double sum = 0;
+    for (size_t i = 0; i < r2.size(); ++i) sum += (i == 3 || i == 7) ? 0 : r2[i];
+    return sum;
+  };
+  EXPECT_LT(inlier_sse(refit.model), inlier_sse(plain.model) - 1e-6);
 }
 
 TEST(RansacRequiredIterations, KnownValues) {

@@ -1,5 +1,8 @@
 #include "geometry/relative_pose.h"
 
+#include <algorithm>
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "testing/geometry_synthetic.h"
@@ -41,18 +44,26 @@ TEST(EstimateRelativePose, ReturnsCam2FromCam1) {
   }
 }
 
+// Bounds: 3x the worst of the three seeds as measured (README "Measured figures"): rotation
+// 0.0088 / 0.0242 deg and translation direction 0.040 / 0.161 deg at 30% / 50% outliers.
+constexpr double kRelRotBoundDeg30 = 0.026, kRelRotBoundDeg50 = 0.072;
+constexpr double kRelDirBoundDeg30 = 0.12, kRelDirBoundDeg50 = 0.48;
+
 class RelativePoseNoisy : public ::testing::TestWithParam<double> {};
 
 TEST_P(RelativePoseNoisy, AccurateWithNoiseAndOutliers) {
   const double outlier_ratio = GetParam();
+  double worst_rot = 0, worst_dir = 0;
   for (uint64_t seed = 10; seed < 13; ++seed) {
     const auto s = MakeSyntheticTwoView(seed, 400, outlier_ratio, 0.5);
     const auto report = EstimateRelativePose(s.bearings1, s.bearings2, AngularOptions(2.0, 3000, seed));
     ASSERT_TRUE(report.success) << seed;
     const double rot_err = RotationErrorDeg(report.cam2_from_cam1.rotation, s.cam2_from_cam1.rotation);
     const double dir_err = DirectionErrorDeg(report.cam2_from_cam1.translation, s.cam2_from_cam1.translation);
-    EXPECT_LT(rot_err, 0.1) << seed;
-    EXPECT_LT(dir_err, 0.5) << seed;
+    worst_rot = std::max(worst_rot, rot_err);
+    worst_dir = std::max(worst_dir, dir_err);
+    EXPECT_LT(rot_err, outlier_ratio < 0.4 ? kRelRotBoundDeg30 : kRelRotBoundDeg50) << seed;
+    EXPECT_LT(dir_err, outlier_ratio < 0.4 ? kRelDirBoundDeg30 : kRelDirBoundDeg50) << seed;
     size_t true_inliers_found = 0, num_true = 0;
     for (size_t i = 0; i < s.is_inlier.size(); ++i) {
       num_true += s.is_inlier[i];
@@ -62,6 +73,8 @@ TEST_P(RelativePoseNoisy, AccurateWithNoiseAndOutliers) {
     // Random outliers near their epipolar line are accepted; at most a few percent.
     EXPECT_LE(report.num_inliers, num_true + 0.1 * (s.is_inlier.size() - num_true)) << seed;
   }
+  std::printf("relative pose, %.0f%% outliers: worst rotation %.4f deg, translation direction %.4f deg\n",
+              100 * outlier_ratio, worst_rot, worst_dir);
 }
 
 INSTANTIATE_TEST_SUITE_P(OutlierRatios, RelativePoseNoisy, ::testing::Values(0.3, 0.5));

@@ -1,5 +1,7 @@
 #include "geometry/triangulation.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -65,7 +67,21 @@ TEST(TriangulatePoint, RefinementLowersReprojectionError) {
   const auto a = TriangulatePoint(poses, x, linear);
   const auto b = TriangulatePoint(poses, x, TriangulationOptions{});
   ASSERT_TRUE(a && b);
-  EXPECT_LE(reproj(*b), reproj(*a));
+  // The refined point is the least-squares optimum: the gradient of the reprojection cost
+  // (central differences) vanishes there, while it does not at the linear (DLT) point, whose
+  // cost is measurably higher (measured: gradient 2.4e-7 -> 4e-15).
+  auto gradient = [&](const Eigen::Vector3d& P) {
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d h = 1e-4 * Eigen::Vector3d::Unit(k);
+      g[k] = (reproj(P + h) - reproj(P - h)) / 2e-4;
+    }
+    return g;
+  };
+  const double grad_linear = gradient(*a).norm(), grad_refined = gradient(*b).norm();
+  std::printf("cost %.4g -> %.4g, gradient %.3g -> %.3g\n", reproj(*a), reproj(*b), grad_linear, grad_refined);
+  EXPECT_LT(grad_refined, 1e-3 * grad_linear);
+  EXPECT_LT(reproj(*b), 0.999 * reproj(*a));  // measured: 0.25% lower
 }
 
 TEST(TriangulatePoint, ParallelRaysFail) {

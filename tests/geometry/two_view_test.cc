@@ -1,5 +1,7 @@
 #include "geometry/two_view.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -30,11 +32,24 @@ TEST(VerifyTwoView, GeneralSceneIsCalibrated) {
   EXPECT_LT(DirectionErrorDeg(g.cam2_from_cam1.translation, s.cam2_from_cam1.translation), 0.5);
   EXPECT_GE(CountTrueInliers(g.inliers, s.is_inlier), 0.95 * 280);
   EXPECT_LE(g.inliers.size(), 280 + 12u);
-  // E agrees with the pose; F and H were computed as well.
-  const Eigen::Matrix3d E = EssentialFromPose(g.cam2_from_cam1);
-  EXPECT_LT((g.E - E).norm(), 1e-12);
-  EXPECT_GT(g.F.norm(), 0);
-  EXPECT_GT(g.H.norm(), 0);
+  // E is the true essential matrix (up to scale and sign), F the true fundamental matrix: both
+  // put the true inliers on their epipolar lines to within the pixel noise.
+  const double e_error = testing::ProjectiveDistance(g.E, EssentialFromPose(s.cam2_from_cam1));
+  const double f_error = testing::ProjectiveDistance(g.F, testing::TrueFundamental(s));
+  const double f_dist = testing::MeanEpipolarDistancePx(g.F, s);
+  std::printf("E error %.5f, F error %.5f, F epipolar distance %.3f px\n", e_error, f_error, f_dist);
+  // Measured: E error 8.3e-4, F error 9e-5, distance 0.66 px (the 0.5 px noise in both images).
+  EXPECT_LT(e_error, 2.5e-3);
+  EXPECT_LT(f_error, 2.7e-4);
+  EXPECT_LT(f_dist, 1.0);
+  // H was estimated too, and explains at most max_h_inlier_ratio of the E inliers (a 3-D scene).
+  ASSERT_FALSE(g.H.isZero());
+  size_t h_inliers = 0;
+  for (int i : g.inliers)
+    h_inliers += ((g.H * s.pixels1[i].homogeneous()).hnormalized() - s.pixels2[i]).norm() < options.max_error_px;
+  std::printf("H inliers %zu of %zu\n", h_inliers, g.inliers.size());
+  EXPECT_GE(h_inliers, 4u);
+  EXPECT_LT(h_inliers, options.max_h_inlier_ratio * g.inliers.size());
 }
 
 TEST(VerifyTwoView, DistortedCameraIsCalibrated) {
@@ -93,7 +108,17 @@ TEST(VerifyTwoView, PlanarSceneIsPlanarOrPanoramic) {
   const TwoViewGeometry g = VerifyTwoView(camera, camera, p1, p2, TwoViewOptions{});
   EXPECT_EQ(g.config, TwoViewConfig::kPlanarOrPanoramic);
   EXPECT_GE(g.inliers.size(), 280u);
-  EXPECT_GT(g.H.norm(), 0);
+  // H is the plane's homography: it maps the (noisy) view-1 pixels onto view 2 within the noise.
+  double max_transfer = 0, sum_transfer = 0;
+  for (size_t i = 0; i < p1.size(); ++i) {
+    const double e = ((g.H * p1[i].homogeneous()).hnormalized() - p2[i]).norm();
+    max_transfer = std::max(max_transfer, e);
+    sum_transfer += e;
+  }
+  std::printf("H transfer: mean %.3f max %.3f px\n", sum_transfer / p1.size(), max_transfer);
+  // Measured: mean 0.89 px (the noise of both images), max 2.7 px.
+  EXPECT_LT(sum_transfer / p1.size(), 1.5);
+  EXPECT_LT(max_transfer, 4.0);
 }
 
 TEST(VerifyTwoView, PureRotationIsPlanarOrPanoramic) {

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/random.h"
+#include "geometry/essential.h"
 
 namespace psfm::testing {
 namespace {
@@ -101,6 +102,36 @@ SyntheticAbsolute MakeSyntheticAbsolute(uint64_t seed, int num_points, double ou
     s.bearings.push_back(ImageToBearing(s.camera, px));
   }
   return s;
+}
+
+double EpipolarDistancePx(const Eigen::Matrix3d& F, const Eigen::Vector2d& x1, const Eigen::Vector2d& x2) {
+  const Eigen::Vector3d l2 = F * x1.homogeneous(), l1 = F.transpose() * x2.homogeneous();
+  const double r = x2.homogeneous().dot(l2);
+  return 0.5 * (std::abs(r) / l2.head<2>().norm() + std::abs(r) / l1.head<2>().norm());
+}
+
+double MeanEpipolarDistancePx(const Eigen::Matrix3d& F, const SyntheticTwoView& s) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t i = 0; i < s.pixels1.size(); ++i) {
+    if (!s.is_inlier[i]) continue;
+    sum += EpipolarDistancePx(F, s.pixels1[i], s.pixels2[i]);
+    ++n;
+  }
+  return n ? sum / n : 0;
+}
+
+Eigen::Matrix3d TrueFundamental(const SyntheticTwoView& s) {
+  Eigen::Matrix3d K;
+  K << s.camera.params[kFx], 0, s.camera.params[kCx], 0, s.camera.params[kFy], s.camera.params[kCy], 0, 0, 1;
+  const Eigen::Matrix3d Kinv = K.inverse();
+  const Eigen::Matrix3d F = Kinv.transpose() * EssentialFromPose(s.cam2_from_cam1) * Kinv;
+  return F / F.norm();
+}
+
+double ProjectiveDistance(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
+  const Eigen::Matrix3d an = a / a.norm(), bn = b / b.norm();
+  return std::min((an - bn).norm(), (an + bn).norm());
 }
 
 }  // namespace psfm::testing

@@ -21,6 +21,16 @@ double RotationErrorDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b
 // Angle in degrees between two (non-zero) directions.
 double DirectionErrorDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b);
 
+// Symmetric point-to-epipolar-line distance (pixels, mean of both images) of x2^T F x1 = 0.
+double EpipolarDistancePx(const Eigen::Matrix3d& F, const Eigen::Vector2d& x1, const Eigen::Vector2d& x2);
+// Mean EpipolarDistancePx over the true inliers of the two-view scene (pixels; no distortion).
+struct SyntheticTwoView;
+double MeanEpipolarDistancePx(const Eigen::Matrix3d& F, const SyntheticTwoView& s);
+// The true fundamental matrix of the scene, K^-T [t]x R K^-1 (scaled to unit Frobenius norm).
+Eigen::Matrix3d TrueFundamental(const SyntheticTwoView& s);
+// Distance between two matrices up to scale and sign: min |A/|A| -+ B/|B||.
+double ProjectiveDistance(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b);
+
 struct SyntheticTwoView {
   Camera camera;                          // both views
   Rigid3d cam2_from_cam1;                 // ground truth, |t| = baseline
