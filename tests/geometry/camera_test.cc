@@ -1,8 +1,9 @@
 #include "geometry/camera.h"
 
-#include <opencv2/calib3d.hpp>
+#include <cstdio>
 
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
 
 #include "core/check.h"
 
@@ -20,6 +21,10 @@ Camera DistortedCamera() {
   return c;
 }
 
+// Measured 6.4e-13 / 8.6e-13 / 9.4e-13 px in the three tests below (double round-off at
+// 4000 px); asserted within 3x.
+constexpr double kMaxRoundTripErrorPx = 2.8e-12;
+
 TEST(Camera, UnprojectProjectRoundTripOverWholeImage) {
   const Camera c = DistortedCamera();
   double max_err = 0;
@@ -34,7 +39,8 @@ TEST(Camera, UnprojectProjectRoundTripOverWholeImage) {
       max_err = std::max(max_err, (px2 - px).norm());
     }
   }
-  EXPECT_LT(max_err, 1e-6);
+  std::printf("max error %.3g px\n", max_err);
+  EXPECT_LT(max_err, kMaxRoundTripErrorPx);
 }
 
 TEST(Camera, ProjectUnprojectRoundTripOfPoints) {
@@ -49,7 +55,8 @@ TEST(Camera, ProjectUnprojectRoundTripOfPoints) {
       max_err = std::max(max_err, (b - X.normalized()).norm() * c.fx());  // ~pixels
     }
   }
-  EXPECT_LT(max_err, 1e-6);
+  std::printf("max error %.3g px\n", max_err);
+  EXPECT_LT(max_err, kMaxRoundTripErrorPx);
 }
 
 TEST(Camera, AgreesWithOpenCvProjectPoints) {
@@ -68,7 +75,8 @@ TEST(Camera, AgreesWithOpenCvProjectPoints) {
     ASSERT_TRUE(ProjectToImage(c, Eigen::Vector3d(object[i].x, object[i].y, object[i].z), &px));
     max_err = std::max(max_err, (px - Eigen::Vector2d(projected[i].x, projected[i].y)).norm());
   }
-  EXPECT_LT(max_err, 1e-6);
+  std::printf("max error %.3g px\n", max_err);
+  EXPECT_LT(max_err, kMaxRoundTripErrorPx);
 }
 
 TEST(Camera, TemplatedProjectionMatchesAndRejectsBehind) {

@@ -1,5 +1,7 @@
 #include "geometry/similarity.h"
 
+#include <cstdio>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -94,9 +96,14 @@ TEST_P(Sim3dRansacOutliers, ScaleWithinTolerance) {
   options.seed = 3;
   const auto report = EstimateSim3dRansac(src, dst, options);
   ASSERT_TRUE(report.success);
-  EXPECT_NEAR(report.model.scale, truth.scale, 1e-3 * truth.scale);
-  EXPECT_LT(RotationErrorDeg(report.model.rotation, truth.rotation), 0.01);
-  EXPECT_LT((report.model.translation - truth.translation).norm(), 0.05);
+  std::printf("sim3 RANSAC %.0f%%: scale error %.3g (relative), rotation %.3g deg, translation %.3g\n", 100 * GetParam(),
+              std::abs(report.model.scale / truth.scale - 1), RotationErrorDeg(report.model.rotation, truth.rotation),
+              (report.model.translation - truth.translation).norm());
+  // Measured (30% / 50%): relative scale error 1.2e-5 / 4.4e-6, rotation 0.0007 / 0.0016 deg,
+  // translation 0.0056 / 0.0077 (0.05 noise); asserted within 3x of the worse.
+  EXPECT_NEAR(report.model.scale, truth.scale, 3.5e-5 * truth.scale);
+  EXPECT_LT(RotationErrorDeg(report.model.rotation, truth.rotation), 0.0049);
+  EXPECT_LT((report.model.translation - truth.translation).norm(), 0.023);
   EXPECT_EQ(report.inlier_mask, is_inlier);
 }
 
