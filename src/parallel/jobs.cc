@@ -27,35 +27,6 @@ nlohmann::json SpecKey(const ReconstructionJob& job) {
   return key;
 }
 
-JobResult ResultFromJson(const nlohmann::json& j) {
-  JobResult r;
-  r.name = j.value("name", "");
-  r.success = j.value("success", false);
-  r.message = j.value("message", "");
-  r.num_images = j.value("num_images", size_t{0});
-  r.num_registered = j.value("num_registered", size_t{0});
-  r.num_points3D = j.value("num_points3D", size_t{0});
-  r.num_models = j.value("num_models", size_t{0});
-  r.time_s = j.value("time_s", 0.0);
-  r.peak_memory_bytes = j.value("peak_memory_bytes", size_t{0});
-  if (j.contains("stats")) {
-    const auto& s = j.at("stats");
-    r.stats.time_registration_s = s.value("time_registration_s", 0.0);
-    r.stats.time_triangulation_s = s.value("time_triangulation_s", 0.0);
-    r.stats.time_local_ba_s = s.value("time_local_ba_s", 0.0);
-    r.stats.time_global_ba_s = s.value("time_global_ba_s", 0.0);
-    r.stats.time_total_s = s.value("time_total_s", 0.0);
-    r.stats.num_local_ba = s.value("num_local_ba", 0);
-    r.stats.num_global_ba = s.value("num_global_ba", 0);
-    r.stats.num_local_ba_iterations = s.value("num_local_ba_iterations", 0);
-    r.stats.num_global_ba_iterations = s.value("num_global_ba_iterations", 0);
-  }
-  if (j.contains("unregistered"))
-    for (const auto& [id, why] : j.at("unregistered").items())
-      r.unregistered[static_cast<image_t>(std::stoul(id))] = why.get<std::string>();
-  return r;
-}
-
 std::vector<Reconstruction> ReadModels(const fs::path& sparse_dir, size_t num_models) {
   std::vector<Reconstruction> models;
   for (size_t k = 0; k < num_models; ++k) models.push_back(ReadColmapModel((sparse_dir / std::to_string(k)).string()));
@@ -105,7 +76,7 @@ std::optional<JobResult> LoadJobResult(const ReconstructionJob& job) {
   if (!j.contains("spec") || !j.contains("result")) return std::nullopt;
   ReconstructionJob stored = JobFromJson(j.at("spec"));
   if (SpecKey(stored) != SpecKey(job)) return std::nullopt;
-  JobResult result = ResultFromJson(j.at("result"));
+  JobResult result = JobResultFromJson(j.at("result"));
   result.reused = true;
   result.model_dir = (fs::path(job.output_dir) / "sparse").string();
   result.models = ReadModels(result.model_dir, result.num_models);

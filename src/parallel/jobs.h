@@ -57,6 +57,7 @@ ReconstructionJob JobFromJson(const nlohmann::json& json);  // throws InputError
 nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& options);
 IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& json);
 nlohmann::json JobResultToJson(const JobResult& result);  // summary, without the models
+JobResult JobResultFromJson(const nlohmann::json& json);  // the summary back (models empty)
 
 // Runs one job (or reuses its finished folder). Never throws for an expected failure (no
 // initial pair, too few matches): the result says why. Bad input (missing database) throws.

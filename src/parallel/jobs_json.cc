@@ -59,6 +59,10 @@ nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& o) {
           {"max_reg_trials", o.max_reg_trials},
           {"multiple_models", o.multiple_models},
           {"min_model_size", o.min_model_size},
+          {"init_max_num_trials", o.init_max_num_trials},
+          {"init_max_error_px", o.init_max_error_px},
+          {"local_ba_max_iterations", o.local_ba_max_iterations},
+          {"min_num_visible_to_try", o.min_num_visible_to_try},
           {"ba", BaToJson(o.ba)}};
 }
 
@@ -79,6 +83,10 @@ IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& j) {
   Get(j, "max_reg_trials", &o.max_reg_trials);
   Get(j, "multiple_models", &o.multiple_models);
   Get(j, "min_model_size", &o.min_model_size);
+  Get(j, "init_max_num_trials", &o.init_max_num_trials);
+  Get(j, "init_max_error_px", &o.init_max_error_px);
+  Get(j, "local_ba_max_iterations", &o.local_ba_max_iterations);
+  Get(j, "min_num_visible_to_try", &o.min_num_visible_to_try);
   if (j.contains("ba")) o.ba = BaFromJson(j.at("ba"));
   return o;
 }
@@ -130,8 +138,47 @@ nlohmann::json JobResultToJson(const JobResult& r) {
             {"num_local_ba", r.stats.num_local_ba},
             {"num_global_ba", r.stats.num_global_ba},
             {"num_local_ba_iterations", r.stats.num_local_ba_iterations},
-            {"num_global_ba_iterations", r.stats.num_global_ba_iterations}}},
+            {"num_global_ba_iterations", r.stats.num_global_ba_iterations},
+            {"num_registration_failures", r.stats.num_registration_failures},
+            {"num_initial_pair_trials", r.stats.num_initial_pair_trials},
+            {"num_points_merged", r.stats.num_points_merged},
+            {"num_points_filtered", r.stats.num_points_filtered}}},
           {"unregistered", unregistered}};
+}
+
+JobResult JobResultFromJson(const nlohmann::json& j) {
+  JobResult r;
+  r.name = j.value("name", "");
+  r.success = j.value("success", false);
+  r.reused = j.value("reused", false);
+  r.message = j.value("message", "");
+  r.model_dir = j.value("model_dir", "");
+  r.num_images = j.value("num_images", size_t{0});
+  r.num_registered = j.value("num_registered", size_t{0});
+  r.num_points3D = j.value("num_points3D", size_t{0});
+  r.num_models = j.value("num_models", size_t{0});
+  r.time_s = j.value("time_s", 0.0);
+  r.peak_memory_bytes = j.value("peak_memory_bytes", size_t{0});
+  if (j.contains("stats")) {
+    const auto& s = j.at("stats");
+    r.stats.time_registration_s = s.value("time_registration_s", 0.0);
+    r.stats.time_triangulation_s = s.value("time_triangulation_s", 0.0);
+    r.stats.time_local_ba_s = s.value("time_local_ba_s", 0.0);
+    r.stats.time_global_ba_s = s.value("time_global_ba_s", 0.0);
+    r.stats.time_total_s = s.value("time_total_s", 0.0);
+    r.stats.num_local_ba = s.value("num_local_ba", 0);
+    r.stats.num_global_ba = s.value("num_global_ba", 0);
+    r.stats.num_local_ba_iterations = s.value("num_local_ba_iterations", 0);
+    r.stats.num_global_ba_iterations = s.value("num_global_ba_iterations", 0);
+    r.stats.num_registration_failures = s.value("num_registration_failures", 0);
+    r.stats.num_initial_pair_trials = s.value("num_initial_pair_trials", 0);
+    r.stats.num_points_merged = s.value("num_points_merged", size_t{0});
+    r.stats.num_points_filtered = s.value("num_points_filtered", size_t{0});
+  }
+  if (j.contains("unregistered"))
+    for (const auto& [id, why] : j.at("unregistered").items())
+      r.unregistered[static_cast<image_t>(std::stoul(id))] = why.get<std::string>();
+  return r;
 }
 
 }  // namespace psfm
