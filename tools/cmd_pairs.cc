@@ -10,6 +10,7 @@
 #include "core/timer.h"
 #include "features/database.h"
 #include "features/pairs_io.h"
+#include "retrieval/gps_pairs.h"
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
 #include "tools/command.h"
@@ -20,11 +21,12 @@ namespace {
 struct PairsCommandOptions {
   std::string database_path;
   std::string output_path;
-  std::string method = "retrieval";  // retrieval | exhaustive | sequential
+  std::string method = "retrieval";  // retrieval | gps | both | exhaustive | sequential
   std::string vocab_tree_path;       // empty: train on the dataset
   int overlap = 10;                  // sequential window, images
   RetrievalOptions retrieval;
   AutoTreeOptions auto_tree;
+  GpsPairOptions gps;
 };
 
 int Run(const PairsCommandOptions& o) {
@@ -39,7 +41,15 @@ int Run(const PairsCommandOptions& o) {
   } else if (o.method == "sequential") {
     pairs = SequentialPairs(db.ReadAllImages(), o.overlap);
     detail = ", overlap " + std::to_string(o.overlap);
-  } else if (o.method == "retrieval") {
+  } else if (o.method == "gps") {
+    const GpsPairReport report = SelectGpsPairs(db, o.gps);
+    if (report.num_images_with_gps < report.num_images)
+      Warn(std::to_string(report.num_images - report.num_images_with_gps) + " of " +
+           std::to_string(report.num_images) + " images have no GPS and get no pairs (use --method both)");
+    pairs = report.pairs;
+    detail = ", " + std::to_string(o.gps.num_neighbors) + " nearest + radius " + std::to_string(report.radius_m) +
+             " m, " + std::to_string(report.num_images_with_gps) + " images with GPS";
+  } else if (o.method == "retrieval" || o.method == "both") {
     o.retrieval.Check();
     o.auto_tree.Check();
     std::optional<VocabTree> tree;
@@ -49,8 +59,15 @@ int Run(const PairsCommandOptions& o) {
     pairs = report.pairs;
     detail = ", top-k " + std::to_string(o.retrieval.top_k) + ", " + std::to_string(report.num_words) + " words" +
              (report.trained_tree ? " (tree trained on this dataset)" : "");
+    if (o.method == "both") {
+      const GpsPairReport gps = SelectGpsPairs(db, o.gps);
+      pairs.insert(pairs.end(), gps.pairs.begin(), gps.pairs.end());
+      NormalizePairs(&pairs);
+      detail += " + " + std::to_string(gps.pairs.size()) + " GPS neighbour pairs (" +
+                std::to_string(pairs.size() - report.pairs.size()) + " new)";
+    }
   } else {
-    throw InputError("--method must be retrieval, exhaustive or sequential, not '" + o.method + "'");
+    throw InputError("--method must be retrieval, gps, both, exhaustive or sequential, not '" + o.method + "'");
   }
   WriteImagePairsFile(o.output_path, pairs, db);
   std::printf("pairs: %zu pairs for %zu images (%s%s) in %.1f s -> %s\n", pairs.size(), db.NumImages(),
@@ -59,12 +76,13 @@ int Run(const PairsCommandOptions& o) {
 }
 
 const RegisterCommand kRegisterPairs(
-    {"pairs", "Select image pairs to match (retrieval, exhaustive or sequential)", [](CLI::App& app) {
+    {"pairs", "Select image pairs to match (retrieval, GPS neighbours, both, exhaustive or sequential)", [](CLI::App& app) {
        auto o = std::make_shared<PairsCommandOptions>();
        app.add_option("--database", o->database_path, "Workspace database with features")->required();
        app.add_option("--output", o->output_path, "Pair list to write (\"name1 name2\" per line)")->required();
-       app.add_option("--method", o->method, "retrieval | exhaustive | sequential")
-           ->check(CLI::IsMember({"retrieval", "exhaustive", "sequential"}))
+       app.add_option("--method", o->method,
+                      "retrieval | gps (EXIF GPS neighbours) | both (retrieval + GPS) | exhaustive | sequential")
+           ->check(CLI::IsMember({"retrieval", "gps", "both", "exhaustive", "sequential"}))
            ->capture_default_str();
        app.add_option("--vocab-tree", o->vocab_tree_path,
                       "Vocabulary tree file from `psfm vocab-train` (default: train one on this dataset)");
@@ -72,6 +90,14 @@ const RegisterCommand kRegisterPairs(
            ->capture_default_str();
        app.add_option("--num-features", o->retrieval.num_features,
                       "Largest-scale features per image used for retrieval")
+           ->capture_default_str();
+       app.add_option("--gps-neighbors", o->gps.num_neighbors, "GPS methods: nearest images per image")
+           ->capture_default_str();
+       app.add_option("--gps-radius-ratio", o->gps.radius_ratio,
+                      "GPS methods: also every image within this x the median distance to the k-th nearest")
+           ->capture_default_str();
+       app.add_option("--gps-max-distance", o->gps.max_distance_m,
+                      "GPS methods: radius in metres instead of the automatic one (0: automatic)")
            ->capture_default_str();
        app.add_option("--overlap", o->overlap, "Sequential method: pair each image with the next N by name")
            ->capture_default_str();
@@ -82,6 +108,7 @@ const RegisterCommand kRegisterPairs(
        app.add_option("--threads", o->retrieval.num_threads, "Threads (<= 0: all cores)")->capture_default_str();
        return [o]() {
          o->auto_tree.tree.num_threads = o->retrieval.num_threads;
+         o->gps.num_threads = o->retrieval.num_threads;
          return Run(*o);
        };
      }});

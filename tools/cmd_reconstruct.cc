@@ -129,6 +129,16 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_flag("--refine-intrinsics", p.mapper.ba.refine_intrinsics,
                "Refine fx, fy, k1, k2 in every BA (fixed by default, as in the paper). Experimental: "
                "from an EXIF prior it registered fewer images than fixed intrinsics on a real set");
+  app.add_option("--gps-prior-sigma", p.gps.prior_sigma_m,
+                 "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
+                 "(0: off, the model is only similarity-aligned to the GPS)")
+      ->capture_default_str();
+  app.add_option("--gps-neighbors", p.gps_pair.num_neighbors,
+                 "Nearest images by GPS added to the retrieval pairs of each image with GPS")
+      ->capture_default_str();
+  app.add_flag("--no-gps", [&p](int64_t) { p.gps_pairs = false; p.gps.enabled = false; },
+               "Ignore EXIF GPS: retrieval pairs only, model left in its own frame (default: GPS neighbours added "
+               "to the pairs and the model aligned to the GPS in a local UTM frame, offset.txt)");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
   app.add_option("--gcp-image-size", o->gcp_image_long_side_px,

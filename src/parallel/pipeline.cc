@@ -60,8 +60,20 @@ void PrepareDatabase(const PipelineOptions& o, Database* db, PipelineReport* rep
   Stage pairs("pairs", report);
   RetrievalOptions retrieval = o.retrieval;
   retrieval.num_threads = o.num_threads;
-  const RetrievalReport rr = SelectRetrievalPairs(*db, nullptr, retrieval, o.auto_tree, progress);
-  pairs.Finish(std::to_string(rr.pairs.size()) + " pairs by vocabulary-tree retrieval");
+  RetrievalReport rr = SelectRetrievalPairs(*db, nullptr, retrieval, o.auto_tree, progress);
+  std::string pair_summary = std::to_string(rr.pairs.size()) + " pairs by vocabulary-tree retrieval";
+  if (o.gps_pairs && CountImagesWithGps(*db) >= 2) {  // retrieval + GPS neighbours ("both")
+    GpsPairOptions gps_pair = o.gps_pair;
+    gps_pair.num_threads = o.num_threads;
+    const GpsPairReport gr = SelectGpsPairs(*db, gps_pair);
+    const size_t before = rr.pairs.size();
+    rr.pairs.insert(rr.pairs.end(), gr.pairs.begin(), gr.pairs.end());
+    NormalizePairs(&rr.pairs);
+    pair_summary += " + " + std::to_string(gr.pairs.size()) + " GPS neighbour pairs (" +
+                    std::to_string(gr.num_images_with_gps) + " images with GPS) = " + std::to_string(rr.pairs.size()) +
+                    " (" + std::to_string(rr.pairs.size() - before) + " added by GPS)";
+  }
+  pairs.Finish(pair_summary);
   Stage match("match", report);
   MatchingOptions matching = o.matching;
   matching.num_threads = o.num_threads;
@@ -220,7 +232,9 @@ void PipelineOptions::Check() const {
   mapper.Check();
   clustering.Check();
   merge.Check();
+  gps.Check();
   if (!image_dir.empty()) {
+    gps_pair.Check();
     extraction.Check();
     retrieval.Check();
     matching.Check();
@@ -248,6 +262,12 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
     RunIncremental(o, graph, model, &report, progress);
   } else {
     RunJobsAndMerge(o, db, graph, PlanParallelJobs(o, graph, &report), model, &report, progress);
+  }
+  if (o.gps.enabled) {
+    Stage gps("gps_align", &report);
+    report.gps = AlignModelToGps(db.ReadAllImages(), o.gps, o.num_threads, model);
+    WriteGpsAlignmentOutputs(report.gps, o.output_dir);
+    gps.Finish(report.gps.message, !report.gps.success);
   }
   WriteOutputs(o, *model, &report);
   report.metrics = ComputeModelMetrics(*model, report.num_images, total.ElapsedSeconds());
@@ -282,6 +302,7 @@ nlohmann::json PipelineReport::ToJson() const {
   j["jobs_reused"] = num_jobs_reused;
   if (!merge.merges.empty() || !merge.unmerged.empty() || merge.success) j["merge"] = MergeReportToJson(merge);
   j["missing_images"] = MissingToJson(missing);
+  j["gps_alignment"] = gps.ToJson();
   return j;
 }
 

@@ -17,12 +17,14 @@
 #include "features/extraction.h"
 #include "features/matcher.h"
 #include "mapper/incremental_mapper.h"
+#include "parallel/gps_alignment.h"
 #include "parallel/jobs.h"
 #include "parallel/match_graph.h"
 #include "parallel/merging.h"
 #include "parallel/normalized_cut.h"
 #include "parallel/run_report.h"
 #include "parallel/wcds.h"
+#include "retrieval/gps_pairs.h"
 #include "retrieval/pair_selection.h"
 
 namespace psfm {
@@ -39,12 +41,15 @@ struct PipelineOptions {
   ExtractionOptions extraction;
   RetrievalOptions retrieval;
   AutoTreeOptions auto_tree;
+  bool gps_pairs = true;              // add GPS neighbours to the retrieval pairs when images carry GPS
+  GpsPairOptions gps_pair;            // the neighbour rule (retrieval/gps_pairs.h)
   MatchingOptions matching;
   MatchGraphOptions graph;            // min_num_inliers (paper: 50), edge_weight_ratio R_ew
   WcdsOptions wcds;                   // vertex_weight_ratio R_vw
   NormalizedCutOptions clustering;    // cluster_size
   IncrementalMapperOptions mapper;    // per job; seed and num_threads are set per job
   MergeOptions merge;
+  GpsAlignmentOptions gps;            // final model into a local metric frame by GPS (default on)
   void Check() const;                 // throws InputError naming the bad field
 };
 
@@ -61,6 +66,7 @@ struct PipelineReport {
   ModelMetrics metrics;                // Table 2 figures of the final model
   std::map<image_t, std::string> missing;  // image -> reason
   size_t num_jobs_reused = 0;
+  GpsAlignmentReport gps;              // GPS geo-referencing of the final model
   // Peak memory of the whole run: the largest stage peak. Each stage resets the kernel's
   // high-water mark, which also lowers what getrusage (and /usr/bin/time) report for the
   // process, so this, not an outside measurement, is the run's peak.

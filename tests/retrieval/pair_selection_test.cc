@@ -9,6 +9,8 @@
 #include "core/check.h"
 #include "core/timer.h"
 #include "features/sift.h"
+#include "geometry/geodesy.h"
+#include "retrieval/gps_pairs.h"
 #include "synth/survey.h"
 #include "testing/retrieval_synthetic.h"
 
@@ -117,6 +119,78 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
               n, overlapping.size(), pairs.size(), options.top_k, recall, tree.NumWords());
   EXPECT_GE(recall, 0.9);
   EXPECT_LT(pairs.size(), n * (n - 1) / 2);  // retrieval, not all pairs
+}
+
+// Truly overlapping pairs of a survey (>= min_overlap of the footprint, mean of both
+// directions). Pairs whose centres are more than max_distance_m apart are not ray-cast.
+std::set<std::pair<image_t, image_t>> OverlappingPairs(const Survey& survey, const TerrainRenderer& renderer,
+                                                       const std::vector<image_t>& ids, double min_overlap,
+                                                       double max_distance_m) {
+  std::set<std::pair<image_t, image_t>> overlapping;
+  const size_t n = survey.plan.images.size();
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n; ++j) {
+      const Eigen::Vector3d d = ProjectionCenter(survey.plan.images[i].cam_from_world) -
+                                ProjectionCenter(survey.plan.images[j].cam_from_world);
+      if (d.head<2>().norm() > max_distance_m) continue;
+      if (0.5 * (RenderedOverlap(survey, renderer, i, j) + RenderedOverlap(survey, renderer, j, i)) >= min_overlap)
+        overlapping.insert({ids[i], ids[j]});
+    }
+  }
+  return overlapping;
+}
+
+// Issue 13 item 3a: GPS neighbours recall >= 0.95 of the truly overlapping pairs (>= 30% of the
+// footprint shared, as for retrieval above) of a rendered nadir survey whose GPS has sigma 3 m
+// horizontally and 5 m vertically, with the default neighbour rule, at 80/70% and 85/80%
+// forward/side overlap. The sweep over k and the radius ratio is the measurement behind the
+// defaults. (Oblique rigs are out of GPS neighbours' reach: a 45-degree camera sees ground up to
+// 2.5 flight heights ahead, so overlapping obliques are far apart; on the five-camera rig,
+// 210 images, k = 20 recalled 0.12 and k = 50 with 1.5 x radius 0.56. There retrieval, which
+// `psfm reconstruct` always runs, carries the recall.)
+TEST(GpsNeighborPairs, RecallsOverlappingPairsOfNoisyGpsSurvey) {
+  for (const double overlap : {0.8, 0.85}) {
+    SurveyOptions survey_options;
+    survey_options.num_images = 120;
+    survey_options.flight.forward_overlap = overlap;
+    survey_options.flight.side_overlap = overlap - 0.1 + (overlap > 0.8 ? 0.05 : 0.0);
+    survey_options.flight.image_width = 800;
+    survey_options.flight.image_height = 600;
+    survey_options.flight.focal_px = 700;
+    survey_options.gps_sigma_horizontal_m = 3.0;
+    survey_options.gps_sigma_vertical_m = 5.0;
+    survey_options.seed = 9;
+    Survey survey;
+    std::unique_ptr<TerrainRenderer> renderer;
+    PlanSurvey(survey_options, &survey, &renderer);
+    const size_t n = survey.plan.images.size();
+    std::vector<image_t> ids;
+    for (size_t k = 0; k < n; ++k) ids.push_back(static_cast<image_t>(k + 1));
+    // Nadir footprints (114 x 86 m at 100 m) cannot overlap beyond their diagonal.
+    const auto overlapping = OverlappingPairs(survey, *renderer, ids, 0.3, 1.5 * survey_options.flight.flight_height_m);
+    ASSERT_GT(overlapping.size(), 3 * n);
+    const std::vector<Eigen::Vector3d> enu = Wgs84ToEnuAtMean(survey.gps_lat_lon_alt);
+    for (int k : {10, 15, 20, 30, 50}) {
+      for (double ratio : {0.0, 1.0, 1.5}) {
+        GpsPairOptions o;
+        o.num_neighbors = k;
+        o.radius_ratio = ratio;
+        double radius = 0;
+        const ImagePairList pairs = GpsNeighborPairs(ids, enu, o, &radius);
+        std::printf("overlap %.2f/%.2f, %zu images, %zu overlapping: k %2d ratio %.1f radius %6.1f m: %5zu pairs, "
+                    "recall %.3f\n", survey_options.flight.forward_overlap, survey_options.flight.side_overlap, n,
+                    overlapping.size(), k, ratio, radius, pairs.size(), Recall(pairs, overlapping));
+      }
+    }
+    const ImagePairList pairs = GpsNeighborPairs(ids, enu, GpsPairOptions());
+    const double recall = Recall(pairs, overlapping);
+    RecordProperty("recall_" + std::to_string(static_cast<int>(100 * overlap)), std::to_string(recall));
+    EXPECT_GE(recall, 0.95) << overlap;
+    EXPECT_LT(pairs.size(), n * (n - 1) / 4) << overlap;  // neighbours, not near-exhaustive
+    GpsPairOptions one_thread;
+    one_thread.num_threads = 1;
+    EXPECT_EQ(GpsNeighborPairs(ids, enu, one_thread), pairs);
+  }
 }
 
 // The database driver: features read from SQLite, top-scale selection, tree trained on the fly.
