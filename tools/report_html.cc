@@ -338,6 +338,34 @@ std::string FailedImages(const ReportInputs& in) {
   return s.str();
 }
 
+// Every merge of the run and every cluster model that did not merge, with why (report.json
+// "merge": common points, similarity inliers, bidirectional errors, the loose-threshold check).
+std::string MergeTable(const json& run) {
+  if (!run.is_object() || !run.contains("merge") || !run["merge"].is_object()) return "";
+  const json& m = run["merge"];
+  std::ostringstream s;
+  s << "<h3>Cluster merging</h3><table><tr><th>cluster model</th><th>result</th><th>common points</th>"
+       "<th>similarity inliers</th><th>error (px)</th><th>details</th></tr>";
+  for (const json& step : m.value("merges", json::array())) {
+    s << "<tr><td>" << Escape(step.value("cluster", std::string())) << "</td><td>merged (round "
+      << step.value("round", 0) << ")</td><td>" << step.value("common_points", 0) << "</td><td>"
+      << step.value("inliers", 0) << "</td><td>rms " << Fmt(step.value("rms_error_px", 0.0), 2) << "</td><td>"
+      << step.value("new_images", 0) << " new images, " << step.value("fused_points", 0) << " fused points</td></tr>";
+  }
+  const json details = m.value("unmerged_details", json::object());
+  for (auto it = details.begin(); it != details.end(); ++it) {
+    const json& d = it.value();
+    s << "<tr><td>" << Escape(it.key()) << "</td><td><b>not merged</b></td><td>" << d.value("common_points", 0)
+      << "</td><td>" << d.value("similarity_inliers", 0) << "</td><td>median " << Fmt(d.value("median_error_px", 0.0), 2)
+      << "</td><td>" << Escape(d.value("reason", std::string())) << "</td></tr>";
+  }
+  s << "</table><p>" << m.value("resected_images", json::array()).size()
+    << " images registered afterwards by resection into the merged model";
+  if (m.value("retry_rounds", 0) > 0) s << "; " << m.value("retry_rounds", 0) << " merge retries after resection";
+  s << ".</p>";
+  return s.str();
+}
+
 }  // namespace
 
 std::vector<std::string> ReportSectionTitles() {
@@ -384,7 +412,8 @@ std::string RenderReportHtml(const ReportInputs& in) {
   h << Section(titles[2], g0.empty() ? "" :
                    g0 + "<p class=\"legend\"><span style=\"color:#d62728\">&#9679; WCDS image</span>"
                         "<span style=\"color:#6baed6\">&#9679; other image</span> edge opacity: Eq. 2 weight</p>");
-  h << Section(titles[3], DrawMatchGraph(in, 1));
+  const std::string clusters = DrawMatchGraph(in, 1);
+  h << Section(titles[3], clusters.empty() ? "" : clusters + MergeTable(in.run));
   h << Section(titles[4], DrawTopView(in.model));
   h << Section(titles[5], FailedImages(in));
   h << Section(titles[6], ErrorCharts(in.model));

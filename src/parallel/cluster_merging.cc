@@ -37,8 +37,8 @@ std::vector<Candidate> RankCandidates(const MatchSource& matches, const std::vec
 // Tries the ranked candidates in order; merges the first that aligns. Returns its queue entry
 // or the queue size if none merged (reasons in *reasons).
 bool MergeBest(const std::vector<ClusterModel>& clusters, const std::vector<Candidate>& ranked,
-               const MergeOptions& options, Reconstruction* merged, MergeReport* report,
-               std::map<std::string, std::string>* reasons, size_t* merged_index) {
+               const MergeOptions& options, int round, Reconstruction* merged, MergeReport* report,
+               std::map<std::string, AlignmentSummary>* reasons, size_t* merged_index) {
   for (const Candidate& c : ranked) {
     const ClusterModel& cluster = clusters[c.index];
     AlignmentOptions align = options.alignment;
@@ -47,11 +47,13 @@ bool MergeBest(const std::vector<ClusterModel>& clusters, const std::vector<Cand
     const AlignmentReport a = AlignModels(cluster.model, *merged, c.common, align);
     report->time_alignment_s += timer.ElapsedSeconds();
     if (!a.success) {
-      (*reasons)[cluster.name] = a.message;
+      (*reasons)[cluster.name] = a.summary;
+      ++report->num_failed_attempts;
       continue;
     }
     MergeStep step;
     step.name = cluster.name;
+    step.round = round;
     step.num_common_points = a.num_common_points;
     step.num_inliers = a.num_inliers;
     step.rms_error_px = a.rms_error_px;
@@ -80,10 +82,11 @@ void ListMissing(const std::vector<image_t>& expected, const Reconstruction& mer
     if (it != merged.images.end() && it->second.registered) continue;
     std::string why;
     if (in_unmerged.count(id)) why = in_unmerged[id];
+    else if (known.count(id) && known.at(id).rfind("in no job", 0) == 0) why = known.at(id);
     else if (known.count(id)) why = "not registered by its job (" + known.at(id) + ")";
     else why = "not registered by its job";
     auto rit = report->register_remaining.failed.find(id);
-    if (rit != report->register_remaining.failed.end()) why += "; " + rit->second;
+    if (rit != report->register_remaining.failed.end()) why += "; resection: " + rit->second;
     report->missing[id] = why;
   }
 }
@@ -111,27 +114,43 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
     queue.erase(largest);
   }
   const size_t total = queue.size();
-  std::map<std::string, std::string> why_not;
-  while (!queue.empty()) {
-    ReportProgress(progress, "merge", total - queue.size(), total);
-    const std::vector<Candidate> ranked = RankCandidates(matches, clusters, queue, *merged, &report);
-    size_t merged_index = 0;
-    if (!MergeBest(clusters, ranked, options, merged, &report, &why_not, &merged_index)) break;
-    queue.erase(std::find(queue.begin(), queue.end(), merged_index));
-  }
-  ReportProgress(progress, "merge", total, total);
-  for (size_t index : queue) report.unmerged[clusters[index].name] = why_not[clusters[index].name];
-
-  if (options.resect_unregistered) {
+  std::map<std::string, AlignmentSummary> why_not;
+  // Merge rounds; after each, a resection pass for the images still missing; clusters that did
+  // not merge are retried while the resection registered new images (they now share images
+  // with M).
+  for (int round = 0;; ++round) {
+    while (!queue.empty()) {
+      ReportProgress(progress, "merge", total - queue.size(), total);
+      const std::vector<Candidate> ranked = RankCandidates(matches, clusters, queue, *merged, &report);
+      size_t merged_index = 0;
+      if (!MergeBest(clusters, ranked, options, round, merged, &report, &why_not, &merged_index)) break;
+      queue.erase(std::find(queue.begin(), queue.end(), merged_index));
+    }
+    if (!options.resect_unregistered) break;
     std::vector<image_t> candidates;
     for (image_t id : expected_images) {
       auto it = merged->images.find(id);
       if (it == merged->images.end() || !it->second.registered) candidates.push_back(id);
     }
     ReportProgress(progress, "resection", 0, candidates.size());
-    report.register_remaining = RegisterRemainingImages(matches, candidates, options.register_remaining, merged);
+    const RegisterRemainingReport pass = RegisterRemainingImages(matches, candidates, options.register_remaining, merged);
     ReportProgress(progress, "resection", candidates.size(), candidates.size());
+    RegisterRemainingReport& all = report.register_remaining;
+    all.registered.insert(all.registered.end(), pass.registered.begin(), pass.registered.end());
+    for (image_t id : pass.registered) all.failed.erase(id);
+    for (const auto& [id, why] : pass.failed) all.failed[id] = why;
+    all.num_new_points += pass.num_new_points;
+    all.num_new_observations += pass.num_new_observations;
+    if (queue.empty() || pass.registered.empty() || round >= options.max_retry_rounds) break;
+    report.num_retry_rounds = round + 1;
   }
+  ReportProgress(progress, "merge", total, total);
+  for (size_t index : queue) {
+    const std::string& name = clusters[index].name;
+    report.unmerged[name] = why_not[name].message;
+    report.unmerged_details[name] = why_not[name];
+  }
+
   if (options.final_bundle_adjustment && NumRegisteredImages(*merged) >= 2) {
     FilterObservations(options.filter_max_reproj_error_px, merged);
     report.final_ba = GlobalBundleAdjust(options.ba, merged);

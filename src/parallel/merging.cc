@@ -21,24 +21,83 @@ void AlignmentOptions::Check() const {
   if (!(min_inlier_ratio > 0 && min_inlier_ratio <= 1)) throw InputError("alignment.min_inlier_ratio must be in (0, 1]");
   if (max_iterations < 1) throw InputError("alignment.max_iterations must be >= 1");
   if (max_correspondences < 0) throw InputError("alignment.max_correspondences must be >= 0");
+  if (!(diagnostic_threshold_factor >= 1)) throw InputError("alignment.diagnostic_threshold_factor must be >= 1");
 }
 
 void MergeOptions::Check() const {
   alignment.Check();
   register_remaining.Check();
   if (!(filter_max_reproj_error_px > 0)) throw InputError("merge.filter_max_reproj_error_px must be > 0");
+  if (max_retry_rounds < 0) throw InputError("merge.max_retry_rounds must be >= 0");
 }
+
+namespace {
+
+// Median of r_i (px) over all pairs of `error` under `model`.
+double MedianError(const BidirectionalReprojectionError& error, const Sim3d& model) {
+  if (error.size() == 0) return 0;
+  std::vector<double> r(error.size());
+  for (size_t i = 0; i < r.size(); ++i) r[i] = std::sqrt(error.SquaredError(model, i));
+  std::nth_element(r.begin(), r.begin() + r.size() / 2, r.end());
+  return r[r.size() / 2];
+}
+
+// One-to-one inliers among all pairs under `model` at `max_error_px`; *sum_sq gets sum r_i^2
+// over all (not only one-to-one) inliers.
+std::vector<CommonPoint> InliersUnder(const BidirectionalReprojectionError& error, const std::vector<CommonPoint>& common,
+                                      const Sim3d& model, double max_error_px, size_t* num_inliers, double* sum_sq) {
+  const double max_sq = max_error_px * max_error_px;
+  std::vector<CommonPoint> inliers;
+  *sum_sq = 0;
+  for (size_t i = 0; i < common.size(); ++i) {
+    const double r2 = error.SquaredError(model, i);
+    if (r2 > max_sq) continue;
+    inliers.push_back(common[i]);
+    *sum_sq += r2;
+  }
+  *num_inliers = inliers.size();
+  return UniqueCommonPoints(inliers);
+}
+
+RansacReport<Sim3d> RunSimilarityRansac(const BidirectionalReprojectionError& error, const AlignmentOptions& options,
+                                        double max_error_px) {
+  RansacOptions ransac;
+  ransac.max_error = max_error_px;
+  ransac.min_inlier_ratio = options.min_inlier_ratio;
+  ransac.max_iterations = options.max_iterations;
+  ransac.seed = options.seed;
+  return EstimateSim3dRansac(error.source_points(), error.reference_points(), ransac, error.AsResidual());
+}
+
+// Fills the loose-threshold diagnosis of a failed alignment.
+void Diagnose(const BidirectionalReprojectionError& sample_error, const BidirectionalReprojectionError& all_error,
+              const std::vector<CommonPoint>& common, const AlignmentOptions& options, AlignmentSummary* summary) {
+  summary->loose_threshold_px = options.max_error_px * options.diagnostic_threshold_factor;
+  const RansacReport<Sim3d> loose = RunSimilarityRansac(sample_error, options, summary->loose_threshold_px);
+  if (!loose.success) return;
+  size_t num = 0;
+  double sum_sq = 0;
+  summary->num_loose_inliers = InliersUnder(all_error, common, loose.model, summary->loose_threshold_px, &num, &sum_sq).size();
+  summary->loose_median_error_px = MedianError(all_error, loose.model);
+}
+
+}  // namespace
 
 AlignmentReport AlignModels(const Reconstruction& source, const Reconstruction& reference,
                             const std::vector<CommonPoint>& common, const AlignmentOptions& options) {
   options.Check();
   AlignmentReport report;
-  report.num_common_points = common.size();
+  AlignmentSummary& summary = report.summary;
+  report.num_common_points = summary.num_common_points = common.size();
+  summary.num_unique_common_points = UniqueCommonPoints(common).size();
+  auto fail = [&](const std::string& why) {
+    report.message = summary.message = why;
+    return report;
+  };
   if (static_cast<int>(common.size()) < options.min_common_points) {
     std::ostringstream s;
     s << common.size() << " common 3D points < " << options.min_common_points;
-    report.message = s.str();
-    return report;
+    return fail(s.str());
   }
   // RANSAC on the most-voted pairs (ties keep the id order of `common`).
   std::vector<CommonPoint> selected = common;
@@ -48,37 +107,32 @@ AlignmentReport AlignModels(const Reconstruction& source, const Reconstruction& 
     selected.resize(options.max_correspondences);
   }
   const BidirectionalReprojectionError sample_error(source, reference, selected);
-  RansacOptions ransac;
-  ransac.max_error = options.max_error_px;
-  ransac.min_inlier_ratio = options.min_inlier_ratio;
-  ransac.max_iterations = options.max_iterations;
-  ransac.seed = options.seed;
-  const RansacReport<Sim3d> fit = EstimateSim3dRansac(sample_error.source_points(), sample_error.reference_points(),
-                                                       ransac, sample_error.AsResidual());
-  if (!fit.success) {
-    report.message = "similarity RANSAC found no model";
-    return report;
-  }
-  // Inliers among all common pairs under the final estimate.
   const BidirectionalReprojectionError all_error(source, reference, common);
-  const double max_sq = options.max_error_px * options.max_error_px;
-  std::vector<CommonPoint> inliers;
+  const RansacReport<Sim3d> fit = RunSimilarityRansac(sample_error, options, options.max_error_px);
+  auto describe = [&](const std::string& head) {
+    std::ostringstream s;
+    s << head << " (" << common.size() << " common points, " << summary.num_unique_common_points << " one-to-one";
+    if (summary.scale > 0) s << ", median bidirectional error " << summary.median_error_px << " px";
+    Diagnose(sample_error, all_error, common, options, &summary);
+    s << "; at " << summary.loose_threshold_px << " px: " << summary.num_loose_inliers << " inliers";
+    if (summary.num_loose_inliers > 0) s << ", median error " << summary.loose_median_error_px << " px";
+    s << ")";
+    return fail(s.str());
+  };
+  if (!fit.success) return describe("similarity RANSAC found no model");
+  // Inliers among all common pairs under the final estimate.
   double sum_sq = 0;
-  for (size_t i = 0; i < common.size(); ++i) {
-    const double r2 = all_error.SquaredError(fit.model, i);
-    if (r2 > max_sq) continue;
-    inliers.push_back(common[i]);
-    sum_sq += r2;
-  }
-  report.num_inliers = inliers.size();
-  report.rms_error_px = inliers.empty() ? 0 : std::sqrt(sum_sq / inliers.size());
+  report.inliers = InliersUnder(all_error, common, fit.model, options.max_error_px, &report.num_inliers, &sum_sq);
+  report.rms_error_px = report.num_inliers == 0 ? 0 : std::sqrt(sum_sq / report.num_inliers);
   report.ref_from_source = fit.model;
-  report.inliers = UniqueCommonPoints(inliers);
+  summary.num_inliers = report.inliers.size();
+  summary.rms_error_px = report.rms_error_px;
+  summary.scale = fit.model.scale;
+  summary.median_error_px = MedianError(all_error, fit.model);
   if (static_cast<int>(report.inliers.size()) < options.min_inliers) {
     std::ostringstream s;
     s << report.inliers.size() << " similarity inliers < " << options.min_inliers;
-    report.message = s.str();
-    return report;
+    return describe(s.str());
   }
   report.success = true;
   return report;

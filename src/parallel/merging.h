@@ -29,7 +29,26 @@ struct AlignmentOptions {
   int max_iterations = 2000;       // RANSAC iteration cap
   int max_correspondences = 5000;  // most-voted pairs used by RANSAC (0: all), for speed
   uint64_t seed = 0;               // RANSAC stream
+  // Diagnosis of a failed alignment: RANSAC again with the threshold multiplied by this, to
+  // tell a threshold that is too tight for the models' disagreement (many loose inliers) from
+  // wrong common points (few at any threshold). >= 1.
+  double diagnostic_threshold_factor = 8;
   void Check() const;              // throws InputError naming the bad field
+};
+
+// What an alignment attempt found, without the point lists (kept for the report).
+struct AlignmentSummary {
+  size_t num_common_points = 0;         // distinct (source, reference) pairs
+  size_t num_unique_common_points = 0;  // one-to-one pairs (UniqueCommonPoints)
+  size_t num_inliers = 0;               // one-to-one inliers at max_error_px
+  double rms_error_px = 0;              // sqrt(mean r_i^2) over the inliers (Eq. 8)
+  double median_error_px = 0;           // median r_i over all common pairs under the estimate
+  double scale = 0;                     // of the estimate (0: none)
+  // Failed alignments only: the diagnostic RANSAC at loose_threshold_px.
+  double loose_threshold_px = 0;
+  size_t num_loose_inliers = 0;          // one-to-one
+  double loose_median_error_px = 0;      // median r_i over all common pairs under that estimate
+  std::string message;                  // empty on success, else why it failed
 };
 
 struct AlignmentReport {
@@ -40,6 +59,7 @@ struct AlignmentReport {
   double rms_error_px = 0;          // sqrt(mean r_i^2) over the inliers (Eq. 8)
   std::vector<CommonPoint> inliers; // one per source point, most votes first kept
   std::string message;
+  AlignmentSummary summary;         // the figures above plus the error distribution / diagnosis
 };
 
 // Estimates ref_from_source from common points (Eq. 7 on samples, Eq. 8 as inlier test, final
@@ -71,6 +91,10 @@ struct MergeOptions {
   AlignmentOptions alignment;
   RegisterRemainingOptions register_remaining;
   bool resect_unregistered = true;       // second chance for images missing after merging
+  // After a resection pass, clusters that did not merge are tried again (the resected images
+  // are now shared with M, which gives common points) and resection is repeated, up to this
+  // many extra rounds while something changes. 0: no retry.
+  int max_retry_rounds = 2;
   bool final_bundle_adjustment = true;   // Algorithm 1's final BA
   double filter_max_reproj_error_px = 4; // observations above are removed before and after the final BA
   BundleAdjustmentOptions ba;            // final BA
@@ -91,6 +115,9 @@ struct MergeReport {
   bool success = false;                         // a merged model exists
   std::vector<MergeStep> merges;                // in merge order
   std::map<std::string, std::string> unmerged;  // cluster model -> reason
+  std::map<std::string, AlignmentSummary> unmerged_details;  // its last alignment attempt
+  size_t num_failed_attempts = 0;               // alignment attempts that failed (all rounds)
+  int num_retry_rounds = 0;                     // merge rounds run after a resection pass
   RegisterRemainingReport register_remaining;
   BundleAdjustmentSummary final_ba;
   std::map<image_t, std::string> missing;       // expected image -> why it is not in the model

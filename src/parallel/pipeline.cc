@@ -10,6 +10,7 @@
 #include "core/timer.h"
 #include "mapper/colmap_io.h"
 #include "mapper/ply.h"
+#include "parallel/job_plan.h"
 
 namespace fs = std::filesystem;
 
@@ -100,19 +101,23 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
   WriteTextFileAtomic((fs::path(o.output_dir) / "wcds.json").string(), WcdsToJson(graph, wcds, o.wcds).dump(2));
   WriteTextFileAtomic((fs::path(o.output_dir) / "clusters.json").string(),
                       ClustersToJson(graph, clusters, o.clustering).dump(2));
-  report->wcds_size = wcds.image_ids.size();
-  report->wcds_ratio = wcds.selected_ratio;
+  const JobPlan plan = PlanJobImages(graph, wcds, clusters);
+  report->wcds_size = plan.wcds_images.size();
+  report->wcds_ratio = graph.NumVertices() > 0 ? static_cast<double>(plan.wcds_images.size()) / graph.NumVertices() : 0;
+  report->resection_only = plan.resection_only;
   std::vector<ReconstructionJob> jobs;
-  jobs.push_back(MakeJob(o, "wcds", wcds.image_ids, 0, 1));
-  for (size_t c = 0; c < clusters.clusters.size(); ++c) {
+  jobs.push_back(MakeJob(o, "wcds", plan.wcds_images, 0, 1));
+  for (size_t c = 0; c < plan.clusters.size(); ++c) {
     char name[32];
     std::snprintf(name, sizeof(name), "cluster_%03zu", c);
-    jobs.push_back(MakeJob(o, name, ImageIdsOf(graph, clusters.clusters[c]), c + 1, 1));
-    report->cluster_sizes.push_back(clusters.clusters[c].size());
+    jobs.push_back(MakeJob(o, name, plan.clusters[c], c + 1, 1));
+    report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   std::ostringstream s;
-  s << "WCDS " << wcds.image_ids.size() << " images (" << 100 * wcds.selected_ratio << "%), "
-    << clusters.clusters.size() << " clusters";
+  s << "WCDS " << plan.wcds_images.size() << " images (" << 100 * report->wcds_ratio << "%), " << plan.clusters.size()
+    << " clusters";
+  if (!plan.resection_only.empty())
+    s << ", " << plan.resection_only.size() << " images without a match-graph edge left to resection";
   stage.Finish(s.str());
   return jobs;
 }
@@ -161,7 +166,9 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
     return all;
   }());
   for (size_t v = 0; v < graph.NumVertices(); ++v)
-    if (graph.adjacency[v].empty()) reasons[graph.vertices[v].image_id] = "no edge in the match graph";
+    if (graph.adjacency[v].empty())
+      reasons[graph.vertices[v].image_id] =
+          "in no job: no match-graph edge (no pair with >= " + std::to_string(o.graph.min_num_inliers) + " inliers)";
   MergeOptions merge_options = o.merge;
   merge_options.ba.num_threads = o.num_threads;
   const DatabaseMatchSource source(&db, o.mapper.min_num_matches);
@@ -277,6 +284,7 @@ nlohmann::json PipelineReport::ToJson() const {
   j["table2"] = MetricsToJson(metrics);
   j["wcds"] = {{"size", wcds_size}, {"ratio", wcds_ratio}};
   j["clusters"] = {{"count", cluster_sizes.size()}, {"sizes", cluster_sizes}};
+  j["resection_only_images"] = resection_only;
   j["jobs"] = nlohmann::json::array();
   for (const JobResult& r : jobs) j["jobs"].push_back(JobResultToJson(r));
   j["jobs_reused"] = num_jobs_reused;

@@ -56,6 +56,7 @@ struct PipelineReport {
   size_t wcds_size = 0;
   double wcds_ratio = 0;
   std::vector<size_t> cluster_sizes;
+  std::vector<image_t> resection_only; // no match-graph edge: in no job, resected after merging
   std::vector<JobResult> jobs;         // models dropped after merging
   MergeReport merge;
   ModelMetrics metrics;                // Table 2 figures of the final model

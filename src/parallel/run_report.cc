@@ -57,6 +57,7 @@ nlohmann::json MergeReportToJson(const MergeReport& r) {
   nlohmann::json merges = nlohmann::json::array();
   for (const MergeStep& s : r.merges)
     merges.push_back({{"cluster", s.name},
+                      {"round", s.round},
                       {"common_points", s.num_common_points},
                       {"inliers", s.num_inliers},
                       {"rms_error_px", s.rms_error_px},
@@ -66,10 +67,25 @@ nlohmann::json MergeReportToJson(const MergeReport& r) {
                       {"new_points", s.fuse.num_new_points}});
   nlohmann::json unmerged = nlohmann::json::object();
   for (const auto& [name, why] : r.unmerged) unmerged[name] = why;
+  nlohmann::json details = nlohmann::json::object();
+  for (const auto& [name, a] : r.unmerged_details)
+    details[name] = {{"reason", a.message},
+                     {"common_points", a.num_common_points},
+                     {"one_to_one_common_points", a.num_unique_common_points},
+                     {"similarity_inliers", a.num_inliers},
+                     {"inlier_rms_error_px", a.rms_error_px},
+                     {"median_error_px", a.median_error_px},
+                     {"scale", a.scale},
+                     {"loose_threshold_px", a.loose_threshold_px},
+                     {"loose_inliers", a.num_loose_inliers},
+                     {"loose_median_error_px", a.loose_median_error_px}};
   return {{"success", r.success},
           {"message", r.message},
           {"merges", merges},
           {"unmerged", unmerged},
+          {"unmerged_details", details},
+          {"failed_attempts", r.num_failed_attempts},
+          {"retry_rounds", r.num_retry_rounds},
           {"resected_images", r.register_remaining.registered},
           {"resection_new_points", r.register_remaining.num_new_points},
           {"final_ba",

@@ -46,8 +46,9 @@ struct Coloring {
 };
 
 // Step 1 + the loop of steps 2-3 on one component; returns the black vertices in scan order.
-std::vector<int> ComponentWcds(const std::vector<int>& component, double r_vw, int max_white_neighbors,
-                               Coloring* state) {
+std::vector<int> ComponentWcds(const std::vector<int>& component, const WcdsOptions& options,
+                               int max_white_neighbors, Coloring* state) {
+  const double r_vw = options.vertex_weight_ratio;
   int start = component.front();
   for (int v : component) {
     if (state->white_neighbors[v] > state->white_neighbors[start]) start = v;  // ascending: ties keep the lowest
@@ -63,6 +64,7 @@ std::vector<int> ComponentWcds(const std::vector<int>& component, double r_vw, i
     int best = -1;
     double best_importance = -1;
     for (int g : state->gray) {
+      if (options.only_extending_vertices && state->white_neighbors[g] == 0) continue;
       const double w_ngb = max_white_neighbors > 0
                                ? static_cast<double>(state->white_neighbors[g]) / max_white_neighbors
                                : 0.0;                                                    // Eq. 6
@@ -72,6 +74,7 @@ std::vector<int> ComponentWcds(const std::vector<int>& component, double r_vw, i
         best = g;
       }
     }
+    PSFM_CHECK_MSG(best >= 0, "white vertices left but no gray vertex with a white neighbour");
     current = best;
   }
   state->gray.clear();  // gray vertices of this component stay gray (dominated)
@@ -95,7 +98,7 @@ WcdsResult ExtractWcds(const MatchGraph& graph, const WcdsOptions& options) {
   Coloring state(graph);
   for (std::vector<int>& component : ConnectedComponents(graph)) {
     WcdsComponent c;
-    c.black = ComponentWcds(component, options.vertex_weight_ratio, result.max_white_neighbors, &state);
+    c.black = ComponentWcds(component, options, result.max_white_neighbors, &state);
     c.vertices = std::move(component);
     result.vertices.insert(result.vertices.end(), c.black.begin(), c.black.end());
     result.components.push_back(std::move(c));
@@ -122,9 +125,38 @@ bool IsConnectedDominatingSet(const MatchGraph& graph, const std::vector<int>& c
   return true;
 }
 
+std::vector<int> GreedyDominatingSet(const MatchGraph& graph) {
+  const size_t n = graph.NumVertices();
+  std::vector<char> dominated(n, 0), chosen(n, 0);
+  std::vector<int> gain(n);  // undominated vertices in the closed neighbourhood
+  for (size_t v = 0; v < n; ++v) gain[v] = static_cast<int>(graph.adjacency[v].size()) + 1;
+  size_t remaining = n;
+  std::vector<int> set;
+  auto dominate = [&](int u) {
+    if (dominated[u]) return;
+    dominated[u] = 1;
+    --remaining;
+    --gain[u];
+    for (const auto& [w, e] : graph.adjacency[u]) --gain[w];
+  };
+  while (remaining > 0) {
+    int best = -1;
+    for (size_t v = 0; v < n; ++v)
+      if (!chosen[v] && (best < 0 || gain[v] > gain[best])) best = static_cast<int>(v);
+    chosen[best] = 1;
+    set.push_back(best);
+    dominate(best);
+    for (const auto& [u, e] : graph.adjacency[best]) dominate(u);
+  }
+  std::sort(set.begin(), set.end());
+  return set;
+}
+
 nlohmann::json WcdsToJson(const MatchGraph& graph, const WcdsResult& result, const WcdsOptions& options) {
   nlohmann::json j;
   j["vertex_weight_ratio"] = options.vertex_weight_ratio;
+  j["only_extending_vertices"] = options.only_extending_vertices;
+  j["greedy_dominating_set_size"] = GreedyDominatingSet(graph).size();
   j["num_images"] = graph.NumVertices();
   j["num_selected"] = result.vertices.size();
   j["selected_ratio"] = result.selected_ratio;

@@ -8,6 +8,16 @@
 //      N_ngb = white neighbours of the gray vertex now, N_max_ngb = the largest number of white
 //      neighbours of any vertex in the initial graph (its maximum degree), w_ij = the largest
 //      edge weight from the gray vertex to a black vertex;
+//      candidates are the gray vertices that still have a white neighbour (N_ngb > 0): scanning
+//      one without dominates nothing new and only grows the set. This is Guha & Khuller's rule
+//      (a vertex of zero gain is never scanned) and leaves Eq. 5 to rank the useful candidates.
+//      While a white vertex remains, one is adjacent to a gray vertex (a white vertex next to a
+//      black one would have been marked gray), so a candidate always exists and the set stays
+//      connected (each scanned vertex is adjacent to a black one) and dominating. On real match
+//      graphs, whose edge weights are high and close to each other, the paper's literal rule
+//      (every gray vertex a candidate) lets the edge term outweigh w_ngb once few white
+//      vertices remain and selects most of the graph (91.6% of a 167-image survey, against 26%
+//      with the restriction); `only_extending_vertices = false` gives that literal rule;
 //   4. repeat 2-3 until no white vertex remains; the black vertices are the set.
 // Ties (equal counts or importances) go to the lowest vertex index, i.e. the lowest image id.
 // A disconnected graph is processed per connected component (one start vertex each); the union
@@ -23,6 +33,7 @@ namespace psfm {
 
 struct WcdsOptions {
   double vertex_weight_ratio = 0.5;  // R_vw of Eq. 5, in [0, 1]; 1 gives the classical MCDS
+  bool only_extending_vertices = true;  // step 3 candidates: gray vertices with a white neighbour
   void Check() const;                // throws InputError naming the bad field
 };
 
@@ -46,6 +57,11 @@ WcdsResult ExtractWcds(const MatchGraph& graph, const WcdsOptions& options);
 // empty component.
 bool IsConnectedDominatingSet(const MatchGraph& graph, const std::vector<int>& component,
                               const std::vector<int>& set);
+
+// A plain greedy dominating set (not necessarily connected), the size reference of a CDS:
+// repeatedly takes the vertex that dominates the most undominated vertices (itself included),
+// ties to the lowest index. Ascending vertex indices.
+std::vector<int> GreedyDominatingSet(const MatchGraph& graph);
 
 nlohmann::json WcdsToJson(const MatchGraph& graph, const WcdsResult& result, const WcdsOptions& options);
 

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include "core/random.h"
+#include "parallel/run_report.h"
 #include "testing/parallel_scene.h"
 
 namespace psfm {
@@ -78,6 +80,38 @@ TEST(AlignModels, TooFewCommonPointsFail) {
   EXPECT_NE(report.message.find("common 3D points"), std::string::npos);
 }
 
+TEST(AlignModels, FailureRecordsCommonPointsInliersAndErrors) {
+  // The source points are displaced by 0.4-0.8 m (several pixels at 40 m distance; cameras
+  // unmoved): too far for the 1.8 px threshold, close enough for the 8x looser diagnosis.
+  const testing::ParallelScene scene = Scene();
+  const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
+  Reconstruction right = SubModel(scene.ground_truth, {3, 4, 7, 8, 11, 12});
+  Rng rng = MakeRng(5);
+  std::uniform_real_distribution<double> magnitude(0.4, 0.8);
+  std::uniform_int_distribution<int> sign(0, 1);
+  for (auto& [id, point] : right.points3D)
+    for (int a = 0; a < 3; ++a) point.xyz[a] += (sign(rng) ? 1 : -1) * magnitude(rng);
+  const InMemoryMatchSource matches(scene.input);
+  const std::vector<CommonPoint> common = FindCommonPoints(matches, right, left);
+  const AlignmentReport report = AlignModels(right, left, common, AlignmentOptions());
+  ASSERT_FALSE(report.success);
+  const AlignmentSummary& s = report.summary;
+  std::printf("%zu common, %zu one-to-one, %zu inliers, median %.2f px; at %.1f px: %zu inliers, median %.2f px\n",
+              s.num_common_points, s.num_unique_common_points, s.num_inliers, s.median_error_px,
+              s.loose_threshold_px, s.num_loose_inliers, s.loose_median_error_px);
+  EXPECT_EQ(s.num_common_points, common.size());
+  EXPECT_GT(s.num_unique_common_points, 50u);
+  EXPECT_LE(s.num_unique_common_points, s.num_common_points);
+  EXPECT_LT(s.num_inliers, 12u);
+  EXPECT_DOUBLE_EQ(s.loose_threshold_px, 8 * 1.8);
+  EXPECT_GT(s.num_loose_inliers, s.num_unique_common_points / 2);
+  EXPECT_GT(s.loose_median_error_px, 1.8);
+  EXPECT_LT(s.loose_median_error_px, 14.4);
+  EXPECT_EQ(s.message, report.message);
+  EXPECT_NE(s.message.find("at 14.4 px: " + std::to_string(s.num_loose_inliers) + " inliers"), std::string::npos)
+      << s.message;
+}
+
 TEST(MergeClusters, TwoHalvesRecoverGroundTruth) {
   const testing::ParallelScene scene = Scene();
   const Reconstruction left = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
@@ -133,6 +167,14 @@ TEST(MergeClusters, UnmergeableClusterIsReportedWithItsImages) {
   EXPECT_TRUE(report.merges.empty());
   ASSERT_EQ(report.unmerged.count("right"), 1u);
   EXPECT_NE(report.unmerged.at("right").find("common 3D points"), std::string::npos);
+  ASSERT_EQ(report.unmerged_details.count("right"), 1u);
+  const AlignmentSummary& why = report.unmerged_details.at("right");
+  EXPECT_GT(why.num_common_points, 50u);
+  EXPECT_EQ(why.message, report.unmerged.at("right"));
+  EXPECT_EQ(report.num_failed_attempts, 1u);
+  const nlohmann::json j = MergeReportToJson(report);
+  EXPECT_EQ(j.at("unmerged_details").at("right").at("common_points").get<size_t>(), why.num_common_points);
+  EXPECT_EQ(j.at("unmerged_details").at("right").at("reason").get<std::string>(), why.message);
   EXPECT_EQ(report.missing.size(), 6u);
   EXPECT_NE(report.missing.at(3).find("right not merged"), std::string::npos);
   EXPECT_EQ(NumRegisteredImages(merged), 6u);
@@ -153,6 +195,40 @@ TEST(MergeClusters, ResectionRegistersMissingImages) {
   ASSERT_EQ(report.missing.size(), 1u);
   EXPECT_NE(report.missing.at(99).find("no matches"), std::string::npos);
   EXPECT_NE(report.missing.at(99).find("unknown"), std::string::npos);
+}
+
+TEST(MergeClusters, UnmergedClusterIsRetriedAfterResection) {
+  // Spacing 30 m: column 4 shares no match with column 1 (M), so "far" cannot merge at first;
+  // columns 2 and 3 (in no cluster model) are resected into M, after which "far" shares
+  // images with M and merges in the retry round.
+  const testing::ParallelScene scene = Scene(30);
+  const Reconstruction first_column = SubModel(scene.ground_truth, {1, 5, 9});
+  Reconstruction far = SubModel(scene.ground_truth, {4, 8, 12});
+  TransformReconstruction(KnownSimilarity(), &far);
+  const InMemoryMatchSource matches(scene.input);
+  Reconstruction merged;
+  const MergeReport report = MergeClusters(matches, first_column, {{"far", far}}, RegisteredImageIds(scene.ground_truth),
+                                           {}, FastOptions(), &merged);
+  EXPECT_EQ(report.num_retry_rounds, 1);
+  ASSERT_EQ(report.merges.size(), 1u);
+  EXPECT_EQ(report.merges[0].name, "far");
+  EXPECT_EQ(report.merges[0].round, 1);
+  EXPECT_TRUE(report.unmerged.empty());
+  EXPECT_GE(report.num_failed_attempts, 1u);
+  EXPECT_GE(report.register_remaining.registered.size(), 6u);
+  EXPECT_EQ(NumRegisteredImages(merged), 12u);
+  EXPECT_LT(MaxCenterDistance(merged, scene.ground_truth), 1e-3);
+
+  // Without the retry the cluster stays unmerged, and its images are resected, not dropped.
+  MergeOptions no_retry = FastOptions();
+  no_retry.max_retry_rounds = 0;
+  Reconstruction merged2;
+  const MergeReport r2 = MergeClusters(matches, first_column, {{"far", far}}, RegisteredImageIds(scene.ground_truth),
+                                       {}, no_retry, &merged2);
+  EXPECT_EQ(r2.num_retry_rounds, 0);
+  EXPECT_EQ(r2.unmerged.count("far"), 1u);
+  EXPECT_EQ(r2.unmerged_details.at("far").num_common_points, 0u);
+  EXPECT_EQ(NumRegisteredImages(merged2), 12u);
 }
 
 TEST(FilterObservations, RemovesLargeErrors) {

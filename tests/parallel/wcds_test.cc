@@ -56,13 +56,35 @@ TEST(ExtractWcds, TwoComponentsHandledSeparately) {
 }
 
 TEST(ExtractWcds, EdgeWeightSteersTheSelection) {
-  // Hub 0 -> {1 (w 0.2), 2 (w 0.9), 3 (w 0.3)}; 1 -> 4. MCDS takes {0, 1}; with R_vw = 0 the
-  // strongest gray vertex is scanned first even without white neighbours: 0, 2, 3, 1.
-  const MatchGraph g = MakeGraphFromEdges(5, {{{0, 1}, 0.2}, {{0, 2}, 0.9}, {{0, 3}, 0.3}, {{1, 4}, 0.1}});
-  EXPECT_EQ(RunWcds(g, 1.0).components[0].black, (std::vector<int>{0, 1}));
-  EXPECT_EQ(RunWcds(g, 0.0).components[0].black, (std::vector<int>{0, 2, 3, 1}));
-  // R_vw = 0.5: 1 -> 0.5*1/3 + 0.5*0.2 = 0.267 < 2 -> 0.45: 2 first, then 1 (0.267 > 0.15).
+  // Hub 0 -> {1 (w 0.2), 2 (w 0.9), 3 (w 0.3)}; 1 -> {4, 6}, 2 -> 5 (w 0.1). Start 0 (3 white
+  // neighbours, tie with 1 -> lowest). MCDS scans 1 (2 white neighbours) before 2 (1); with
+  // R_vw = 0 the strongest edge goes first: 2, then 1. 3 never has a white neighbour: never scanned.
+  const MatchGraph g = MakeGraphFromEdges(
+      7, {{{0, 1}, 0.2}, {{0, 2}, 0.9}, {{0, 3}, 0.3}, {{1, 4}, 0.1}, {{1, 6}, 0.1}, {{2, 5}, 0.1}});
+  EXPECT_EQ(RunWcds(g, 1.0).components[0].black, (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(RunWcds(g, 0.0).components[0].black, (std::vector<int>{0, 2, 1}));
+  // R_vw = 0.5, N_max_ngb = 3: 1 -> 0.5*2/3 + 0.5*0.2 = 0.433 < 2 -> 0.5*1/3 + 0.5*0.9 = 0.617.
   EXPECT_EQ(RunWcds(g, 0.5).components[0].black, (std::vector<int>{0, 2, 1}));
+}
+
+TEST(ExtractWcds, GrayVerticesWithoutWhiteNeighboursAreNotScanned) {
+  // Hub 0 -> {1 (w 0.2), 2 (w 0.9), 3 (w 0.3)}; 1 -> 4. Only 1 extends the domination. The
+  // paper's literal step 3 (every gray vertex a candidate) with R_vw = 0 scans 2 and 3 first.
+  const MatchGraph g = MakeGraphFromEdges(5, {{{0, 1}, 0.2}, {{0, 2}, 0.9}, {{0, 3}, 0.3}, {{1, 4}, 0.1}});
+  for (double r : {0.0, 0.5, 1.0}) EXPECT_EQ(RunWcds(g, r).components[0].black, (std::vector<int>{0, 1}));
+  WcdsOptions literal;
+  literal.vertex_weight_ratio = 0.0;
+  literal.only_extending_vertices = false;
+  EXPECT_EQ(ExtractWcds(g, literal).components[0].black, (std::vector<int>{0, 2, 3, 1}));
+}
+
+TEST(GreedyDominatingSet, HandMadeGraphs) {
+  // Star: its centre. Chain of 5: 1 (dominates 0, 1, 2), then 3 (dominates 3, 4; tie with 4 -> 3).
+  EXPECT_EQ(GreedyDominatingSet(MakeGraphFromEdges(4, {{{2, 0}, 1}, {{2, 1}, 1}, {{2, 3}, 1}})), std::vector<int>{2});
+  EXPECT_EQ(GreedyDominatingSet(MakeGraphFromEdges(5, {{{0, 1}, 1}, {{1, 2}, 1}, {{2, 3}, 1}, {{3, 4}, 1}})),
+            (std::vector<int>{1, 3}));
+  // Two components and an isolated vertex: every one needs a vertex.
+  EXPECT_EQ(GreedyDominatingSet(MakeGraphFromEdges(5, {{{0, 1}, 1}, {{2, 3}, 1}})), (std::vector<int>{0, 2, 4}));
 }
 
 MatchGraph RandomGraph(int n, double p, uint64_t seed) {
@@ -101,25 +123,27 @@ TEST(IsConnectedDominatingSet, DetectsViolations) {
   EXPECT_FALSE(IsConnectedDominatingSet(g, all, {}));
 }
 
-// A UAV-like block: a 20 x 15 grid of images, each overlapping the images within two grid
-// steps; edge weights fall with the distance (more overlap, more inliers) plus noise.
-MatchGraph UavGrid(uint64_t seed) {
-  const int cols = 20, rows = 15;
+// A UAV-like block: a cols x rows grid of images, each overlapping the images within `reach`
+// grid steps. Edge weight: base - slope * distance + uniform noise in [-noise, noise].
+MatchGraph UavGrid(uint64_t seed, int cols = 20, int rows = 15, int reach = 2, double base = 1.0, double slope = 0.3,
+                   double noise = 0.05) {
   Rng rng = MakeRng(seed);
-  std::uniform_real_distribution<double> noise(-0.05, 0.05);
+  std::uniform_real_distribution<double> u(-noise, noise);
   EdgeList edges;
   for (int a = 0; a < cols * rows; ++a) {
     for (int b = a + 1; b < cols * rows; ++b) {
       const int dx = std::abs(a % cols - b % cols), dy = std::abs(a / cols - b / cols);
-      if (dx > 2 || dy > 2) continue;
+      if (dx > reach || dy > reach) continue;
       const double d = std::hypot(dx, dy);
-      edges.push_back({{a, b}, std::clamp(1.0 - 0.3 * d + noise(rng), 0.01, 1.0)});
+      edges.push_back({{a, b}, std::clamp(base - slope * d + u(rng), 0.01, 1.0)});
     }
   }
   return MakeGraphFromEdges(cols * rows, edges);
 }
 
 TEST(ExtractWcds, SelectedRatioFallsAsVertexWeightRatioRises) {
+  // Edge weights 1 - 0.3 d +- 0.05: a strong edge means a near neighbour, so R_vw -> 0 picks
+  // near (little-extending) neighbours and the set grows, as in the paper's Fig. 8a.
   const MatchGraph g = UavGrid(4);
   std::vector<double> ratios;
   for (int k = 0; k <= 10; ++k) {
@@ -132,8 +156,44 @@ TEST(ExtractWcds, SelectedRatioFallsAsVertexWeightRatioRises) {
   std::printf("selected ratio for R_vw = 0.0 .. 1.0: %s\n", line.c_str());
   EXPECT_GT(ratios[0], 1.5 * ratios[10]);
   EXPECT_GT(ratios[0], ratios[5]);
-  EXPECT_GT(ratios[5], ratios[10]);
+  EXPECT_GE(ratios[5], ratios[10]);
   for (int k = 1; k <= 10; ++k) EXPECT_LE(ratios[k], ratios[k - 1] + 0.03) << "R_vw " << 0.1 * k;
+  for (double r : ratios) EXPECT_LE(r, 0.40);  // literal step 3 at R_vw = 0: 0.743
+}
+
+// Real match graphs: weights high and nearly equal (0.9 +- 0.01, and +- 0.05 with a wider
+// reach). The set must stay connected, dominating, within the paper's 10-35% and within a
+// small factor of a plain greedy dominating set; the literal step 3 takes most of the graph.
+TEST(ExtractWcds, StaysSmallWhenEdgeWeightsAreHighAndNearlyEqual) {
+  struct Case {
+    int reach;
+    double noise;
+  };
+  for (const Case& c : {Case{2, 0.01}, Case{3, 0.01}, Case{3, 0.05}}) {
+    for (uint64_t seed : {1, 2, 3}) {
+      const MatchGraph g = UavGrid(seed, 20, 15, c.reach, 0.9, 0.0, c.noise);
+      const size_t greedy = GreedyDominatingSet(g).size();
+      for (double r : {0.0, 0.5, 1.0}) {
+        SCOPED_TRACE("reach " + std::to_string(c.reach) + " noise " + std::to_string(c.noise) + " seed " +
+                     std::to_string(seed) + " R_vw " + std::to_string(r));
+        const WcdsResult w = RunWcds(g, r);
+        ASSERT_EQ(w.components.size(), 1u);
+        EXPECT_TRUE(IsConnectedDominatingSet(g, w.components[0].vertices, w.components[0].black));
+        EXPECT_GE(w.selected_ratio, 0.02);
+        EXPECT_LE(w.selected_ratio, 0.35);
+        EXPECT_LE(w.vertices.size(), 3 * greedy);
+        WcdsOptions literal;
+        literal.vertex_weight_ratio = r;
+        literal.only_extending_vertices = false;
+        const WcdsResult old = ExtractWcds(g, literal);
+        EXPECT_TRUE(IsConnectedDominatingSet(g, old.components[0].vertices, old.components[0].black));
+        EXPECT_LE(w.vertices.size(), old.vertices.size());
+        if (seed == 1)
+          std::printf("reach %d noise %.2f R_vw %.1f: ratio %.3f (literal step 3 %.3f), greedy DS %zu, WCDS %zu\n",
+                      c.reach, c.noise, r, w.selected_ratio, old.selected_ratio, greedy, w.vertices.size());
+      }
+    }
+  }
 }
 
 TEST(WcdsOptions, RatioOutsideRangeThrows) {

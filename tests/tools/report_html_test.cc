@@ -78,6 +78,27 @@ TEST(RenderReportHtml, EverySectionRendersWithFigures) {
             true);  // self-contained: only the SVG namespace URI
 }
 
+TEST(RenderReportHtml, MergeFailuresAreExplained) {
+  ReportInputs in = MakeInputs();
+  in.run["merge"] = {
+      {"merges", {{{"cluster", "cluster_001"}, {"round", 0}, {"common_points", 812}, {"inliers", 640}, {"rms_error_px", 0.61}}}},
+      {"unmerged_details",
+       {{"cluster_002",
+         {{"reason", "4 similarity inliers < 12 (at 14.4 px: 230 inliers)"}, {"common_points", 301},
+          {"similarity_inliers", 4}, {"median_error_px", 7.25}}}}},
+      {"resected_images", {7, 8}},
+      {"retry_rounds", 1}};
+  const std::string html = RenderReportHtml(in);
+  EXPECT_NE(html.find("<h3>Cluster merging</h3>"), std::string::npos);
+  EXPECT_NE(html.find("<td>cluster_001</td><td>merged (round 0)</td><td>812</td><td>640</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td>cluster_002</td><td><b>not merged</b></td><td>301</td><td>4</td><td>median 7.25</td>"),
+            std::string::npos);
+  EXPECT_NE(html.find("4 similarity inliers &lt; 12 (at 14.4 px: 230 inliers)"), std::string::npos);
+  EXPECT_NE(html.find("2 images registered afterwards by resection"), std::string::npos);
+  EXPECT_NE(html.find("1 merge retries after resection"), std::string::npos);
+  EXPECT_EQ(RenderReportHtml(MakeInputs()).find("Cluster merging"), std::string::npos);  // no merge: no table
+}
+
 TEST(RenderReportHtml, MissingPiecesAreMarked) {
   ReportInputs in;
   const std::string html = RenderReportHtml(in);
