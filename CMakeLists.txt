@@ -39,6 +39,7 @@ find_package(TBB REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(SQLITE3 REQUIRED IMPORTED_TARGET sqlite3)
 pkg_check_modules(FLANN REQUIRED IMPORTED_TARGET flann)
+pkg_check_modules(OPENBLAS REQUIRED IMPORTED_TARGET openblas)
 pkg_check_modules(EXIV2 REQUIRED IMPORTED_TARGET exiv2)
 pkg_check_modules(PROJ REQUIRED IMPORTED_TARGET proj)
 find_path(OPENGV_INCLUDE_DIR opengv/types.hpp REQUIRED)
@@ -66,7 +67,7 @@ psfm_library(psfm_geometry geometry PUBLIC psfm_core Eigen3::Eigen Ceres::ceres
              PRIVATE ${OPENGV_LIBRARY} opencv_core opencv_calib3d)
 target_include_directories(psfm_geometry PRIVATE ${OPENGV_INCLUDE_DIR})
 psfm_library(psfm_features features PUBLIC psfm_geometry opencv_core
-             PRIVATE PkgConfig::SQLITE3 PkgConfig::FLANN PkgConfig::EXIV2 TBB::tbb
+             PRIVATE PkgConfig::SQLITE3 PkgConfig::FLANN PkgConfig::OPENBLAS PkgConfig::EXIV2 TBB::tbb
                      opencv_imgproc opencv_imgcodecs opencv_features2d opencv_flann)
 psfm_library(psfm_retrieval retrieval PUBLIC psfm_features PRIVATE TBB::tbb)
 psfm_library(psfm_mapper mapper PUBLIC psfm_features psfm_geometry Ceres::ceres PRIVATE TBB::tbb PkgConfig::PROJ nlohmann_json::nlohmann_json)

@@ -1,23 +1,34 @@
 #!/usr/bin/env bash
-# Issue 3 benchmark: feature extraction + matching, psfm vs COLMAP 3.8 (CPU), on the same image
-# folder in one invocation. Prints per-stage wall time, the time ratio COLMAP/psfm and the
-# number of verified pairs and inliers in each database (both use COLMAP's schema).
+# Issues 3 and 14 benchmark: feature extraction + matching, psfm vs COLMAP 3.8 (CPU), on the same
+# image folder and the same pairs in one invocation. Prints per-stage wall time and peak memory,
+# matching time per pair, the ratios COLMAP/psfm, feature counts, verified pairs and inliers
+# (also over the pairs both verified), and with MAP=1 the model `colmap mapper` builds from each
+# side's matches (registered images, points, reprojection error: the same mapper, so the
+# difference is the matches).
 #
 #   bench/features_vs_colmap.sh IMAGE_DIR [WORK_DIR] [exhaustive|vocab]
 #
+# exhaustive: all pairs on both sides (psfm match without --pairs, colmap exhaustive_matcher);
+# vocab: psfm's retrieval pairs, given to COLMAP too (colmap matches_importer on the same list).
 # Needs: build/psfm (tools/build.sh), colmap (tools/install-deps.sh --bench).
-# Both tools get the same limits: max 8192 features, max image size 3200, all cores.
+# Both tools get the same limits: MAX_FEATURES (8192), MAX_IMAGE_SIZE (3200), THREADS (2), CPU.
 # Env: CAMERA=cameras.txt (COLMAP text, one camera): a calibrated camera given to both extractors
 # (psfm --camera; COLMAP --ImageReader.camera_model/camera_params) instead of EXIF focal priors.
+# MATCHER=exact|flann (psfm's engine), MAP=1 (mapping of both databases), SKIP_EXTRACT=1 (reuse
+# WORK_DIR's databases, re-match only).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
+source "$ROOT/bench/common.sh"
 IMAGES=$(cd "$1" && pwd)
 WORK=${2:-$(mktemp -d)}
 MODE=${3:-exhaustive}
 PSFM=${PSFM:-$ROOT/build/psfm}
+THREADS=${THREADS:-2}
+MAX_FEATURES=${MAX_FEATURES:-8192}
+MAX_IMAGE_SIZE=${MAX_IMAGE_SIZE:-3200}
+MATCHER=${MATCHER:-exact}
 export QT_QPA_PLATFORM=offscreen
 mkdir -p "$WORK"
-rm -f "$WORK"/psfm.db "$WORK"/colmap.db "$WORK"/pairs.txt
 
 CAMERA_PSFM=(); CAMERA_COLMAP=()
 if [[ -n ${CAMERA:-} ]]; then
@@ -26,52 +37,114 @@ if [[ -n ${CAMERA:-} ]]; then
   CAMERA_PSFM=(--camera "$CAMERA")
   CAMERA_COLMAP=(--ImageReader.camera_model "$cam_model" --ImageReader.camera_params "$cam_params")
 fi
-
-now() { date +%s.%N; }
-elapsed() { python3 -c "print(f'{$2-$1:.2f}')"; }
 count() {  # verified pairs and total inliers of a database
   sqlite3 "$1" "SELECT COUNT(*), COALESCE(SUM(rows),0) FROM two_view_geometries WHERE rows > 0;"
 }
+features() {  # mean and min keypoints per image
+  sqlite3 "$1" "SELECT CAST(AVG(rows) AS INT), MIN(rows) FROM keypoints;"
+}
 
-echo "== psfm"
-t0=$(now)
-"$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" --max-features 8192 --max-image-size 3200 \
-  "${CAMERA_PSFM[@]}"
-t1=$(now)
-if [[ $MODE == vocab ]]; then
-  "$PSFM" pairs --database "$WORK/psfm.db" --output "$WORK/pairs.txt" --method retrieval
+if [[ ${SKIP_EXTRACT:-0} != 1 ]]; then
+  rm -f "$WORK"/psfm.db "$WORK"/colmap.db
+  echo "== extraction (psfm, then COLMAP)"
+  run_timed PEX "$WORK/psfm_extract.log" "$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" \
+    --max-features "$MAX_FEATURES" --max-image-size "$MAX_IMAGE_SIZE" --threads "$THREADS" "${CAMERA_PSFM[@]}"
+  run_timed CEX "$WORK/colmap_extract.log" colmap feature_extractor --database_path "$WORK/colmap.db" \
+    --image_path "$IMAGES" --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 \
+    --SiftExtraction.num_threads "$THREADS" --SiftExtraction.max_num_features "$MAX_FEATURES" \
+    --SiftExtraction.max_image_size "$MAX_IMAGE_SIZE" "${CAMERA_COLMAP[@]}"
 else
-  "$PSFM" pairs --database "$WORK/psfm.db" --output "$WORK/pairs.txt" --method exhaustive
+  WALL_PEX=n/a; RSS_PEX=n/a; WALL_CEX=n/a; RSS_CEX=n/a
 fi
-"$PSFM" match --database "$WORK/psfm.db" --pairs "$WORK/pairs.txt"
-t2=$(now)
+# Matching starts from the extracted features each time.
+for db in psfm colmap; do
+  sqlite3 "$WORK/$db.db" "DELETE FROM matches; DELETE FROM two_view_geometries;"
+done
 
-echo "== COLMAP"
-c0=$(now)
-colmap feature_extractor --database_path "$WORK/colmap.db" --image_path "$IMAGES" \
-  --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 --SiftExtraction.max_num_features 8192 \
-  --SiftExtraction.max_image_size 3200 "${CAMERA_COLMAP[@]}" > "$WORK/colmap_extract.log" 2>&1
-c1=$(now)
+echo "== matching (psfm, then COLMAP)"
+PAIRS_ARGS=()
 if [[ $MODE == vocab ]]; then
-  colmap vocab_tree_builder --database_path "$WORK/colmap.db" --vocab_tree_path "$WORK/colmap_tree.bin" \
-    --num_visual_words 4096 > "$WORK/colmap_tree.log" 2>&1
-  colmap vocab_tree_matcher --database_path "$WORK/colmap.db" --VocabTreeMatching.vocab_tree_path \
-    "$WORK/colmap_tree.bin" --SiftMatching.use_gpu 0 > "$WORK/colmap_match.log" 2>&1
-else
-  colmap exhaustive_matcher --database_path "$WORK/colmap.db" --SiftMatching.use_gpu 0 \
-    > "$WORK/colmap_match.log" 2>&1
+  "$PSFM" pairs --database "$WORK/psfm.db" --output "$WORK/pairs.txt" --method retrieval > "$WORK/psfm_pairs.log"
+  PAIRS_ARGS=(--pairs "$WORK/pairs.txt")
 fi
-c2=$(now)
+run_timed PMA "$WORK/psfm_match.log" "$PSFM" match --database "$WORK/psfm.db" "${PAIRS_ARGS[@]}" \
+  --threads "$THREADS" --matcher "$MATCHER"
+if [[ $MODE == vocab ]]; then
+  run_timed CMA "$WORK/colmap_match.log" colmap matches_importer --database_path "$WORK/colmap.db" \
+    --match_list_path "$WORK/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
+    --SiftMatching.num_threads "$THREADS"
+else
+  run_timed CMA "$WORK/colmap_match.log" colmap exhaustive_matcher --database_path "$WORK/colmap.db" \
+    --SiftMatching.use_gpu 0 --SiftMatching.num_threads "$THREADS"
+fi
+npairs=$(sqlite3 "$WORK/psfm.db" "SELECT COUNT(*) FROM matches;")
+cpairs=$(sqlite3 "$WORK/colmap.db" "SELECT COUNT(*) FROM matches;")
 
-pe=$(elapsed "$t0" "$t1"); pm=$(elapsed "$t1" "$t2")
-ce=$(elapsed "$c0" "$c1"); cm=$(elapsed "$c1" "$c2")
 IFS='|' read -r p_pairs p_inl <<< "$(count "$WORK/psfm.db")"
 IFS='|' read -r c_pairs c_inl <<< "$(count "$WORK/colmap.db")"
+IFS='|' read -r p_feat p_min <<< "$(features "$WORK/psfm.db")"
+IFS='|' read -r c_feat c_min <<< "$(features "$WORK/colmap.db")"
+# Inliers over the pairs both verified (pairs by image names: ids may differ).
+read -r common p_common c_common <<< "$(python3 - "$WORK/psfm.db" "$WORK/colmap.db" <<'PY'
+import sqlite3, sys
+def load(path):
+    db = sqlite3.connect(path)
+    names = dict(db.execute("SELECT image_id, name FROM images"))
+    out = {}
+    for pid, rows in db.execute("SELECT pair_id, rows FROM two_view_geometries WHERE rows > 0"):
+        b = pid % 2147483647; a = (pid - b) // 2147483647
+        out[frozenset((names[a], names[b]))] = rows
+    return out
+p, c = load(sys.argv[1]), load(sys.argv[2])
+both = set(p) & set(c)
+print(len(both), sum(p[k] for k in both), sum(c[k] for k in both))
+PY
+)"
+share=$(grep -o "verification [0-9.]* thread-s ([0-9]*%" "$WORK/psfm_match.log" | grep -o "[0-9]*%" || echo n/a)
+per_pair() { python3 -c "print(f'{1000*$1/$2:.0f}' if $2 > 0 else 'n/a')"; }
+r() { [[ $1 == n/a || $2 == n/a ]] && echo n/a || ratio "$1" "$2"; }
 n=$(ls "$IMAGES" | wc -l)
 echo
-echo "images: $n   matching: $MODE   work dir: $WORK"
-printf "%-22s %12s %12s %10s\n" stage "psfm [s]" "COLMAP [s]" "COLMAP/psfm"
-printf "%-22s %12s %12s %10s\n" extraction "$pe" "$ce" "$(python3 -c "print(f'{$ce/$pe:.2f}')")"
-printf "%-22s %12s %12s %10s\n" "pairs+match+verify" "$pm" "$cm" "$(python3 -c "print(f'{$cm/$pm:.2f}')")"
-printf "%-22s %12s %12s\n" "verified pairs" "$p_pairs" "$c_pairs"
-printf "%-22s %12s %12s\n" "verified inliers" "$p_inl" "$c_inl"
+echo "images: $n   pairs: $MODE ($npairs psfm, $cpairs COLMAP)   threads: $THREADS   max features: $MAX_FEATURES" \
+     "  max image size: $MAX_IMAGE_SIZE   psfm matcher: $MATCHER   work dir: $WORK"
+printf "%-30s %12s %12s %12s\n" "" "psfm" "COLMAP 3.8" "COLMAP/psfm"
+printf "%-30s %12s %12s %12s\n" "extraction [s]" "$WALL_PEX" "$WALL_CEX" "$(r "$WALL_CEX" "$WALL_PEX")"
+printf "%-30s %12s %12s\n" "extraction peak [MiB]" "$RSS_PEX" "$RSS_CEX"
+printf "%-30s %12s %12s %12s\n" "features per image (min)" "$p_feat ($p_min)" "$c_feat ($c_min)" "$(r "$c_feat" "$p_feat")"
+printf "%-30s %12s %12s %12s\n" "match+verify [s]" "$WALL_PMA" "$WALL_CMA" "$(r "$WALL_CMA" "$WALL_PMA")"
+printf "%-30s %12s %12s %12s\n" "per pair [ms]" "$(per_pair "$WALL_PMA" "$npairs")" "$(per_pair "$WALL_CMA" "$cpairs")" \
+  "$(python3 -c "print(f'{($WALL_CMA/$cpairs)/($WALL_PMA/$npairs):.2f}')")"
+printf "%-30s %12s %12s\n" "matching peak [MiB]" "$RSS_PMA" "$RSS_CMA"
+printf "%-30s %12s\n" "verification share (psfm)" "$share"
+printf "%-30s %12s %12s %12s\n" "verified pairs" "$p_pairs" "$c_pairs" "$(r "$p_pairs" "$c_pairs") (psfm/COLMAP)"
+printf "%-30s %12s %12s %12s\n" "verified inliers" "$p_inl" "$c_inl" "$(r "$p_inl" "$c_inl") (psfm/COLMAP)"
+printf "%-30s %12s %12s %12s\n" "inliers on $common common pairs" "$p_common" "$c_common" \
+  "$(r "$p_common" "$c_common") (psfm/COLMAP)"
+
+if [[ ${MAP:-0} == 1 ]]; then
+  echo
+  echo "== colmap mapper on each side's matches"
+  for db in psfm colmap; do
+    rm -rf "$WORK/map_$db"; mkdir -p "$WORK/map_$db"
+    cp "$WORK/$db.db" "$WORK/map_$db.db"
+    run_timed MAP "$WORK/map_$db.log" colmap mapper --database_path "$WORK/map_$db.db" --image_path "$IMAGES" \
+      --output_path "$WORK/map_$db" --Mapper.num_threads "$THREADS" || true
+    best=$(ls -d "$WORK/map_$db"/*/ 2>/dev/null | head -1 || true)
+    if [[ -n $best ]]; then
+      "$PSFM" compare --model "$best" --output "$WORK/map_${db}_cmp.json" > /dev/null || true
+    fi
+  done
+  python3 - "$WORK" <<'PY'
+import json, os, sys
+w = sys.argv[1]
+def load(db):
+    p = f"{w}/map_{db}_cmp.json"
+    return json.load(open(p)) if os.path.exists(p) else {}
+ps, cs = load("psfm"), load("colmap")
+print(f"{'':30s} {'psfm matches':>14s} {'COLMAP matches':>14s}")
+for key, label in [("num_registered", "registered images"), ("num_points3D", "3D points"),
+                   ("mean_track_length", "mean track length"), ("mean_reprojection_error_px", "mean reproj. error [px]")]:
+    fmt = lambda v: f"{v:>14.4g}" if isinstance(v, float) else f"{str(v):>14s}"
+    print(f"{label:30s} {fmt(ps.get(key, 'n/a'))} {fmt(cs.get(key, 'n/a'))}")
+PY
+fi

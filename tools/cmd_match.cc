@@ -1,10 +1,11 @@
-// `psfm match`: putative matching (FLANN, ratio test, mutual check) and geometric verification
+// `psfm match`: putative matching (exact GEMM or FLANN, ratio test, mutual check) and geometric verification
 // of a pair list, into the workspace database. Re-running skips the pairs already verified.
 #include <cstdio>
 #include <memory>
 #include <string>
 
 #include "core/check.h"
+#include "core/timer.h"
 #include "features/database.h"
 #include "features/matcher.h"
 #include "features/pairs_io.h"
@@ -19,9 +20,11 @@ struct MatchCommandOptions {
   std::string database_path;
   std::string pairs_path;
   MatchingOptions matching;
+  std::string engine = "exact";
 };
 
-int RunMatch(const MatchCommandOptions& o) {
+int RunMatch(MatchCommandOptions o) {
+  o.matching.matching.engine = ParseMatcherEngine(o.engine);
   o.matching.Check();
   Database database(o.database_path, /*must_exist=*/true);
   ImagePairList pairs;
@@ -37,6 +40,7 @@ int RunMatch(const MatchCommandOptions& o) {
     Info("match: no --pairs given, matching all " + std::to_string(pairs.size()) + " pairs of " +
          std::to_string(n) + " images");
   }
+  ResetPeakMemory();
   const MatchingSummary s = MatchAndVerifyPairs(&database, pairs, o.matching, MakeProgress());
   const size_t processed = s.num_pairs_requested - s.num_pairs_skipped;
   std::printf(
@@ -46,6 +50,11 @@ int RunMatch(const MatchCommandOptions& o) {
       o.matching.verification.min_num_inliers, s.num_matches, s.num_inliers,
       s.num_pairs_verified > 0 ? static_cast<double>(s.num_inliers) / s.num_pairs_verified : 0.0, s.seconds,
       s.seconds > 0 ? processed / s.seconds : 0.0);
+  const double busy = s.matching_seconds + s.verification_seconds;
+  std::printf("match: engine %s, putative matching %.1f thread-s, verification %.1f thread-s (%.0f%% of the stage), "
+              "peak memory %.0f MiB\n",
+              MatcherEngineName(o.matching.matching.engine), s.matching_seconds, s.verification_seconds,
+              busy > 0 ? 100.0 * s.verification_seconds / busy : 0.0, s.peak_memory_bytes / 1048576.0);
   return 0;
 }
 
@@ -56,6 +65,9 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
   app.add_option("--pairs", o->pairs_path,
                  "Pair list, one \"name1 name2\" line per pair (psfm pairs); default: all pairs if <= 50 images");
   app.add_option("--threads", o->matching.num_threads, "Worker threads (<= 0: all cores)")->capture_default_str();
+  app.add_option("--matcher", o->engine,
+                 "Nearest-neighbour engine: exact (blocked GEMM, recall 1) or flann (approximate k-d trees)")
+      ->capture_default_str();
   app.add_option("--ratio", o->matching.matching.max_ratio, "Lowe ratio test: max nearest / second-nearest distance")
       ->capture_default_str();
   app.add_option("--max-distance", o->matching.matching.max_distance,

@@ -8,7 +8,7 @@ set -euo pipefail
 packages=(
   build-essential cmake pkg-config git
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
-  libopengv-dev libopencv-dev libflann-dev liblz4-dev libsqlite3-dev sqlite3
+  libopengv-dev libopencv-dev libflann-dev libopenblas-dev libhnswlib-dev liblz4-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev ccache
 )

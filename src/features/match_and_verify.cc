@@ -135,6 +135,8 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
   for (const ImageRecord& image : database->ReadAllImages()) camera_of[image.image_id] = image.camera_id;
   const int threads = ResolveThreads(options.num_threads);
   std::atomic<size_t> done{0};
+  // Per-task times, summed after each block (no locking).
+  std::vector<double> match_seconds(tasks.size(), 0.0), verify_seconds(tasks.size(), 0.0);
   if (!tasks.empty()) ReportProgress(progress, "match", 0, tasks.size());
 
   for (const auto& [begin, end] : MakeBlocks(tasks, options.max_images_per_block)) {
@@ -156,20 +158,28 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     // k-d trees per image, in parallel (each tree seeded by its image id).
     const std::vector<image_t> index_images(need_descriptors.begin(), need_descriptors.end());
     std::vector<std::unique_ptr<FeatureIndex>> indices(index_images.size());
+    std::vector<double> index_seconds(index_images.size(), 0.0);
     ParallelFor(0, index_images.size(), threads, [&](size_t i) {
+      const Timer index_timer;
       indices[i] = std::make_unique<FeatureIndex>(descriptors.at(index_images[i]), options.matching, index_images[i]);
+      index_seconds[i] = index_timer.ElapsedSeconds();
     });
+    for (double s : index_seconds) summary.matching_seconds += s;
     std::map<image_t, const FeatureIndex*> index_of;
     for (size_t i = 0; i < index_images.size(); ++i) index_of[index_images[i]] = indices[i].get();
     descriptors.clear();
     // Match and verify the block's pairs in parallel; each writes only its own task.
     ParallelFor(begin, end, threads, [&](size_t t) {
       PairTask& task = tasks[t];
+      const Timer match_timer;
       if (task.need_matching) task.matches = MatchFeatures(*index_of.at(task.id1), *index_of.at(task.id2), options.matching);
+      match_seconds[t] = match_timer.ElapsedSeconds();
+      const Timer verify_timer;
       TwoViewOptions verification = options.verification;
       verification.seed = DeriveSeed(options.verification.seed, PairId(task.id1, task.id2));
       task.geometry = Verify(cameras.at(camera_of.at(task.id1)), cameras.at(camera_of.at(task.id2)),
                              keypoints.at(task.id1), keypoints.at(task.id2), task.matches, verification);
+      verify_seconds[t] = verify_timer.ElapsedSeconds();
       ReportProgress(progress, "match", ++done, tasks.size());
     });
     DatabaseTransaction transaction(database);
@@ -181,12 +191,15 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
       summary.num_matches += task.matches.size();
       summary.num_inliers += task.geometry.inliers.size();
       summary.num_pairs_verified += task.geometry.inliers.empty() ? 0 : 1;
+      summary.matching_seconds += match_seconds[t];
+      summary.verification_seconds += verify_seconds[t];
       task.matches = {};  // free memory as we go
       task.geometry = {};
     }
     transaction.Commit();
   }
   summary.seconds = timer.ElapsedSeconds();
+  summary.peak_memory_bytes = PeakMemoryBytes();
   return summary;
 }
 

@@ -16,6 +16,16 @@
 
 namespace psfm {
 
+const char* MatcherEngineName(MatcherEngine engine) {
+  return engine == MatcherEngine::kFlann ? "flann" : "exact";
+}
+
+MatcherEngine ParseMatcherEngine(const std::string& name) {
+  if (name == "exact") return MatcherEngine::kExact;
+  if (name == "flann") return MatcherEngine::kFlann;
+  throw InputError("matcher engine '" + name + "' is not one of: exact, flann");
+}
+
 void FeatureMatchingOptions::Check() const {
   if (!(max_ratio > 0 && max_ratio <= 1)) throw InputError("FeatureMatchingOptions.max_ratio must be in (0, 1]");
   if (!(max_distance > 0)) throw InputError("FeatureMatchingOptions.max_distance must be > 0");
@@ -25,6 +35,7 @@ void FeatureMatchingOptions::Check() const {
 
 struct FeatureIndex::Impl {
   FloatDescriptors data;
+  Eigen::VectorXf norms;
   std::unique_ptr<cvflann::Index<cvflann::L2<float>>> index;
 };
 
@@ -40,7 +51,8 @@ std::mutex& FlannBuildMutex() {
 FeatureIndex::FeatureIndex(const Descriptors& descriptors, const FeatureMatchingOptions& options, uint64_t stream)
     : impl_(new Impl) {
   impl_->data = descriptors.cast<float>();
-  if (impl_->data.rows() < 2) return;
+  impl_->norms = SquaredRowNorms(impl_->data);
+  if (impl_->data.rows() < 2 || options.engine != MatcherEngine::kFlann) return;
   cvflann::Matrix<float> matrix(impl_->data.data(), impl_->data.rows(), 128);
   impl_->index.reset(
       new cvflann::Index<cvflann::L2<float>>(matrix, cvflann::KDTreeIndexParams(options.num_trees)));
@@ -55,11 +67,20 @@ FeatureIndex::~FeatureIndex() = default;
 
 size_t FeatureIndex::size() const { return static_cast<size_t>(impl_->data.rows()); }
 const FloatDescriptors& FeatureIndex::descriptors() const { return impl_->data; }
+const Eigen::VectorXf& FeatureIndex::squared_norms() const { return impl_->norms; }
+bool FeatureIndex::has_tree() const { return impl_->index != nullptr; }
 
 void FeatureIndex::SearchTwoNearest(const FloatDescriptors& query, int num_checks, std::vector<int>* indices,
                                     std::vector<float>* squared_distances) const {
-  PSFM_CHECK(impl_->index != nullptr);
+  PSFM_CHECK(size() >= 2);
   const size_t n = static_cast<size_t>(query.rows());
+  if (impl_->index == nullptr) {
+    TwoNearest nearest;
+    ExactTwoNearest(query, SquaredRowNorms(query), impl_->data, impl_->norms, &nearest, nullptr);
+    *indices = std::move(nearest.index);
+    *squared_distances = std::move(nearest.d2);
+    return;
+  }
   indices->assign(2 * n, -1);
   squared_distances->assign(2 * n, 0.0f);
   if (n == 0) return;
@@ -71,23 +92,28 @@ void FeatureIndex::SearchTwoNearest(const FloatDescriptors& query, int num_check
 
 namespace {
 
-// Best match in `to` for every row of `from` passing the ratio and distance tests, or -1.
-std::vector<int> RatioTestedNearest(const FeatureIndex& from, const FeatureIndex& to,
-                                    const FeatureMatchingOptions& options) {
-  std::vector<int> idx;
-  std::vector<float> d2;
-  to.SearchTwoNearest(from.descriptors(), options.num_checks, &idx, &d2);
+// Best match for every query row (two nearest neighbours in `nearest`) passing the ratio and
+// distance tests, or -1.
+std::vector<int> RatioTested(const TwoNearest& nearest, const FeatureMatchingOptions& options) {
   // uint8 RootSIFT rows have norm 512: unit-norm distance = sqrt(d2) / 512.
   const double max_d2 = std::pow(options.max_distance * 512.0, 2);
   const double ratio2 = options.max_ratio * options.max_ratio;
-  std::vector<int> best(from.size(), -1);
-  for (size_t i = 0; i < from.size(); ++i) {
+  const std::vector<int>& idx = nearest.index;
+  const std::vector<float>& d2 = nearest.d2;
+  std::vector<int> best(idx.size() / 2, -1);
+  for (size_t i = 0; i < best.size(); ++i) {
     const float best_d2 = d2[2 * i], second_d2 = d2[2 * i + 1];
     if (idx[2 * i] < 0 || best_d2 > max_d2) continue;
     if (idx[2 * i + 1] >= 0 && !(best_d2 < ratio2 * second_d2)) continue;
     best[i] = idx[2 * i];
   }
   return best;
+}
+
+TwoNearest SearchTwoNearest(const FeatureIndex& from, const FeatureIndex& to, const FeatureMatchingOptions& options) {
+  TwoNearest nearest;
+  to.SearchTwoNearest(from.descriptors(), options.num_checks, &nearest.index, &nearest.d2);
+  return nearest;
 }
 
 }  // namespace
@@ -97,9 +123,18 @@ std::vector<FeatureMatch> MatchFeatures(const FeatureIndex& index1, const Featur
   options.Check();
   std::vector<FeatureMatch> matches;
   if (index1.size() < 2 || index2.size() < 2) return matches;
-  const std::vector<int> best12 = RatioTestedNearest(index1, index2, options);
+  TwoNearest nearest12, nearest21;
+  if (index1.has_tree() || index2.has_tree()) {
+    nearest12 = SearchTwoNearest(index1, index2, options);
+    if (options.cross_check) nearest21 = SearchTwoNearest(index2, index1, options);
+  } else {
+    // One GEMM gives both directions.
+    ExactTwoNearest(index1.descriptors(), index1.squared_norms(), index2.descriptors(), index2.squared_norms(),
+                    &nearest12, options.cross_check ? &nearest21 : nullptr);
+  }
+  const std::vector<int> best12 = RatioTested(nearest12, options);
   std::vector<int> best21;
-  if (options.cross_check) best21 = RatioTestedNearest(index2, index1, options);
+  if (options.cross_check) best21 = RatioTested(nearest21, options);
   for (size_t i = 0; i < best12.size(); ++i) {
     const int j = best12[i];
     if (j < 0) continue;

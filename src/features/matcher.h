@@ -1,5 +1,7 @@
-// Putative feature matching (FLANN adapter: OpenCV's cvflann, see matcher.cc) and the matching
-// + verification stage.
+// Putative feature matching and the matching + verification stage. Two nearest-neighbour
+// engines: exact search as a blocked float GEMM (nearest_neighbors.h, the default: on real
+// 8192-feature images it is faster than FLANN and has recall 1, see bench/matcher_engines_bench.cc)
+// and randomized k-d trees (FLANN adapter: OpenCV's cvflann, see matcher.cc).
 //
 // Descriptor distance: L2 on RootSIFT, i.e. the Hellinger distance on the original SIFT
 // histograms (the L1-based similarity of the paper). Descriptors are the uint8 RootSIFT of
@@ -7,6 +9,7 @@
 #pragma once
 
 #include <memory>
+#include <string>
 #include <utility>
 #include <vector>
 
@@ -14,23 +17,31 @@
 
 #include "core/progress.h"
 #include "features/database.h"
+#include "features/nearest_neighbors.h"
 #include "geometry/two_view.h"
 
 namespace psfm {
 
+enum class MatcherEngine { kExact, kFlann };
+
+// "exact" / "flann" (command-line names); ParseMatcherEngine throws InputError for other names.
+const char* MatcherEngineName(MatcherEngine engine);
+MatcherEngine ParseMatcherEngine(const std::string& name);
+
 struct FeatureMatchingOptions {
+  MatcherEngine engine = MatcherEngine::kExact;  // nearest-neighbour search
   double max_ratio = 0.8;     // Lowe ratio test: nearest / second nearest distance < max_ratio
   double max_distance = 0.7;  // nearest-neighbour L2 distance between unit-norm descriptors
   bool cross_check = true;    // keep a match only if it is also the best match the other way
-  int num_trees = 4;          // FLANN randomized k-d trees (4..8)
-  int num_checks = 128;       // FLANN leaves visited per query (accuracy vs speed)
-  uint64_t seed = 0;          // seeds the randomized trees (per image stream)
+  int num_trees = 4;          // kFlann: randomized k-d trees (4..8)
+  int num_checks = 128;       // kFlann: leaves visited per query (accuracy vs speed)
+  uint64_t seed = 0;          // kFlann: seeds the randomized trees (per image stream)
   void Check() const;         // throws InputError naming the bad field
 };
 
-using FloatDescriptors = Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>;
-
-// Randomized k-d tree forest over one image's descriptors. Building is deterministic for (options.seed, stream); searching is thread-safe.
+// One image's descriptors prepared for matching: float rows and their squared norms, plus a
+// randomized k-d tree forest for kFlann. Building is deterministic for (options.seed, stream);
+// searching is thread-safe.
 class FeatureIndex {
  public:
   FeatureIndex(const Descriptors& descriptors, const FeatureMatchingOptions& options, uint64_t stream);
@@ -40,8 +51,11 @@ class FeatureIndex {
 
   size_t size() const;
   const FloatDescriptors& descriptors() const;
+  const Eigen::VectorXf& squared_norms() const;
+  bool has_tree() const;
   // Two nearest neighbours of every row of `query`: (*indices)[2 i + k], squared L2 distance in
-  // uint8 units (*squared_distances)[2 i + k]. Requires size() >= 2.
+  // uint8 units (*squared_distances)[2 i + k]. Requires size() >= 2. Approximate (FLANN) with a
+  // tree, exact without.
   void SearchTwoNearest(const FloatDescriptors& query, int num_checks, std::vector<int>* indices,
                         std::vector<float>* squared_distances) const;
 
@@ -80,6 +94,10 @@ struct MatchingSummary {
   size_t num_matches = 0;          // putative matches of the processed pairs
   size_t num_inliers = 0;          // verified inliers of the processed pairs
   double seconds = 0;              // wall time
+  double matching_seconds = 0;     // thread-seconds in putative matching (index builds included)
+  double verification_seconds = 0; // thread-seconds in geometric verification
+  size_t peak_memory_bytes = 0;    // PeakMemoryBytes() at the end (since the caller's last
+                                   // ResetPeakMemory(), e.g. per stage)
 };
 
 // Matches every pair (order within a pair and duplicates do not matter), verifies it with

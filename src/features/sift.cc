@@ -17,6 +17,8 @@ void SiftOptions::Check() const {
   if (max_num_features < 1) throw InputError("SiftOptions.max_num_features must be >= 1");
   if (max_image_size < 16) throw InputError("SiftOptions.max_image_size must be >= 16 pixels");
   if (!(contrast_threshold > 0)) throw InputError("SiftOptions.contrast_threshold must be > 0");
+  if (!(min_contrast_threshold > 0 && min_contrast_threshold <= contrast_threshold))
+    throw InputError("SiftOptions.min_contrast_threshold must be in (0, contrast_threshold]");
   if (!(edge_threshold > 0)) throw InputError("SiftOptions.edge_threshold must be > 0");
   if (num_octave_layers < 1) throw InputError("SiftOptions.num_octave_layers must be >= 1");
   if (!(sigma > 0)) throw InputError("SiftOptions.sigma must be > 0");
@@ -50,16 +52,29 @@ SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options) {
     sx = static_cast<double>(w) / image.width;
     sy = static_cast<double>(h) / image.height;
   }
-  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, options.num_octave_layers, options.contrast_threshold,
+  // One detection at the lowest threshold; OpenCV's response is the interpolated |DoG|, so the
+  // keypoints passing contrast_threshold are those with response * layers >= contrast_threshold.
+  cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, options.num_octave_layers, options.min_contrast_threshold,
                                             options.edge_threshold, options.sigma);
   std::vector<cv::KeyPoint> detected;
   sift->detect(work, detected);
-  // Keep the largest scales (COLMAP keeps the coarsest octaves when capping the count).
-  std::stable_sort(detected.begin(), detected.end(), [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+  const float strong_response = static_cast<float>(options.contrast_threshold / options.num_octave_layers);
+  const auto by_scale = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
     if (a.size != b.size) return a.size > b.size;
     return a.response > b.response;
+  };
+  // Strong keypoints first, largest scales first (COLMAP keeps the coarsest octaves when capping).
+  const auto weak_begin = std::stable_partition(detected.begin(), detected.end(),
+                                                [&](const cv::KeyPoint& k) { return k.response >= strong_response; });
+  std::stable_sort(detected.begin(), weak_begin, by_scale);
+  // Then the weak ones, strongest first.
+  std::stable_sort(weak_begin, detected.end(), [&](const cv::KeyPoint& a, const cv::KeyPoint& b) {
+    if (a.response != b.response) return a.response > b.response;
+    return by_scale(a, b);
   });
   if (static_cast<int>(detected.size()) > options.max_num_features) detected.resize(options.max_num_features);
+  // Stored order: by scale, largest first (see sift.h).
+  std::stable_sort(detected.begin(), detected.end(), by_scale);
   cv::Mat desc;
   if (!detected.empty()) sift->compute(work, detected, desc);
   // compute() may drop keypoints it cannot describe; it keeps the order of the rest.

@@ -15,10 +15,17 @@
 namespace psfm {
 
 struct SiftOptions {
-  int max_num_features = 8192;     // features kept per image (the largest scales), count
+  int max_num_features = 8192;     // features kept per image, count (see ExtractSift)
   int max_image_size = 3200;       // images larger than this (max side, pixels) are downscaled
                                    // before detection; keypoints are mapped back to full size
-  double contrast_threshold = 0.04;  // OpenCV contrastThreshold (DoG peak, 0.04 ~ COLMAP's 0.0067/octave)
+  // OpenCV contrastThreshold: a keypoint needs |DoG| >= contrast_threshold / num_octave_layers
+  // (image in [0, 1]). 0.02 is COLMAP's peak threshold (0.02 / 3 layers = 0.0067); OpenCV's own
+  // default 0.04 is twice as strict.
+  double contrast_threshold = 0.02;
+  // Adaptive threshold: when fewer than max_num_features keypoints pass contrast_threshold, the
+  // strongest (by |DoG|) of those down to this lower threshold fill up to max_num_features.
+  // Equal to contrast_threshold: no adaptation.
+  double min_contrast_threshold = 0.005;
   double edge_threshold = 10;      // OpenCV edgeThreshold (principal curvature ratio)
   int num_octave_layers = 3;       // scales per octave
   double sigma = 1.6;              // Gaussian sigma of the first octave, pixels
@@ -30,7 +37,10 @@ struct SiftFeatures {
   Descriptors descriptors;          // RootSIFT uint8, one row per keypoint
 };
 
-// Detects SIFT on a grey image and returns RootSIFT descriptors. Deterministic.
+// Detects SIFT on a grey image and returns RootSIFT descriptors. Deterministic. Keeps the
+// largest scales among keypoints passing contrast_threshold (as COLMAP); if those are fewer than
+// max_num_features, adds the strongest of those between min_contrast_threshold and
+// contrast_threshold, so an image delivers max_num_features whenever it has them.
 SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options);
 
 // RootSIFT (Arandjelovic & Zisserman 2012) as COLMAP stores it: per row, L1-normalise, take the

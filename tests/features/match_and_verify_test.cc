@@ -55,6 +55,9 @@ TEST(MatchAndVerifyPairs, WarpedPairVerifiedUnrelatedPairNot) {
   EXPECT_EQ(s.num_pairs_verified, 1u);
   ASSERT_FALSE(progress.empty());
   EXPECT_EQ(progress.back(), std::make_pair(std::string("match"), size_t(2)));
+  EXPECT_GT(s.matching_seconds, 0.0);
+  EXPECT_GT(s.verification_seconds, 0.0);
+  EXPECT_GT(s.peak_memory_bytes, 0u);
 
   const auto g = db.ReadTwoViewGeometry(1, 2);
   ASSERT_TRUE(g.has_value());
@@ -81,20 +84,24 @@ TEST(MatchAndVerifyPairs, WarpedPairVerifiedUnrelatedPairNot) {
   EXPECT_EQ(again.num_pairs_matched, 1u);  // only (2, 3) is new
 }
 
-TEST(MatchAndVerifyPairs, SameResultWithOneOrTwoThreadsAndSmallBlocks) {
-  FeaturesTempDir dir;
-  Database db1(dir.File("a.db")), db2(dir.File("b.db"));
-  WriteScene(&db1);
-  WriteScene(&db2);
-  MatchingOptions options;
-  options.num_threads = 1;
-  MatchAndVerifyPairs(&db1, ExhaustivePairs(db1), options);
-  options.num_threads = 2;
-  options.max_images_per_block = 2;  // one pair per block
-  MatchAndVerifyPairs(&db2, ExhaustivePairs(db2), options);
-  for (auto [a, b] : ExhaustivePairs(db1)) {
-    EXPECT_EQ(db1.ReadMatches(a, b), db2.ReadMatches(a, b));
-    EXPECT_EQ(db1.ReadTwoViewGeometry(a, b)->inliers, db2.ReadTwoViewGeometry(a, b)->inliers);
+TEST(MatchAndVerifyPairs, SameResultWithOneOrTwoThreadsAndSmallBlocksForEachEngine) {
+  for (MatcherEngine engine : {MatcherEngine::kExact, MatcherEngine::kFlann}) {
+    FeaturesTempDir dir;
+    Database db1(dir.File("a.db")), db2(dir.File("b.db"));
+    WriteScene(&db1);
+    WriteScene(&db2);
+    MatchingOptions options;
+    options.matching.engine = engine;
+    options.num_threads = 1;
+    MatchAndVerifyPairs(&db1, ExhaustivePairs(db1), options);
+    options.num_threads = 2;
+    options.max_images_per_block = 2;  // one pair per block
+    MatchAndVerifyPairs(&db2, ExhaustivePairs(db2), options);
+    for (auto [a, b] : ExhaustivePairs(db1)) {
+      EXPECT_EQ(db1.ReadMatches(a, b), db2.ReadMatches(a, b)) << MatcherEngineName(engine);
+      EXPECT_EQ(db1.ReadTwoViewGeometry(a, b)->inliers, db2.ReadTwoViewGeometry(a, b)->inliers);
+    }
+    EXPECT_GT(db1.ReadMatches(1, 2).size(), 150u);
   }
 }
 

@@ -57,15 +57,29 @@ TEST(MatchDescriptors, HomographyWarpedCopyMostlyCorrect) {
   }
 }
 
-TEST(MatchDescriptors, DeterministicForSeed) {
+TEST(MatchDescriptors, DeterministicForSeedAndSeedMattersOnlyForFlann) {
   const GrayImage image1 = testing::MakeTexturedImage(320, 240, 4);
   const GrayImage image2 = testing::WarpImage(image1, TestHomography(), 320, 240);
   const SiftFeatures f1 = ExtractSift(image1, SiftOptions()), f2 = ExtractSift(image2, SiftOptions());
-  FeatureMatchingOptions options;
-  options.num_checks = 16;  // approximate search: trees matter
-  const auto a = MatchDescriptors(f1.descriptors, f2.descriptors, options);
-  const auto b = MatchDescriptors(f1.descriptors, f2.descriptors, options);
-  EXPECT_EQ(a, b);
+  FeatureMatchingOptions flann;
+  flann.engine = MatcherEngine::kFlann;
+  flann.num_checks = 16;  // approximate search: the trees matter
+  std::vector<std::vector<FeatureMatch>> by_seed;
+  for (uint64_t seed : {0u, 1u, 2u}) {
+    flann.seed = seed;
+    const auto a = MatchDescriptors(f1.descriptors, f2.descriptors, flann);
+    const auto b = MatchDescriptors(f1.descriptors, f2.descriptors, flann);
+    EXPECT_EQ(a, b) << "seed " << seed;
+    by_seed.push_back(a);
+  }
+  // The seed reaches the trees: some other seed gives other approximate matches.
+  EXPECT_TRUE(by_seed[1] != by_seed[0] || by_seed[2] != by_seed[0]);
+  // The exact engine does not depend on the seed.
+  FeatureMatchingOptions exact;
+  exact.seed = 0;
+  const auto e0 = MatchDescriptors(f1.descriptors, f2.descriptors, exact);
+  exact.seed = 5;
+  EXPECT_EQ(MatchDescriptors(f1.descriptors, f2.descriptors, exact), e0);
 }
 
 TEST(MatchDescriptors, UnrelatedImagesFewMatches) {
@@ -89,10 +103,14 @@ TEST(MatchDescriptors, ExactRatioAndDistanceOnHandMadeDescriptors) {
   d2(2, 7) = 55;
   FeatureMatchingOptions options;
   options.cross_check = false;
-  options.num_checks = 1000;
-  EXPECT_EQ(MatchDescriptors(d1, d2, options), (std::vector<FeatureMatch>{{0, 0}}));
-  options.max_distance = 5.0 / 512;  // nearest distance 10 (uint8) > 5
-  EXPECT_TRUE(MatchDescriptors(d1, d2, options).empty());
+  for (MatcherEngine engine : {MatcherEngine::kExact, MatcherEngine::kFlann}) {
+    options.engine = engine;
+    options.max_distance = 0.7;
+    options.num_checks = 1000;
+    EXPECT_EQ(MatchDescriptors(d1, d2, options), (std::vector<FeatureMatch>{{0, 0}}));
+    options.max_distance = 5.0 / 512;  // nearest distance 10 (uint8) > 5
+    EXPECT_TRUE(MatchDescriptors(d1, d2, options).empty());
+  }
   // Fewer than two features on a side: no matches, no crash.
   EXPECT_TRUE(MatchDescriptors(d1.topRows(1), d2, FeatureMatchingOptions()).empty());
   EXPECT_TRUE(MatchDescriptors(Descriptors(0, 128), d2, FeatureMatchingOptions()).empty());
@@ -107,6 +125,9 @@ TEST(FeatureMatchingOptions, CheckNamesField) {
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("max_ratio"), std::string::npos);
   }
+  EXPECT_EQ(ParseMatcherEngine("flann"), MatcherEngine::kFlann);
+  EXPECT_EQ(ParseMatcherEngine(MatcherEngineName(MatcherEngine::kExact)), MatcherEngine::kExact);
+  EXPECT_THROW(ParseMatcherEngine("gpu"), InputError);
 }
 
 }  // namespace

@@ -98,6 +98,33 @@ TEST(ExtractSift, FlatImageHasNoFeatures) {
   EXPECT_EQ(f.descriptors.rows(), 0);
 }
 
+TEST(ExtractSift, AdaptiveThresholdDeliversRequestedCountOnLowContrastImage) {
+  // A low-contrast copy of a texture (grey levels squeezed to a tenth around 128).
+  GrayImage image = testing::MakeTexturedImage(400, 300, 21);
+  for (uint8_t& p : image.pixels) p = static_cast<uint8_t>(std::lround(128 + 0.1 * (p - 128.0)));
+  SiftOptions fixed;
+  fixed.max_num_features = 600;
+  fixed.contrast_threshold = fixed.min_contrast_threshold = 0.04;  // no adaptation
+  const SiftFeatures strict = ExtractSift(image, fixed);
+  ASSERT_LT(strict.keypoints.size(), 600u);
+  SiftOptions adaptive = fixed;
+  adaptive.min_contrast_threshold = 0.005;
+  const SiftFeatures got = ExtractSift(image, adaptive);
+  EXPECT_EQ(got.keypoints.size(), 600u);
+  EXPECT_EQ(got.descriptors.rows(), 600);
+  // Stored order stays by scale, largest first.
+  for (size_t i = 1; i < got.keypoints.size(); ++i) EXPECT_GE(got.keypoints[i - 1].scale, got.keypoints[i].scale);
+  // Every keypoint of the strict detection is kept (strong ones come first).
+  size_t kept = 0;
+  for (const Keypoint& k : strict.keypoints)
+    for (const Keypoint& g : got.keypoints)
+      if (std::abs(k.x - g.x) < 0.01f && std::abs(k.y - g.y) < 0.01f && std::abs(k.scale - g.scale) < 0.01f) {
+        ++kept;
+        break;
+      }
+  EXPECT_GE(kept, 0.95 * strict.keypoints.size());
+}
+
 TEST(SiftOptions, CheckNamesField) {
   SiftOptions options;
   options.max_num_features = 0;

@@ -1,0 +1,38 @@
+// Exact two-nearest-neighbour search between two descriptor sets, both directions from one
+// blocked matrix product of the descriptors: an int16 AVX2 kernel where the CPU has AVX2 (checked
+// at run time), else a float GEMM (OpenBLAS adapter: the only file that includes cblas.h).
+//
+// Descriptors are the uint8 RootSIFT rows of sift.h stored as float (values must be integers in
+// [0, 255]): every product and partial sum is an integer below 2^24, so both kernels are exact
+// whatever the summation order and the result is bit-identical to a naive integer loop
+// (deterministic, independent of the kernel and the thread count).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+namespace psfm {
+
+using FloatDescriptors = Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>;
+
+// Two nearest neighbours of each query row: index[2 i + k] (-1 when the other set has fewer
+// than k + 1 rows) and squared L2 distance d2[2 i + k] in uint8 units. Ties go to the lower index.
+struct TwoNearest {
+  std::vector<int> index;
+  std::vector<float> d2;
+};
+
+// Squared L2 norm of every row.
+Eigen::VectorXf SquaredRowNorms(const FloatDescriptors& descriptors);
+
+// Exact two nearest neighbours of every row of a in b (a_to_b) and of every row of b in a
+// (b_to_a, may be null). norms_* are SquaredRowNorms of each set. Works in blocks of
+// block_rows rows of a (scratch memory: block_rows x b.rows() floats, plus b as int16). Runs on
+// the calling thread (one BLAS thread: the caller parallelises over pairs).
+// allow_integer_kernel = false forces the float GEMM (tests compare both).
+void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, const FloatDescriptors& b,
+                     const Eigen::VectorXf& norms_b, TwoNearest* a_to_b, TwoNearest* b_to_a, int block_rows = 256,
+                     bool allow_integer_kernel = true);
+
+}  // namespace psfm

@@ -1,0 +1,158 @@
+#include "features/nearest_neighbors.h"
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "features/matcher.h"
+#include "features/sift.h"
+#include "testing/features_images.h"
+
+namespace psfm {
+namespace {
+
+// Naive reference: integer squared distances, two nearest with ties to the lower index.
+TwoNearest NaiveTwoNearest(const Descriptors& q, const Descriptors& db) {
+  TwoNearest out;
+  out.index.assign(2 * q.rows(), -1);
+  out.d2.assign(2 * q.rows(), 0);
+  for (Eigen::Index i = 0; i < q.rows(); ++i) {
+    int64_t best[2] = {INT64_MAX, INT64_MAX};
+    int idx[2] = {-1, -1};
+    for (Eigen::Index j = 0; j < db.rows(); ++j) {
+      int64_t d = 0;
+      for (int c = 0; c < 128; ++c) {
+        const int64_t diff = static_cast<int64_t>(q(i, c)) - db(j, c);
+        d += diff * diff;
+      }
+      if (d < best[0]) {
+        best[1] = best[0], idx[1] = idx[0];
+        best[0] = d, idx[0] = static_cast<int>(j);
+      } else if (d < best[1]) {
+        best[1] = d, idx[1] = static_cast<int>(j);
+      }
+    }
+    for (int k = 0; k < 2; ++k) {
+      out.index[2 * i + k] = idx[k];
+      out.d2[2 * i + k] = idx[k] < 0 ? 0.0f : static_cast<float>(best[k]);
+    }
+  }
+  return out;
+}
+
+// Random RootSIFT-like rows (uint8, norm ~512), with some rows of b near copies of rows of a and
+// some exact duplicates (ties).
+void MakeDescriptors(int na, int nb, uint64_t seed, Descriptors* a, Descriptors* b) {
+  std::mt19937_64 rng(seed);
+  std::uniform_int_distribution<int> value(0, 255), noise(-6, 6);
+  *a = Descriptors(na, 128);
+  *b = Descriptors(nb, 128);
+  for (int i = 0; i < na; ++i)
+    for (int c = 0; c < 128; ++c) (*a)(i, c) = static_cast<uint8_t>(value(rng));
+  for (int j = 0; j < nb; ++j) {
+    const int src = j % na;
+    for (int c = 0; c < 128; ++c) {
+      const int v = j % 3 == 0 ? (*a)(src, c) + noise(rng) : value(rng);
+      (*b)(j, c) = static_cast<uint8_t>(std::clamp(v, 0, 255));
+    }
+  }
+  a->row(na - 1).setConstant(255);  // the largest values
+  b->row(nb - 1) = b->row(0);  // a tie: rows 0 and nb - 1 are equally close to everything
+}
+
+TwoNearest Exact(const Descriptors& a, const Descriptors& b, TwoNearest* b_to_a, int block_rows,
+                 bool integer_kernel = true) {
+  const FloatDescriptors fa = a.cast<float>(), fb = b.cast<float>();
+  TwoNearest a_to_b;
+  ExactTwoNearest(fa, SquaredRowNorms(fa), fb, SquaredRowNorms(fb), &a_to_b, b_to_a, block_rows, integer_kernel);
+  return a_to_b;
+}
+
+TEST(ExactTwoNearest, AgreesWithNaiveReferenceBothWaysForAnyBlockSize) {
+  for (uint64_t seed : {1u, 2u, 3u}) {
+    Descriptors a, b;
+    MakeDescriptors(157, 211, seed, &a, &b);
+    const TwoNearest ref12 = NaiveTwoNearest(a, b), ref21 = NaiveTwoNearest(b, a);
+    for (int block_rows : {1, 16, 100, 256})
+      for (bool integer_kernel : {true, false}) {
+      TwoNearest got21;
+      const TwoNearest got12 = Exact(a, b, &got21, block_rows, integer_kernel);
+      EXPECT_EQ(got12.index, ref12.index) << "seed " << seed << " block " << block_rows << " int " << integer_kernel;
+      EXPECT_EQ(got12.d2, ref12.d2);
+      EXPECT_EQ(got21.index, ref21.index);
+      EXPECT_EQ(got21.d2, ref21.d2);
+      }
+  }
+}
+
+TEST(ExactTwoNearest, OneRowSetsHaveNoSecondNeighbour) {
+  Descriptors a, b;
+  MakeDescriptors(5, 6, 4, &a, &b);
+  TwoNearest b_to_a;
+  const TwoNearest a_to_b = Exact(a.topRows(1), b, &b_to_a, 256);
+  EXPECT_EQ(a_to_b.index, NaiveTwoNearest(a.topRows(1), b).index);
+  for (Eigen::Index j = 0; j < b.rows(); ++j) {
+    EXPECT_EQ(b_to_a.index[2 * j], 0);
+    EXPECT_EQ(b_to_a.index[2 * j + 1], -1);
+    EXPECT_EQ(b_to_a.d2[2 * j + 1], 0.0f);
+  }
+  TwoNearest empty;
+  Exact(Descriptors(0, 128), b, &empty, 256);
+  EXPECT_EQ(empty.index, std::vector<int>(2 * b.rows(), -1));
+}
+
+// Real-like descriptors: SIFT of a rendered texture and of its warped copy.
+struct RenderedPair {
+  SiftFeatures f1, f2;
+};
+const RenderedPair& Rendered() {
+  static const RenderedPair pair = [] {
+    const GrayImage image1 = testing::MakeTexturedImage(400, 300, 11);
+    Eigen::Matrix3d H;
+    H << 0.95, -0.12, 20, 0.12, 0.95, -8, 5e-5, 2e-5, 1;
+    const GrayImage image2 = testing::WarpImage(image1, H, 400, 300);
+    SiftOptions sift;
+    sift.max_num_features = 1200;
+    return RenderedPair{ExtractSift(image1, sift), ExtractSift(image2, sift)};
+  }();
+  return pair;
+}
+
+TEST(MatchFeatures, ExactEngineEqualsNaiveMutualRatioTestOnRenderedImages) {
+  const RenderedPair& r = Rendered();
+  ASSERT_GT(r.f1.descriptors.rows(), 500);
+  const FeatureMatchingOptions options;  // default engine
+  ASSERT_EQ(options.engine, MatcherEngine::kExact);
+  const TwoNearest n12 = NaiveTwoNearest(r.f1.descriptors, r.f2.descriptors);
+  const TwoNearest n21 = NaiveTwoNearest(r.f2.descriptors, r.f1.descriptors);
+  const double max_d2 = std::pow(options.max_distance * 512, 2), r2 = options.max_ratio * options.max_ratio;
+  auto best = [&](const TwoNearest& n, size_t i) {
+    if (n.index[2 * i] < 0 || n.d2[2 * i] > max_d2) return -1;
+    if (n.index[2 * i + 1] >= 0 && !(n.d2[2 * i] < r2 * n.d2[2 * i + 1])) return -1;
+    return n.index[2 * i];
+  };
+  std::vector<FeatureMatch> expected;
+  for (size_t i = 0; i < n12.index.size() / 2; ++i) {
+    const int j = best(n12, i);
+    if (j >= 0 && best(n21, static_cast<size_t>(j)) == static_cast<int>(i))
+      expected.push_back({static_cast<point2D_t>(i), static_cast<point2D_t>(j)});
+  }
+  ASSERT_GT(expected.size(), 200u);
+  EXPECT_EQ(MatchDescriptors(r.f1.descriptors, r.f2.descriptors, options), expected);
+}
+
+TEST(MatchFeatures, FlannRecallAgainstExactOnRenderedImages) {
+  // The approximate engine at its defaults finds >= 95% of the exact engine's matches.
+  const RenderedPair& r = Rendered();
+  const std::vector<FeatureMatch> exact = MatchDescriptors(r.f1.descriptors, r.f2.descriptors, {});
+  FeatureMatchingOptions flann;
+  flann.engine = MatcherEngine::kFlann;
+  const std::vector<FeatureMatch> approx = MatchDescriptors(r.f1.descriptors, r.f2.descriptors, flann);
+  size_t found = 0;
+  for (const FeatureMatch& m : exact) found += std::count(approx.begin(), approx.end(), m);
+  ASSERT_GT(exact.size(), 200u);
+  EXPECT_GE(static_cast<double>(found) / exact.size(), 0.95);
+}
+
+}  // namespace
+}  // namespace psfm
