@@ -38,10 +38,10 @@ if [[ ${SKIP_FEATURES:-0} != 1 ]]; then
 fi
 DB=$WORK/psfm.db
 
-PSFM_REFINE=(); COLMAP_REFINE=(--Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0
+PSFM_REFINE=(--intrinsics fixed); COLMAP_REFINE=(--Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0
                                --Mapper.ba_refine_extra_params 0)
 if [[ $REFINE == 1 ]]; then
-  PSFM_REFINE=(--refine-intrinsics)
+  PSFM_REFINE=(--intrinsics refine)
   COLMAP_REFINE=(--Mapper.ba_refine_focal_length 1 --Mapper.ba_refine_principal_point 1
                  --Mapper.ba_refine_extra_params 1)
 fi

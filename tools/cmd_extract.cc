@@ -23,6 +23,7 @@ int RunExtract(const ExtractCommandOptions& o) {
   Database database(o.database_path);
   const ExtractionSummary s = ExtractFeatures(o.image_dir, &database, o.extraction, MakeProgress());
   for (const auto& [name, reason] : s.failed) Warn("skipped " + name + ": " + reason);
+  for (const std::string& warning : s.warnings) Warn(warning);
   char line[512];
   std::snprintf(line, sizeof(line),
                 "extract: %zu files, %zu images extracted (%zu features, %.0f per image), %zu already in the "

@@ -206,7 +206,9 @@ const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a wo
   app.add_option("--global-ba-growth", o->mapper.global_ba_growth,
                  "Global BA each time the model grows by this fraction");
   app.add_option("--local-ba-images", o->mapper.local_ba_num_images, "Images in the local BA window");
-  app.add_flag("--refine-intrinsics", o->mapper.ba.refine_intrinsics, "Refine camera intrinsics in BA (fixed by default)");
+  app.add_flag("--refine-intrinsics", o->mapper.self_calibration.enabled,
+               "Self-calibrate: refine focal, k1, k2 in global BAs within bounds (see psfm reconstruct "
+               "--intrinsics); fixed by default");
   auto single = std::make_shared<bool>(false);
   app.add_flag("--single-model", *single, "Stop after the first model instead of reconstructing every component");
   return [o, single]() {

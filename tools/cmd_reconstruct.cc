@@ -29,6 +29,8 @@ struct ReconstructCommandOptions {
   double gcp_image_long_side_px = 0;  // see GeoreferenceOptions
   std::string control_path;
   std::string job_spec_path;
+  std::string intrinsics = "auto";
+  bool refine_intrinsics = false;  // deprecated alias of --intrinsics refine
 };
 
 int RunJobSpec(const std::string& path) {
@@ -54,6 +56,12 @@ void PrintSummary(const PipelineReport& report) {
     Verbose("merged " + m.name + ": " + std::to_string(m.num_common_points) + " common points, " +
             std::to_string(m.num_inliers) + " inliers, " + std::to_string(m.rms_error_px) + " px RMS");
   for (const auto& [name, why] : report.merge.unmerged) Warn("not merged: " + name + ": " + why);
+  for (const std::string& warning : report.warnings) Warn(warning);
+  for (const CameraCalibration& c : report.intrinsics)
+    Info("camera " + std::to_string(c.current.camera_id) + ": focal " + std::to_string(c.prior.MeanFocal()) +
+         " -> " + std::to_string(c.current.MeanFocal()) + " px, k1 " + std::to_string(c.current.params[kK1]) +
+         ", k2 " + std::to_string(c.current.params[kK2]) +
+         (c.frozen ? " (left the self-calibration bounds: prior kept)" : c.refined ? " (self-calibrated)" : " (fixed)"));
   for (const auto& [id, why] : report.missing) Verbose("missing image " + std::to_string(id) + ": " + why);
   const ModelMetrics& m = report.metrics;
   std::printf("time %.1f s | peak memory %.0f MiB | registered %zu/%zu | points %zu | mean reprojection error "
@@ -91,7 +99,11 @@ int Run(ReconstructCommandOptions& o) {
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
-  o.pipeline.merge.ba.refine_intrinsics = o.pipeline.mapper.ba.refine_intrinsics;
+  if (o.refine_intrinsics) o.intrinsics = "refine";
+  if (o.intrinsics != "auto" && o.intrinsics != "fixed" && o.intrinsics != "refine")
+    throw InputError("--intrinsics must be auto, fixed or refine, not '" + o.intrinsics + "'");
+  o.pipeline.mapper.self_calibration.enabled =
+      o.intrinsics == "refine" || (o.intrinsics == "auto" && o.pipeline.extraction.camera_file.empty());
   if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
   Reconstruction model;
   const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress());
@@ -126,9 +138,19 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
                  "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
-  app.add_flag("--refine-intrinsics", p.mapper.ba.refine_intrinsics,
-               "Refine fx, fy, k1, k2 in every BA (fixed by default, as in the paper). Experimental: "
-               "from an EXIF prior it registered fewer images than fixed intrinsics on a real set");
+  app.add_option("--intrinsics", o->intrinsics,
+                 "auto: self-calibrate when no --camera is given, else keep the camera file's intrinsics fixed "
+                 "(the paper); fixed: never refine (EXIF focal, no distortion without --camera); refine: "
+                 "self-calibrate also from a --camera. Self-calibration refines one focal length, k1 and k2 in "
+                 "global BAs once a model has 8 images, within bounds (focal within 1.5x the prior, |k1|, |k2| "
+                 "<= 0.5, distortion monotonic; a camera leaving them is reset to its prior and fixed); in "
+                 "parallel mode on the WCDS model first, whose intrinsics every cluster job then uses fixed, and "
+                 "again in the final BA")
+      ->check(CLI::IsMember({"auto", "fixed", "refine"}))
+      ->capture_default_str();
+  app.add_flag("--refine-intrinsics", o->refine_intrinsics, "Same as --intrinsics refine (deprecated)");
+  app.add_flag("--refine-principal-point", p.mapper.self_calibration.refine_principal_point,
+               "With self-calibration, also refine the principal point (off: it stays at the prior's)");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points)");
   app.add_option("--gcp-image-size", o->gcp_image_long_side_px,

@@ -338,12 +338,40 @@ std::string FailedImages(const ReportInputs& in) {
   return s.str();
 }
 
+// report.json's "intrinsics": per camera the prior (EXIF or camera file) and the final values.
+std::string IntrinsicsTable(const json& run) {
+  if (!run.is_object() || !run.contains("intrinsics")) return "";
+  const json& in = run["intrinsics"];
+  std::ostringstream s;
+  s << "<p>Intrinsics: " << Escape(in.value("mode", std::string("fixed")))
+    << (in.value("mode", std::string()) == "self-calibrated"
+            ? " (focal, k1, k2 refined in global BAs within bounds; in parallel mode on the WCDS model "
+              "first, fixed in the clusters, refined again in the final BA)"
+            : " (the prior's values, as in the paper)")
+    << "</p><table><tr><th>camera</th><th>size</th><th>observations</th><th>focal prior (px)</th>"
+       "<th>focal final (px)</th><th>change</th><th>k1</th><th>k2</th><th>cx, cy</th><th>state</th></tr>";
+  for (const json& c : in.value("cameras", json::array())) {
+    const json& p = c.at("prior");
+    const json& f = c.at("final");
+    const std::string state = c.value("frozen", false) ? "left its bounds: prior kept"
+                              : c.value("refined", false) ? "self-calibrated" : "fixed";
+    s << "<tr><td>" << c.value("camera_id", 0) << "</td><td>" << c.value("width", 0) << " x " << c.value("height", 0)
+      << "</td><td>" << c.value("num_observations", 0) << "</td><td>" << Fmt(p.value("focal_px", 0.0), 2) << "</td><td>"
+      << Fmt(f.value("focal_px", 0.0), 2) << "</td><td>" << Fmt(c.value("focal_change_percent", 0.0), 2)
+      << " %</td><td>" << Fmt(f.value("k1", 0.0), 4) << "</td><td>" << Fmt(f.value("k2", 0.0), 4) << "</td><td>"
+      << Fmt(f.value("cx", 0.0), 1) << ", " << Fmt(f.value("cy", 0.0), 1) << "</td><td>" << Escape(state)
+      << "</td></tr>";
+  }
+  s << "</table>";
+  return s.str();
+}
+
 }  // namespace
 
 std::vector<std::string> ReportSectionTitles() {
   return {"Summary", "Time and memory per stage", "Match graph and WCDS (Fig. 9)", "Clusters (Fig. 11)",
           "Sparse point cloud (top view)", "Images that failed", "Reprojection errors",
-          "Check-point residuals (Fig. 15)"};
+          "Check-point residuals (Fig. 15)", "Camera intrinsics"};
 }
 
 ReportInputs LoadReportInputs(const std::string& output_dir) {
@@ -390,6 +418,7 @@ std::string RenderReportHtml(const ReportInputs& in) {
   h << Section(titles[6], ErrorCharts(in.model));
   const std::string cp = CheckPointCharts(in.run);
   h << Section(titles[7], cp.empty() ? "<p>No GCPs were used in this run.</p>" : cp);
+  h << Section(titles[8], IntrinsicsTable(in.run));
   h << "</body></html>\n";
   return h.str();
 }

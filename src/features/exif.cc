@@ -3,8 +3,11 @@
 #include "features/exif.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <mutex>
+
+#include "features/image_reader.h"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wdeprecated-declarations"
@@ -55,7 +58,59 @@ Exiv2::URational ToURational(double v, uint32_t denominator) {
   return {static_cast<uint32_t>(std::lround(std::abs(v) * denominator)), denominator};
 }
 
+std::string Trim(const std::string& s) {
+  size_t b = 0, e = s.size();
+  while (b < e && (std::isspace(static_cast<unsigned char>(s[b])) || s[b] == '\0')) ++b;
+  while (e > b && (std::isspace(static_cast<unsigned char>(s[e - 1])) || s[e - 1] == '\0')) --e;
+  return s.substr(b, e - b);
+}
+
+std::string Lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+
+struct SensorEntry {
+  const char* make;   // lower case; matched as a prefix of the EXIF make ("canon" matches "Canon Inc.")
+  const char* model;  // lower case, exact
+  double width_mm;    // sensor long side
+};
+
+// Manufacturers' sensor sizes: 1/2.3" = 6.17 mm, 1/2" = 6.4 mm, 1/1.7" = 7.44 mm, 1" = 13.2 mm,
+// 4/3" = 17.3 mm, APS-C (Sony) = 23.5 mm, full frame = 35.9 mm.
+constexpr SensorEntry kSensors[] = {
+    {"dji", "fc300s", 6.17},  {"dji", "fc300x", 6.17},   {"dji", "fc300c", 6.17},  {"dji", "fc330", 6.17},
+    {"dji", "fc220", 6.17},   {"dji", "fc2103", 6.17},   {"dji", "fc7203", 6.17},  {"dji", "fc7303", 6.17},
+    {"dji", "fc3170", 6.4},   {"dji", "fc6310", 13.2},   {"dji", "fc6310s", 13.2}, {"dji", "fc6310r", 13.2},
+    {"dji", "fc6510", 13.2},  {"dji", "fc3411", 13.2},   {"dji", "l1d-20c", 13.2}, {"hasselblad", "l1d-20c", 13.2},
+    {"dji", "fc6520", 17.3},  {"dji", "fc6540", 23.5},   {"dji", "m3e", 17.3},     {"dji", "zenmusep1", 35.9},
+    {"sony", "dsc-rx100", 13.2}, {"sony", "dsc-rx100m2", 13.2}, {"sony", "dsc-rx100m3", 13.2},
+    {"sony", "dsc-rx100m4", 13.2}, {"sony", "dsc-rx1rm2", 35.9}, {"sony", "ilce-6000", 23.5},
+    {"sony", "ilce-5100", 23.5}, {"sony", "ilce-7r", 35.9}, {"sony", "ilce-7rm2", 35.9}, {"sony", "nex-5n", 23.4},
+    {"canon", "canon powershot a3300 is", 6.17}, {"canon", "canon powershot s100", 7.44},
+    {"canon", "canon powershot s110", 7.44}, {"canon", "canon powershot sx260 hs", 6.17},
+    {"canon", "canon powershot g9 x", 13.2},
+};
+
 }  // namespace
+
+std::optional<double> SensorWidthMm(const std::string& make, const std::string& model) {
+  const std::string mk = Lower(Trim(make)), md = Lower(Trim(model));
+  if (mk.empty() || md.empty()) return std::nullopt;
+  for (const SensorEntry& e : kSensors)
+    if (mk.compare(0, std::char_traits<char>::length(e.make), e.make) == 0 && md == e.model) return e.width_mm;
+  return std::nullopt;
+}
+
+const char* FocalSourceName(FocalSource source) {
+  switch (source) {
+    case FocalSource::kSensorTable: return "EXIF focal length and sensor-width table";
+    case FocalSource::kFocalPlane: return "EXIF focal length and focal-plane resolution";
+    case FocalSource::k35mm: return "EXIF 35 mm equivalent focal length";
+    case FocalSource::kDefault: break;
+  }
+  return "default 1.2 x max side";
+}
 
 ImageExif ReadImageExif(const std::string& path) {
   MuteExiv2();
@@ -66,6 +121,9 @@ ImageExif ReadImageExif(const std::string& path) {
     image->readMetadata();
     const Exiv2::ExifData& data = image->exifData();
     if (data.empty()) return exif;
+    exif.make = Trim(StringAt(data, "Exif.Image.Make").value_or(""));
+    exif.model = Trim(StringAt(data, "Exif.Image.Model").value_or(""));
+    exif.lens_model = Trim(StringAt(data, "Exif.Photo.LensModel").value_or(""));
     exif.focal_length_mm = RationalAt(data, "Exif.Photo.FocalLength");
     if (const auto f35 = LongAt(data, "Exif.Photo.FocalLengthIn35mmFilm"); f35 && *f35 > 0)
       exif.focal_length_35mm = static_cast<double>(*f35);
@@ -97,6 +155,9 @@ bool WriteImageExif(const std::string& path, const ImageExif& exif) {
     if (image.get() == nullptr) return false;
     image->readMetadata();
     Exiv2::ExifData& data = image->exifData();
+    if (!exif.make.empty()) data["Exif.Image.Make"] = exif.make;
+    if (!exif.model.empty()) data["Exif.Image.Model"] = exif.model;
+    if (!exif.lens_model.empty()) data["Exif.Photo.LensModel"] = exif.lens_model;
     if (exif.focal_length_mm) data["Exif.Photo.FocalLength"] = ToURational(*exif.focal_length_mm, 1000);
     if (exif.focal_length_35mm)
       data["Exif.Photo.FocalLengthIn35mmFilm"] = static_cast<uint16_t>(std::lround(*exif.focal_length_35mm));
@@ -141,6 +202,22 @@ std::optional<double> FocalLengthPxFromExif(const ImageExif& exif, int width, in
   }
   if (focal && !(std::isfinite(*focal) && *focal > 0)) focal.reset();
   return focal;
+}
+
+FocalPrior FocalPriorFromExif(const ImageExif& exif, int width, int height) {
+  FocalPrior prior;
+  if (exif.focal_length_mm) {
+    if (const auto sensor = SensorWidthMm(exif.make, exif.model)) {
+      const double f = *exif.focal_length_mm / *sensor * std::max(width, height);
+      if (std::isfinite(f) && f > 0) return {f, FocalSource::kSensorTable};
+    }
+  }
+  if (const auto f = FocalLengthPxFromExif(exif, width, height)) {
+    const bool plane = exif.focal_length_mm && exif.focal_plane_px_per_mm;
+    return {*f, plane ? FocalSource::kFocalPlane : FocalSource::k35mm};
+  }
+  prior.focal_px = DefaultFocalLengthPx(width, height);
+  return prior;
 }
 
 }  // namespace psfm

@@ -2,8 +2,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <filesystem>
+#include <map>
 #include <optional>
+#include <set>
 
 #include "core/check.h"
 #include "core/thread_pool.h"
@@ -47,7 +50,9 @@ struct ImageResult {
   SiftFeatures features;
 };
 
-// Database cameras known so far, for reuse across images and runs.
+// Cameras: one per (make, model, lens, EXIF focal length, image size) group of this run, so
+// images of different sizes or lenses never share a camera; cameras already in the database
+// (an earlier run) are reused when their values match, once per group.
 class CameraRegistry {
  public:
   CameraRegistry(Database* database, std::vector<Camera> file_cameras)
@@ -57,10 +62,12 @@ class CameraRegistry {
   }
 
   // Camera id for an image, creating the camera if needed; nullopt + *error when the camera
-  // file has no camera of this size.
-  std::optional<camera_t> Resolve(const ImageResult& r, std::string* error, size_t* num_created) {
+  // file has no camera of this size. A new camera with the default focal adds a warning.
+  std::optional<camera_t> Resolve(const ImageResult& r, std::string* error, ExtractionSummary* summary) {
     Camera camera;
     bool prior = true;
+    std::string key;
+    FocalPrior focal;
     if (!file_cameras_.empty()) {
       const Camera* match = nullptr;
       for (const Camera& c : file_cameras_)
@@ -74,25 +81,48 @@ class CameraRegistry {
         return std::nullopt;
       }
       camera = *match;
+      key = "file " + std::to_string(match->camera_id);
     } else {
-      const std::optional<double> focal = FocalLengthPxFromExif(r.exif, r.width, r.height);
-      prior = focal.has_value();
-      camera = CenteredPinholeCamera(r.width, r.height, focal.value_or(DefaultFocalLengthPx(r.width, r.height)));
+      focal = FocalPriorFromExif(r.exif, r.width, r.height);
+      prior = focal.source != FocalSource::kDefault;
+      camera = CenteredPinholeCamera(r.width, r.height, focal.focal_px);
+      key = r.exif.make + "\n" + r.exif.model + "\n" + r.exif.lens_model + "\n" +
+            std::to_string(r.exif.focal_length_mm.value_or(0)) + "\n" + std::to_string(r.width) + "x" +
+            std::to_string(r.height) + "\n" + std::to_string(camera.fx());
     }
+    if (auto it = by_key_.find(key); it != by_key_.end()) return it->second;
     for (const auto& [c, p] : known_)
-      if (c.width == camera.width && c.height == camera.height && c.params == camera.params && p == prior)
-        return c.camera_id;
+      if (c.width == camera.width && c.height == camera.height && c.params == camera.params && p == prior &&
+          !bound_.count(c.camera_id)) {
+        bound_.insert(c.camera_id);
+        return by_key_[key] = c.camera_id;
+      }
     camera.camera_id = kInvalidCameraId;
     camera.camera_id = database_->WriteCamera(camera, prior);
-    known_.push_back({camera, prior});
-    ++*num_created;
-    return camera.camera_id;
+    bound_.insert(camera.camera_id);
+    ++summary->num_cameras_created;
+    if (file_cameras_.empty() && !prior) {
+      const std::string who = r.exif.make.empty() && r.exif.model.empty() ? "" : " (" + Trimmed(r.exif.make + " " + r.exif.model) + ")";
+      summary->warnings.push_back("camera " + std::to_string(camera.camera_id) + ", " + std::to_string(r.width) + "x" +
+                                  std::to_string(r.height) + who +
+                                  ": no usable EXIF focal length, using the default 1.2 x max side = " +
+                                  std::to_string(static_cast<int>(std::lround(camera.fx()))) +
+                                  " px (give --camera, or let self-calibration refine it)");
+    }
+    return by_key_[key] = camera.camera_id;
   }
 
  private:
+  static std::string Trimmed(const std::string& s) {
+    const size_t b = s.find_first_not_of(' '), e = s.find_last_not_of(' ');
+    return b == std::string::npos ? "" : s.substr(b, e - b + 1);
+  }
+
   Database* database_;
   std::vector<Camera> file_cameras_;
   std::vector<std::pair<Camera, bool>> known_;
+  std::map<std::string, camera_t> by_key_;  // group key -> camera of this run
+  std::set<camera_t> bound_;                // cameras already given to a group
 };
 
 ImageResult ProcessImage(const std::string& path, const SiftOptions& sift) {
@@ -150,7 +180,7 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
         DatabaseTransaction transaction(database);
         std::optional<ImageRecord> rec = database->ReadImageByName(todo[i]);
         if (!rec) {
-          std::optional<camera_t> camera_id = cameras.Resolve(r, &r.error, &summary.num_cameras_created);
+          std::optional<camera_t> camera_id = cameras.Resolve(r, &r.error, &summary);
           if (camera_id) {
             ImageRecord image;
             image.name = todo[i];

@@ -8,10 +8,14 @@
 //      image uses the first camera of its width x height. In both cases an image whose size
 //      differs from its camera's (a wrong camera file) is reported and skipped, not silently
 //      given wrong intrinsics. Written with prior_focal_length = 1.
-//   2) EXIF focal length (FocalLengthPxFromExif) -> prior_focal_length = 1;
-//   3) fallback DefaultFocalLengthPx (1.2 * max side) -> prior_focal_length = 0.
-//   Without a camera file, one camera per (width, height, focal) group, principal point at the
-//   image centre, no distortion. Cameras already in the database with the same values are reused.
+//   2) EXIF focal length (FocalPriorFromExif: sensor-width table, focal-plane resolution, 35 mm
+//      equivalent) -> prior_focal_length = 1;
+//   3) fallback DefaultFocalLengthPx (1.2 * max side) -> prior_focal_length = 0, with a warning
+//      in ExtractionSummary::warnings.
+//   Without a camera file, one camera per (EXIF make, model, lens model, focal length, width,
+//   height) group, so images of different sizes or lenses never share a camera; principal point
+//   at the image centre, no distortion (self-calibration refines focal, k1, k2 in the mapper).
+//   Cameras already in the database with the same values are reused (once per group).
 // EXIF GPS goes to ImageRecord::gps_prior.
 // Resume and crash safety: an image whose keypoints and descriptors are already in the
 // database is skipped; each image (camera, image row, keypoints, descriptors) is committed in
@@ -44,6 +48,7 @@ struct ExtractionSummary {
   std::vector<std::pair<std::string, std::string>> failed;  // (file name, reason), skipped
   size_t num_features = 0;          // features written in this run
   size_t num_cameras_created = 0;
+  std::vector<std::string> warnings;  // e.g. cameras given the default focal length
   double seconds = 0;               // wall time
 };
 

@@ -168,13 +168,20 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   ceres::Problem problem(problem_options);
   std::set<image_t> constant_used;
   std::set<camera_t> cameras_used;
+  // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
+  std::map<camera_t, double> aspect;
+  if (options_.refine_intrinsics)
+    for (const auto& [id, camera] : rec->cameras)
+      if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect[id] = camera.fy() / camera.fx();
   for (const Residual& r : residuals) {
     Image& image = rec->images.at(r.image_id);
     Point3D& point = rec->points3D.at(r.point3D_id);
     double* camera_params = rec->cameras.at(image.camera_id).params.data();
-    cameras_used.insert(image.camera_id);
+    const auto refined = aspect.find(image.camera_id);
+    const bool fixed_camera = refined == aspect.end();
+    if (!fixed_camera) cameras_used.insert(image.camera_id);
+    const double fy_over_fx = fixed_camera ? 0.0 : refined->second;
     const Eigen::Vector2d& xy = image.points2D[r.point2D_idx].xy;
-    const bool fixed_camera = !options_.refine_intrinsics;
     if (r.constant_pose) {
       constant_used.insert(r.image_id);
       const Rigid3d& pose = image.cam_from_world;
@@ -183,16 +190,18 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
             ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
             loss, point.xyz.data());
       } else {
-        problem.AddResidualBlock(ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy), loss,
-                                 point.xyz.data(), camera_params);
+        problem.AddResidualBlock(
+            ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx), loss,
+            point.xyz.data(), camera_params);
       }
     } else if (fixed_camera) {
       problem.AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
                                image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
                                point.xyz.data());
     } else {
-      problem.AddResidualBlock(ReprojectionErrorCost::Create(xy), loss, image.cam_from_world.rotation.coeffs().data(),
-                               image.cam_from_world.translation.data(), point.xyz.data(), camera_params);
+      problem.AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss,
+                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
+                               point.xyz.data(), camera_params);
     }
   }
   summary.num_constant_images = constant_used.size();
@@ -201,15 +210,15 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
     if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
   }
   // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block of
-  // which only focal lengths and radial k1, k2 vary (as COLMAP refines focal and radial terms):
-  // the principal point, k3 and tangential terms are poorly constrained by a UAV block and,
-  // left free from an EXIF prior, drift until tracks no longer verify.
-  if (options_.refine_intrinsics) {
-    for (camera_t id : cameras_used) {
-      double* params = rec->cameras.at(id).params.data();
-      if (problem.HasParameterBlock(params))
-        problem.SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, {kCx, kCy, kK3, kP1, kP2}));
-    }
+  // which only the focal length (fx; fy follows) and radial k1, k2 vary, plus the principal
+  // point if asked (as COLMAP refines focal and radial terms): k3 and the tangential terms are
+  // poorly constrained by a UAV block and, left free from an EXIF prior, drift.
+  std::vector<int> fixed_params = {kFy, kK3, kP1, kP2};
+  if (!options_.refine_principal_point) fixed_params.insert(fixed_params.end(), {kCx, kCy});
+  for (camera_t id : cameras_used) {
+    double* params = rec->cameras.at(id).params.data();
+    if (problem.HasParameterBlock(params))
+      problem.SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, fixed_params));
   }
   for (point3D_t id : config.constant_points) {
     auto it = rec->points3D.find(id);
@@ -227,6 +236,10 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, &problem, &ceres_summary);
   for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
+  for (camera_t id : cameras_used) {
+    Camera& camera = rec->cameras.at(id);
+    camera.params[kFy] = camera.params[kFx] * aspect.at(id);
+  }
 
   summary.success = ceres_summary.IsSolutionUsable();
   summary.num_iterations = static_cast<int>(ceres_summary.iterations.size());

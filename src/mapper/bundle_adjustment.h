@@ -19,8 +19,11 @@ enum class BASolver { kAuto, kSparseSchur, kIterativeSchur, kDenseSchur };
 struct BundleAdjustmentOptions {
   LossType loss = LossType::kCauchy;
   double loss_scale_px = 1.0;        // robust-loss scale, pixels
-  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines
-                                     // fx, fy, k1, k2 (principal point, k3, p1, p2 stay fixed)
+  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines one
+                                     // focal length (fy / fx of the camera kept), k1 and k2 of every
+                                     // camera not in config.constant_cameras (k3, p1, p2 stay fixed;
+                                     // scheduling and bounds: mapper/self_calibration.h)
+  bool refine_principal_point = false;  // with refine_intrinsics: cx, cy variable too
   int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
   double function_tolerance = 1e-6;
   // kAuto picks by the number N of variable images and their covisibility density d (see
@@ -44,6 +47,7 @@ struct BundleAdjustmentConfig {
   std::set<image_t> variable_images;   // pose optimised
   std::set<image_t> constant_images;   // pose held fixed, residuals included
   std::set<point3D_t> constant_points; // held fixed
+  std::set<camera_t> constant_cameras; // intrinsics held fixed even with refine_intrinsics
   // Gauge: when no image is constant, the first variable image's pose is fixed and the
   // translation component of the second with the largest baseline coordinate is fixed.
   // With one constant image, one translation component of the first variable image is fixed

@@ -14,8 +14,11 @@ namespace psfm {
 // Reprojection residual (pixels) of a world point in a camera with pose cam_from_world.
 // Parameter blocks: quaternion (Eigen order x, y, z, w: use ceres::EigenQuaternionManifold),
 // translation (3), point (3), camera params (kNumBrownParams, usually constant).
+// fy_over_fx > 0 ties fy to fx (fy = fx * fy_over_fx, the params' fy is ignored): one focal
+// length is refined and the aspect ratio of the prior is kept (self-calibration).
 struct ReprojectionErrorCost {
-  explicit ReprojectionErrorCost(const Eigen::Vector2d& observed) : observed_(observed) {}
+  explicit ReprojectionErrorCost(const Eigen::Vector2d& observed, double fy_over_fx = 0)
+      : observed_(observed), fy_over_fx_(fy_over_fx) {}
 
   template <typename T>
   bool operator()(const T* const quat_xyzw, const T* const translation, const T* const point,
@@ -28,49 +31,64 @@ struct ReprojectionErrorCost {
     p_cam[1] += translation[1];
     p_cam[2] += translation[2];
     T pixel[2];
-    BrownProjectUnchecked(camera_params, p_cam, pixel);
+    ProjectTied(camera_params, fy_over_fx_, p_cam, pixel);
     residual[0] = pixel[0] - T(observed_.x());
     residual[1] = pixel[1] - T(observed_.y());
     return true;
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector2d& observed) {
+  // BrownProjectUnchecked with fy = fx * fy_over_fx when fy_over_fx > 0.
+  template <typename T>
+  static void ProjectTied(const T* camera_params, double fy_over_fx, const T* p_cam, T* pixel) {
+    if (fy_over_fx > 0) {
+      T params[kNumBrownParams];
+      for (int i = 0; i < kNumBrownParams; ++i) params[i] = camera_params[i];
+      params[kFy] = camera_params[kFx] * T(fy_over_fx);
+      BrownProjectUnchecked(params, p_cam, pixel);
+    } else {
+      BrownProjectUnchecked(camera_params, p_cam, pixel);
+    }
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector2d& observed, double fy_over_fx = 0) {
     return new ceres::AutoDiffCostFunction<ReprojectionErrorCost, 2, 4, 3, 3, kNumBrownParams>(
-        new ReprojectionErrorCost(observed));
+        new ReprojectionErrorCost(observed, fy_over_fx));
   }
 
  private:
   Eigen::Vector2d observed_;
+  double fy_over_fx_;
 };
 
 // Same residual with the pose held constant (cheaper: no pose Jacobian). Parameter blocks:
-// point (3), camera params.
+// point (3), camera params. fy_over_fx as for ReprojectionErrorCost.
 struct ReprojectionErrorConstantPoseCost {
   ReprojectionErrorConstantPoseCost(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
-                                    const Eigen::Vector2d& observed)
-      : rotation_(rotation), translation_(translation), observed_(observed) {}
+                                    const Eigen::Vector2d& observed, double fy_over_fx = 0)
+      : rotation_(rotation), translation_(translation), observed_(observed), fy_over_fx_(fy_over_fx) {}
 
   template <typename T>
   bool operator()(const T* const point, const T* const camera_params, T* residual) const {
     const Eigen::Matrix<T, 3, 1> p(point[0], point[1], point[2]);
     const Eigen::Matrix<T, 3, 1> p_cam = rotation_.cast<T>() * p + translation_.cast<T>();
     T pixel[2];
-    BrownProjectUnchecked(camera_params, p_cam.data(), pixel);
+    ReprojectionErrorCost::ProjectTied(camera_params, fy_over_fx_, p_cam.data(), pixel);
     residual[0] = pixel[0] - T(observed_.x());
     residual[1] = pixel[1] - T(observed_.y());
     return true;
   }
 
   static ceres::CostFunction* Create(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
-                                     const Eigen::Vector2d& observed) {
+                                     const Eigen::Vector2d& observed, double fy_over_fx = 0) {
     return new ceres::AutoDiffCostFunction<ReprojectionErrorConstantPoseCost, 2, 3, kNumBrownParams>(
-        new ReprojectionErrorConstantPoseCost(rotation, translation, observed));
+        new ReprojectionErrorConstantPoseCost(rotation, translation, observed, fy_over_fx));
   }
 
  private:
   Eigen::Quaterniond rotation_;
   Eigen::Vector3d translation_;
   Eigen::Vector2d observed_;
+  double fy_over_fx_;
 };
 
 // ReprojectionErrorCost with the intrinsics held inside the functor (fixed-intrinsics BA, the

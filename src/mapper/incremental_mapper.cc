@@ -38,6 +38,7 @@ void IncrementalMapperOptions::Check() const {
   if (local_ba_max_iterations < 1) fail("local_ba_max_iterations", ">= 1");
   if (min_num_visible_to_try < 0) fail("min_num_visible_to_try", ">= 0");
   ba.Check();
+  self_calibration.Check();
 }
 
 namespace {
@@ -45,7 +46,19 @@ namespace {
 BundleAdjustmentOptions GlobalBAOptions(const IncrementalMapperOptions& o) {
   BundleAdjustmentOptions ba = o.ba;
   ba.num_threads = o.num_threads;
+  ba.refine_intrinsics = false;  // only SelfCalibratingGlobalBA refines them
   return ba;
+}
+
+// Global BA that refines the intrinsics by the self-calibration rules; the normalized feature
+// coordinates of the cameras it changed are recomputed so registration and triangulation use
+// the new intrinsics.
+int SelfCalibratingGlobalBA(const IncrementalMapperOptions& options, MapperState* s) {
+  std::set<camera_t> changed;
+  const BundleAdjustmentSummary summary = SelfCalibratingBundleAdjust(
+      GlobalBAOptions(options), options.self_calibration, s->input->cameras, &s->frozen_cameras, &s->rec, &changed);
+  UpdateNormalizedFeatures(changed, options.num_threads, s);
+  return summary.num_iterations;
 }
 
 BundleAdjustmentOptions LocalBAOptions(const IncrementalMapperOptions& o) {
@@ -65,7 +78,7 @@ void ResetModel(MapperState* s) {
 // Global BA, filtering, re-triangulation and track completion/merging over the whole model.
 void GlobalRefinement(const IncrementalMapperOptions& options, MapperState* s, MapperStats* stats) {
   Timer timer;
-  stats->num_global_ba_iterations += GlobalBundleAdjust(GlobalBAOptions(options), &s->rec).num_iterations;
+  stats->num_global_ba_iterations += SelfCalibratingGlobalBA(options, s);
   ++stats->num_global_ba;
   stats->num_points_filtered += FilterAllPoints(options, s);
   stats->time_global_ba_s += timer.ElapsedSeconds();
@@ -199,7 +212,7 @@ MapperResult RunIncrementalMapper(const MapperInput& input, const IncrementalMap
     GrowModel(options, progress, num_done, &s, &stats, &failures);
     GlobalRefinement(options, &s, &stats);
     Timer timer;
-    stats.num_global_ba_iterations += GlobalBundleAdjust(GlobalBAOptions(options), &s.rec).num_iterations;
+    stats.num_global_ba_iterations += SelfCalibratingGlobalBA(options, &s);
     ++stats.num_global_ba;
     stats.num_points_filtered += FilterAllPoints(options, &s);
     stats.time_global_ba_s += timer.ElapsedSeconds();

@@ -11,6 +11,7 @@
 #include "mapper/bundle_adjustment.h"
 #include "mapper/mapper_input.h"
 #include "mapper/scene.h"
+#include "mapper/self_calibration.h"
 
 namespace psfm {
 
@@ -35,7 +36,8 @@ struct IncrementalMapperOptions {
   int local_ba_max_iterations = 25;   // Ceres iterations of a local BA (ba.max_iterations: global)
   int min_num_visible_to_try = 0;     // next-best view: candidates need this many visible points
                                       // (0: abs_pose_min_num_inliers)
-  BundleAdjustmentOptions ba;
+  BundleAdjustmentOptions ba;         // ba.refine_intrinsics is ignored: see self_calibration
+  SelfCalibrationOptions self_calibration;  // intrinsics refined in global BAs (off: fixed)
   void Check() const;                 // throws InputError naming the bad field
 };
 

@@ -64,6 +64,19 @@ MapperState MakeMapperState(const MapperInput& input, const CorrespondenceGraph&
   return s;
 }
 
+void UpdateNormalizedFeatures(const std::set<camera_t>& cameras, int num_threads, MapperState* s) {
+  if (cameras.empty()) return;
+  const std::vector<image_t>& ids = s->graph->ImageIds();
+  ParallelFor(0, ids.size(), num_threads, [&](size_t i) {
+    const MapperImage& image = s->input->images.at(ids[i]);
+    if (!cameras.count(image.camera_id)) return;
+    const Camera& camera = s->rec.cameras.at(image.camera_id);
+    const size_t offset = s->graph->FeatureIndex(ids[i], 0);
+    for (size_t f = 0; f < image.keypoints.size(); ++f)
+      s->normalized[offset + f] = ImageToNormalized(camera, image.keypoints[f]);
+  });
+}
+
 const Eigen::Vector2d& Normalized(const MapperState& s, image_t image_id, point2D_t idx) {
   return s.normalized[s.graph->FeatureIndex(image_id, idx)];
 }

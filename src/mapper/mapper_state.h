@@ -33,6 +33,8 @@ struct MapperState {
   // Per image index: registered in an earlier model (excluded from this one).
   std::vector<char> used;
   size_t num_registered = 0;
+  // Cameras that left their self-calibration bounds: reset to the prior and fixed.
+  std::set<camera_t> frozen_cameras;
 };
 
 // Builds the state for a new model over `input` (all images unregistered). `used` marks the
@@ -43,6 +45,10 @@ MapperState MakeMapperState(const MapperInput& input, const CorrespondenceGraph&
 // Undistorted normalized coordinates of every feature of the graph (indexed by FeatureIndex).
 std::vector<Eigen::Vector2d> ComputeNormalizedFeatures(const MapperInput& input, const CorrespondenceGraph& graph,
                                                        int num_threads);
+
+// Recomputes the normalized coordinates of the features of every image with a camera in
+// `cameras`, from s->rec.cameras (after self-calibration changed them).
+void UpdateNormalizedFeatures(const std::set<camera_t>& cameras, int num_threads, MapperState* s);
 
 const Eigen::Vector2d& Normalized(const MapperState& s, image_t image_id, point2D_t idx);
 // Pixel reprojection error of a world point in an image (infinity when behind the camera).

@@ -134,7 +134,15 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
   }
   if (options.final_bundle_adjustment && NumRegisteredImages(*merged) >= 2) {
     FilterObservations(options.filter_max_reproj_error_px, merged);
-    report.final_ba = GlobalBundleAdjust(options.ba, merged);
+    std::map<camera_t, Camera> priors = options.camera_priors;
+    for (const auto& [id, camera] : merged->cameras) priors.emplace(id, camera);
+    std::set<camera_t> frozen;
+    BundleAdjustmentOptions ba = options.ba;
+    ba.refine_intrinsics = false;
+    SelfCalibrationOptions calibration = options.self_calibration;
+    calibration.min_num_images = 2;  // the merged model is complete: only per-camera rules apply
+    report.final_ba = SelfCalibratingBundleAdjust(ba, calibration, priors, &frozen, merged);
+    report.frozen_cameras = frozen;
     FilterObservations(options.filter_max_reproj_error_px, merged);
   }
   UpdateReprojectionErrors(merged);

@@ -124,7 +124,9 @@ JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallb
   MapperResult mapped;
   {
     const Database database(job.database_path, /*must_exist=*/true);
-    const MapperInput input = LoadMapperInput(database, job.image_ids, job.mapper.min_num_matches);
+    MapperInput input = LoadMapperInput(database, job.image_ids, job.mapper.min_num_matches);
+    for (const auto& [id, camera] : job.cameras)
+      if (input.cameras.count(id)) input.cameras[id] = camera;
     mapped = RunIncrementalMapper(input, job.mapper, progress);
   }
   result.unregistered = mapped.unregistered;

@@ -31,6 +31,9 @@ struct ReconstructionJob {
   std::string database_path;       // workspace database (read only)
   std::vector<image_t> image_ids;  // images to reconstruct (matches among them are loaded)
   IncrementalMapperOptions mapper; // seed already derived for this job
+  // Cameras that replace the database's for this job (e.g. the intrinsics self-calibrated on
+  // the WCDS model, given to every cluster job with mapper.self_calibration.fixed_camera_ids).
+  std::map<camera_t, Camera> cameras;
   std::string output_dir;          // the job's folder (created)
   void Check() const;              // throws InputError naming the bad field
 };
@@ -54,6 +57,8 @@ struct JobResult {
 
 nlohmann::json JobToJson(const ReconstructionJob& job);
 ReconstructionJob JobFromJson(const nlohmann::json& json);  // throws InputError on missing fields
+nlohmann::json CameraToJson(const Camera& camera);  // {camera_id, width, height, params}
+Camera CameraFromJson(const nlohmann::json& json);
 nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& options);
 IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& json);
 nlohmann::json JobResultToJson(const JobResult& result);  // summary, without the models

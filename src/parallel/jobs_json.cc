@@ -14,7 +14,8 @@ void Get(const nlohmann::json& j, const char* key, T* value) {
 
 nlohmann::json BaToJson(const BundleAdjustmentOptions& o) {
   return {{"loss", static_cast<int>(o.loss)}, {"loss_scale_px", o.loss_scale_px},
-          {"refine_intrinsics", o.refine_intrinsics}, {"max_iterations", o.max_iterations},
+          {"refine_intrinsics", o.refine_intrinsics}, {"refine_principal_point", o.refine_principal_point},
+          {"max_iterations", o.max_iterations},
           {"function_tolerance", o.function_tolerance}, {"solver", static_cast<int>(o.solver)},
           {"sparse_max_images", o.sparse_max_images}, {"num_threads", o.num_threads},
           {"dense_max_images", o.dense_max_images}, {"covisible_dense_max_images", o.covisible_dense_max_images},
@@ -30,6 +31,7 @@ BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
   o.solver = static_cast<BASolver>(solver);
   Get(j, "loss_scale_px", &o.loss_scale_px);
   Get(j, "refine_intrinsics", &o.refine_intrinsics);
+  Get(j, "refine_principal_point", &o.refine_principal_point);
   Get(j, "max_iterations", &o.max_iterations);
   Get(j, "function_tolerance", &o.function_tolerance);
   Get(j, "sparse_max_images", &o.sparse_max_images);
@@ -41,7 +43,46 @@ BundleAdjustmentOptions BaFromJson(const nlohmann::json& j) {
   return o;
 }
 
+nlohmann::json SelfCalibrationToJson(const SelfCalibrationOptions& o) {
+  return {{"enabled", o.enabled},
+          {"min_num_images", o.min_num_images},
+          {"min_num_observations", o.min_num_observations},
+          {"max_focal_ratio", o.max_focal_ratio},
+          {"max_abs_k1", o.max_abs_k1},
+          {"max_abs_k2", o.max_abs_k2},
+          {"refine_principal_point", o.refine_principal_point},
+          {"max_principal_point_shift", o.max_principal_point_shift},
+          {"fixed_camera_ids", o.fixed_camera_ids}};
+}
+
+SelfCalibrationOptions SelfCalibrationFromJson(const nlohmann::json& j) {
+  SelfCalibrationOptions o;
+  Get(j, "enabled", &o.enabled);
+  Get(j, "min_num_images", &o.min_num_images);
+  Get(j, "min_num_observations", &o.min_num_observations);
+  Get(j, "max_focal_ratio", &o.max_focal_ratio);
+  Get(j, "max_abs_k1", &o.max_abs_k1);
+  Get(j, "max_abs_k2", &o.max_abs_k2);
+  Get(j, "refine_principal_point", &o.refine_principal_point);
+  Get(j, "max_principal_point_shift", &o.max_principal_point_shift);
+  Get(j, "fixed_camera_ids", &o.fixed_camera_ids);
+  return o;
+}
+
 }  // namespace
+
+nlohmann::json CameraToJson(const Camera& c) {
+  return {{"camera_id", c.camera_id}, {"width", c.width}, {"height", c.height}, {"params", c.params}};
+}
+
+Camera CameraFromJson(const nlohmann::json& j) {
+  Camera c;
+  c.camera_id = j.at("camera_id").get<camera_t>();
+  c.width = j.at("width").get<int>();
+  c.height = j.at("height").get<int>();
+  c.params = j.at("params").get<std::array<double, kNumBrownParams>>();
+  return c;
+}
 
 nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& o) {
   return {{"seed", o.seed},
@@ -59,7 +100,8 @@ nlohmann::json MapperOptionsToJson(const IncrementalMapperOptions& o) {
           {"max_reg_trials", o.max_reg_trials},
           {"multiple_models", o.multiple_models},
           {"min_model_size", o.min_model_size},
-          {"ba", BaToJson(o.ba)}};
+          {"ba", BaToJson(o.ba)},
+          {"self_calibration", SelfCalibrationToJson(o.self_calibration)}};
 }
 
 IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& j) {
@@ -80,15 +122,21 @@ IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& j) {
   Get(j, "multiple_models", &o.multiple_models);
   Get(j, "min_model_size", &o.min_model_size);
   if (j.contains("ba")) o.ba = BaFromJson(j.at("ba"));
+  if (j.contains("self_calibration")) o.self_calibration = SelfCalibrationFromJson(j.at("self_calibration"));
   return o;
 }
 
 nlohmann::json JobToJson(const ReconstructionJob& job) {
-  return {{"name", job.name},
-          {"database_path", job.database_path},
-          {"image_ids", job.image_ids},
-          {"output_dir", job.output_dir},
-          {"mapper", MapperOptionsToJson(job.mapper)}};
+  nlohmann::json j = {{"name", job.name},
+                      {"database_path", job.database_path},
+                      {"image_ids", job.image_ids},
+                      {"output_dir", job.output_dir},
+                      {"mapper", MapperOptionsToJson(job.mapper)}};
+  if (!job.cameras.empty()) {
+    j["cameras"] = nlohmann::json::array();
+    for (const auto& [id, camera] : job.cameras) j["cameras"].push_back(CameraToJson(camera));
+  }
+  return j;
 }
 
 ReconstructionJob JobFromJson(const nlohmann::json& j) {
@@ -101,6 +149,11 @@ ReconstructionJob JobFromJson(const nlohmann::json& j) {
     job.image_ids = j.at("image_ids").get<std::vector<image_t>>();
     job.output_dir = j.at("output_dir").get<std::string>();
     if (j.contains("mapper")) job.mapper = MapperOptionsFromJson(j.at("mapper"));
+    if (j.contains("cameras"))
+      for (const auto& c : j.at("cameras")) {
+        const Camera camera = CameraFromJson(c);
+        job.cameras[camera.camera_id] = camera;
+      }
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("job spec: ") + e.what());
   }

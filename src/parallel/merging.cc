@@ -26,6 +26,7 @@ void AlignmentOptions::Check() const {
 void MergeOptions::Check() const {
   alignment.Check();
   register_remaining.Check();
+  self_calibration.Check();
   if (!(filter_max_reproj_error_px > 0)) throw InputError("merge.filter_max_reproj_error_px must be > 0");
 }
 

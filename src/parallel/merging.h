@@ -8,6 +8,7 @@
 #pragma once
 
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -15,6 +16,7 @@
 #include "geometry/ransac.h"
 #include "mapper/bundle_adjustment.h"
 #include "mapper/scene.h"
+#include "mapper/self_calibration.h"
 #include "parallel/common_points.h"
 #include "parallel/match_source.h"
 #include "parallel/register_remaining.h"
@@ -73,7 +75,11 @@ struct MergeOptions {
   bool resect_unregistered = true;       // second chance for images missing after merging
   bool final_bundle_adjustment = true;   // Algorithm 1's final BA
   double filter_max_reproj_error_px = 4; // observations above are removed before and after the final BA
-  BundleAdjustmentOptions ba;            // final BA
+  BundleAdjustmentOptions ba;            // final BA (ba.refine_intrinsics is ignored)
+  // Self-calibration in the final BA (off: fixed intrinsics), bounded around camera_priors
+  // (cameras without a prior there: around their values in the merged model).
+  SelfCalibrationOptions self_calibration;
+  std::map<camera_t, Camera> camera_priors;
   void Check() const;
 };
 
@@ -93,6 +99,7 @@ struct MergeReport {
   std::map<std::string, std::string> unmerged;  // cluster model -> reason
   RegisterRemainingReport register_remaining;
   BundleAdjustmentSummary final_ba;
+  std::set<camera_t> frozen_cameras;            // left the final BA's self-calibration bounds
   std::map<image_t, std::string> missing;       // expected image -> why it is not in the model
   size_t num_common_point_queries = 0;
   size_t num_matches_loaded = 0;                // summed over all queries

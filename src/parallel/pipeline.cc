@@ -56,7 +56,10 @@ void PrepareDatabase(const PipelineOptions& o, Database* db, PipelineReport* rep
   Stage extract("extract", report);
   const ExtractionSummary ex = ExtractFeatures(o.image_dir, db, extraction, progress);
   extract.Finish(std::to_string(ex.num_extracted) + " extracted, " + std::to_string(ex.num_already_done) +
-                 " already in the database, " + std::to_string(ex.failed.size()) + " failed");
+                 " already in the database, " + std::to_string(ex.failed.size()) + " failed" +
+                 (ex.warnings.empty() ? "" : "; " + std::to_string(ex.warnings.size()) +
+                                                 " camera(s) with the default focal length 1.2 x max side"));
+  for (const std::string& warning : ex.warnings) report->warnings.push_back(warning);
   Stage pairs("pairs", report);
   RetrievalOptions retrieval = o.retrieval;
   retrieval.num_threads = o.num_threads;
@@ -136,20 +139,45 @@ void CollectModels(std::vector<JobResult>* jobs, Reconstruction* global, std::ve
   }
 }
 
+// Self-calibration in the parallel pipeline: the WCDS job (which spans the survey) runs first
+// and calibrates the cameras; every cluster job then gets those intrinsics, fixed, so the
+// clusters share one camera and agree at the merge threshold.
+void CalibrateOnWcds(const PipelineOptions& o, std::vector<ReconstructionJob>* jobs, PipelineReport* report,
+                     const ProgressCallback& progress) {
+  ReconstructionJob& wcds = (*jobs)[0];
+  wcds.mapper.num_threads = wcds.mapper.ba.num_threads = ResolveThreads(o.num_threads);
+  WriteTextFileAtomic(wcds.output_dir + ".spec.json", JobToJson(wcds).dump(2));
+  std::vector<JobResult> first = RunReconstructionJobs({wcds}, 1, progress);
+  report->jobs.push_back(std::move(first[0]));
+  const JobResult& result = report->jobs.back();
+  if (result.models.empty()) return;  // the clusters then calibrate on their own
+  for (size_t j = 1; j < jobs->size(); ++j) {
+    ReconstructionJob& job = (*jobs)[j];
+    job.cameras = result.models[0].cameras;
+    for (const auto& [id, camera] : job.cameras) job.mapper.self_calibration.fixed_camera_ids.insert(id);
+  }
+}
+
 void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
                      std::vector<ReconstructionJob> jobs, Reconstruction* model, PipelineReport* report,
                      const ProgressCallback& progress) {
   Stage run("jobs", report);
-  for (const ReconstructionJob& job : jobs)
-    WriteTextFileAtomic(job.output_dir + ".spec.json", JobToJson(job).dump(2));
-  report->jobs = RunReconstructionJobs(jobs, o.num_threads, progress);
+  const bool calibrate_first = o.mapper.self_calibration.enabled && !jobs.empty();
+  if (calibrate_first) CalibrateOnWcds(o, &jobs, report, progress);
+  const size_t first_job = calibrate_first ? 1 : 0;
+  for (size_t j = first_job; j < jobs.size(); ++j)
+    WriteTextFileAtomic(jobs[j].output_dir + ".spec.json", JobToJson(jobs[j]).dump(2));
+  std::vector<JobResult> results = RunReconstructionJobs(
+      std::vector<ReconstructionJob>(jobs.begin() + first_job, jobs.end()), o.num_threads, progress);
+  for (JobResult& r : results) report->jobs.push_back(std::move(r));
   size_t ok = 0;
   for (const JobResult& j : report->jobs) {
     ok += j.success;
     report->num_jobs_reused += j.reused;
   }
   run.Finish(std::to_string(ok) + "/" + std::to_string(jobs.size()) + " jobs with a model, " +
-             std::to_string(report->num_jobs_reused) + " reused");
+             std::to_string(report->num_jobs_reused) + " reused" +
+             (calibrate_first ? ", intrinsics self-calibrated on the WCDS model first" : ""));
   Stage merge("merge", report);
   Reconstruction global;
   std::vector<ClusterModel> clusters;
@@ -164,6 +192,9 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
     if (graph.adjacency[v].empty()) reasons[graph.vertices[v].image_id] = "no edge in the match graph";
   MergeOptions merge_options = o.merge;
   merge_options.ba.num_threads = o.num_threads;
+  merge_options.self_calibration = o.mapper.self_calibration;
+  merge_options.self_calibration.fixed_camera_ids.clear();
+  for (const Camera& camera : db.ReadAllCameras()) merge_options.camera_priors[camera.camera_id] = camera;
   const DatabaseMatchSource source(&db, o.mapper.min_num_matches);
   report->merge = MergeClusters(source, std::move(global), std::move(clusters), expected, reasons, merge_options,
                                 model, progress);
@@ -250,6 +281,13 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
     RunJobsAndMerge(o, db, graph, PlanParallelJobs(o, graph, &report), model, &report, progress);
   }
   WriteOutputs(o, *model, &report);
+  report.self_calibration = o.mapper.self_calibration.enabled;
+  {
+    std::map<camera_t, Camera> priors;
+    for (const Camera& camera : db.ReadAllCameras()) priors[camera.camera_id] = camera;
+    for (const auto& [id, c] : DescribeCalibration(*model, priors, report.merge.frozen_cameras))
+      report.intrinsics.push_back(c);
+  }
   report.metrics = ComputeModelMetrics(*model, report.num_images, total.ElapsedSeconds());
   report.success = report.metrics.num_registered > 0;
   std::ostringstream s;
@@ -282,6 +320,8 @@ nlohmann::json PipelineReport::ToJson() const {
   j["jobs_reused"] = num_jobs_reused;
   if (!merge.merges.empty() || !merge.unmerged.empty() || merge.success) j["merge"] = MergeReportToJson(merge);
   j["missing_images"] = MissingToJson(missing);
+  j["warnings"] = warnings;
+  j["intrinsics"] = IntrinsicsToJson(self_calibration, intrinsics);
   return j;
 }
 

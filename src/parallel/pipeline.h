@@ -61,6 +61,9 @@ struct PipelineReport {
   ModelMetrics metrics;                // Table 2 figures of the final model
   std::map<image_t, std::string> missing;  // image -> reason
   size_t num_jobs_reused = 0;
+  std::vector<std::string> warnings;           // e.g. cameras with the default focal length
+  bool self_calibration = false;               // intrinsics refined (else fixed, the paper's)
+  std::vector<CameraCalibration> intrinsics;   // per camera of the final model: prior -> final
   // Peak memory of the whole run: the largest stage peak. Each stage resets the kernel's
   // high-water mark, which also lowers what getrusage (and /usr/bin/time) report for the
   // process, so this, not an outside measurement, is the run's peak.

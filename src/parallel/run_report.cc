@@ -1,6 +1,7 @@
 #include "parallel/run_report.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -86,6 +87,37 @@ nlohmann::json MergeReportToJson(const MergeReport& r) {
           {"time_common_points_s", r.time_common_points_s},
           {"time_alignment_s", r.time_alignment_s},
           {"peak_memory_bytes", r.peak_memory_bytes}};
+}
+
+namespace {
+
+nlohmann::json IntrinsicsJson(const Camera& c) {
+  return {{"focal_px", c.MeanFocal()}, {"fx", c.fx()}, {"fy", c.fy()}, {"cx", c.cx()}, {"cy", c.cy()},
+          {"k1", c.params[kK1]}, {"k2", c.params[kK2]}, {"k3", c.params[kK3]}, {"p1", c.params[kP1]},
+          {"p2", c.params[kP2]}};
+}
+
+}  // namespace
+
+nlohmann::json IntrinsicsToJson(bool self_calibration, const std::vector<CameraCalibration>& cameras) {
+  nlohmann::json out = {{"mode", self_calibration ? "self-calibrated" : "fixed"}, {"cameras", nlohmann::json::array()}};
+  for (const CameraCalibration& c : cameras) {
+    const double f0 = c.prior.MeanFocal(), f = c.current.MeanFocal();
+    out["cameras"].push_back({{"camera_id", c.current.camera_id},
+                              {"width", c.current.width},
+                              {"height", c.current.height},
+                              {"num_observations", c.num_observations},
+                              {"refined", c.refined},
+                              {"frozen", c.frozen},
+                              {"reason", c.reason},
+                              {"prior", IntrinsicsJson(c.prior)},
+                              {"final", IntrinsicsJson(c.current)},
+                              {"focal_change_px", f - f0},
+                              {"focal_change_percent", f0 > 0 ? 100 * (f - f0) / f0 : 0.0},
+                              {"principal_point_change_px", std::hypot(c.current.cx() - c.prior.cx(),
+                                                                       c.current.cy() - c.prior.cy())}});
+  }
+  return out;
 }
 
 nlohmann::json MissingToJson(const std::map<image_t, std::string>& missing) {

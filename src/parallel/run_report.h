@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "mapper/scene.h"
+#include "mapper/self_calibration.h"
 #include "parallel/jobs.h"
 #include "parallel/merging.h"
 
@@ -44,6 +45,10 @@ ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, d
 nlohmann::json StageToJson(const StageRecord& stage);
 nlohmann::json MetricsToJson(const ModelMetrics& metrics);
 nlohmann::json MergeReportToJson(const MergeReport& report);
+// {"mode": "self-calibrated" | "fixed", "cameras": [{camera_id, width, height, num_observations,
+//  refined, frozen, prior: {...}, final: {...}, focal_change_percent, ...}]}, a camera as
+// {focal_px, fx, fy, cx, cy, k1, k2, k3, p1, p2}.
+nlohmann::json IntrinsicsToJson(bool self_calibration, const std::vector<CameraCalibration>& cameras);
 nlohmann::json MissingToJson(const std::map<image_t, std::string>& missing);
 
 }  // namespace psfm

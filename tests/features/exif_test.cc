@@ -57,5 +57,53 @@ TEST(FocalLengthPxFromExif, FocalPlaneThen35mmThenNone) {
   EXPECT_FALSE(FocalLengthPxFromExif(exif, 4000, 3000).has_value());
 }
 
+TEST(ImageExif, MakeModelLensRoundTrip) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("a.jpg");
+  ASSERT_TRUE(testing::WriteGrayImage(path, testing::MakeTexturedImage(64, 48, 2)));
+  ImageExif exif;
+  exif.make = "DJI";
+  exif.model = "FC300S";
+  exif.lens_model = "24mm F2.8";
+  ASSERT_TRUE(WriteImageExif(path, exif));
+  const ImageExif read = ReadImageExif(path);
+  EXPECT_EQ(read.make, "DJI");
+  EXPECT_EQ(read.model, "FC300S");
+  EXPECT_EQ(read.lens_model, "24mm F2.8");
+}
+
+TEST(SensorWidthMm, TableByMakeAndModel) {
+  EXPECT_DOUBLE_EQ(*SensorWidthMm("DJI", "FC300S"), 6.17);
+  EXPECT_DOUBLE_EQ(*SensorWidthMm(" dji ", "fc6310"), 13.2);
+  EXPECT_DOUBLE_EQ(*SensorWidthMm("Hasselblad", "L1D-20c"), 13.2);
+  EXPECT_DOUBLE_EQ(*SensorWidthMm("Canon", "Canon PowerShot A3300 IS"), 6.17);
+  EXPECT_DOUBLE_EQ(*SensorWidthMm("SONY", "DSC-RX100M3"), 13.2);
+  EXPECT_FALSE(SensorWidthMm("DJI", "FC9999").has_value());
+  EXPECT_FALSE(SensorWidthMm("", "FC300S").has_value());
+  EXPECT_FALSE(SensorWidthMm("Sony", "FC300S").has_value());
+}
+
+TEST(FocalPriorFromExif, TableThenFocalPlaneThen35mmThenDefault) {
+  ImageExif exif;
+  FocalPrior p = FocalPriorFromExif(exif, 4000, 2250);
+  EXPECT_EQ(p.source, FocalSource::kDefault);
+  EXPECT_DOUBLE_EQ(p.focal_px, 1.2 * 4000);
+  exif.focal_length_35mm = 20;
+  p = FocalPriorFromExif(exif, 4000, 2250);
+  EXPECT_EQ(p.source, FocalSource::k35mm);
+  EXPECT_DOUBLE_EQ(p.focal_px, 20.0 / 36 * 4000);
+  exif.focal_length_mm = 3.61;
+  exif.focal_plane_px_per_mm = 600;
+  p = FocalPriorFromExif(exif, 4000, 2250);
+  EXPECT_EQ(p.source, FocalSource::kFocalPlane);
+  EXPECT_DOUBLE_EQ(p.focal_px, 3.61 * 600);
+  exif.make = "DJI";
+  exif.model = "FC300S";  // Phantom 3: 1/2.3" sensor, 6.17 mm wide
+  p = FocalPriorFromExif(exif, 4000, 2250);
+  EXPECT_EQ(p.source, FocalSource::kSensorTable);
+  EXPECT_DOUBLE_EQ(p.focal_px, 3.61 / 6.17 * 4000);
+  EXPECT_DOUBLE_EQ(FocalPriorFromExif(exif, 2000, 1125).focal_px, 3.61 / 6.17 * 2000);  // resized copy
+}
+
 }  // namespace
 }  // namespace psfm

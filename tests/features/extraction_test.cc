@@ -2,6 +2,8 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -78,6 +80,9 @@ TEST(ExtractFeatures, SkipsBadFilesReportsThemAndResumes) {
   EXPECT_NEAR(ca.cx(), 159.5, 1e-12);
   EXPECT_FALSE(db.ReadCameraPriorFocalLength(ca.camera_id));
   EXPECT_FALSE(images[1].HasGpsPrior());
+  // The default focal is warned about, once per camera.
+  ASSERT_EQ(s.warnings.size(), 1u);
+  EXPECT_NE(s.warnings[0].find("default 1.2 x max side"), std::string::npos);
 
   // Second run: nothing new; the bad files are reported again, the cameras reused.
   const ExtractionSummary again = ExtractFeatures(dir.File("images"), &db, options);
@@ -86,6 +91,46 @@ TEST(ExtractFeatures, SkipsBadFilesReportsThemAndResumes) {
   EXPECT_EQ(again.failed.size(), 3u);
   EXPECT_EQ(db.NumImages(), 2u);
   EXPECT_EQ(db.NumCameras(), 2u);
+}
+
+// Same size and EXIF focal, different camera bodies or lenses: never one camera; same body,
+// lens and size: one camera.
+TEST(ExtractFeatures, OneCameraPerMakeModelLensAndSize) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("images"));
+  const struct {
+    const char* name;
+    const char* make;
+    const char* model;
+    const char* lens;
+    int width;
+  } files[] = {{"a.jpg", "DJI", "FC330", "", 320},       {"b.jpg", "DJI", "FC330", "", 320},
+               {"c.jpg", "DJI", "FC300S", "", 320},      {"d.jpg", "Sony", "ILCE-6000", "E 16mm", 320},
+               {"e.jpg", "Sony", "ILCE-6000", "E 20mm", 320}, {"f.jpg", "DJI", "FC330", "", 288}};
+  for (const auto& f : files) {
+    ASSERT_TRUE(testing::WriteGrayImage(dir.File(std::string("images/") + f.name),
+                                        testing::MakeTexturedImage(f.width, 240, 30)));
+    ImageExif exif;
+    exif.make = f.make;
+    exif.model = f.model;
+    exif.lens_model = f.lens;
+    exif.focal_length_35mm = 24;  // the same focal for all: only the grouping separates them
+    ASSERT_TRUE(WriteImageExif(dir.File(std::string("images/") + f.name), exif));
+  }
+  Database db(dir.File("db.db"));
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  const ExtractionSummary s = ExtractFeatures(dir.File("images"), &db, options);
+  ASSERT_EQ(s.num_extracted, 6u);
+  EXPECT_TRUE(s.warnings.empty());
+  std::map<std::string, camera_t> camera_of;
+  for (const auto& image : db.ReadAllImages()) camera_of[image.name] = image.camera_id;
+  EXPECT_EQ(camera_of["a.jpg"], camera_of["b.jpg"]);
+  std::set<camera_t> distinct;
+  for (const char* n : {"a.jpg", "c.jpg", "d.jpg", "e.jpg", "f.jpg"}) distinct.insert(camera_of[n]);
+  EXPECT_EQ(distinct.size(), 5u);
+  EXPECT_EQ(db.NumCameras(), 5u);
+  EXPECT_EQ(db.ReadCamera(camera_of["f.jpg"])->width, 288);
 }
 
 TEST(ExtractFeatures, CameraFileGivesTheCamera) {

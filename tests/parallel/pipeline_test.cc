@@ -5,9 +5,11 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 
 #include <gtest/gtest.h>
 
+#include "features/database.h"
 #include "synth/model_compare.h"
 #include "testing/parallel_scene.h"
 #include "testing/parallel_workspace.h"
@@ -108,6 +110,74 @@ TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
   EXPECT_EQ(r.num_jobs_reused, r.jobs.size());
   EXPECT_EQ(NumRegisteredImages(again), NumRegisteredImages(parallel_model_));
   EXPECT_LT(testing::MaxCenterDistance(again, parallel_model_), 1e-6 * workspace_->block.gsd_m * 1000);
+}
+
+// Issue 13's acceptance test at track level: the block's true cameras have Brown distortion
+// (k1 = -0.05, k2 = 0.02, small p1, p2, principal point a few px off centre), the database
+// holds a prior 10% off in focal with no distortion (what EXIF gives), and no camera file:
+// the pipeline self-calibrates on the WCDS model, runs the clusters with those intrinsics
+// fixed and refines again in the final BA.
+TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
+  SyntheticBlockOptions options;
+  options.num_images = 80;
+  options.points_per_image = 400;
+  options.noise_px = 0.3;
+  options.seed = 5;
+  testing::ParallelWorkspace ws = testing::MakeParallelWorkspace(options, "selfcal");
+  {
+    Database db(ws.database_path, /*must_exist=*/true);
+    for (Camera c : db.ReadAllCameras()) {
+      c = Camera::Pinhole(c.camera_id, c.width, c.height, 1.1 * c.fx(), 1.1 * c.fy(), 0.5 * (c.width - 1),
+                          0.5 * (c.height - 1));
+      db.UpdateCamera(c);
+    }
+  }
+  auto run = [&](const std::string& out, bool calibrate, Reconstruction* model) {
+    PipelineOptions o;
+    o.database_path = ws.database_path;
+    o.output_dir = ws.dir + "/" + out;
+    o.clustering.cluster_size = 25;
+    o.num_threads = 2;
+    o.seed = 3;
+    o.mapper.self_calibration.enabled = calibrate;
+    return RunReconstructionPipeline(o, model);
+  };
+  Reconstruction model;
+  const PipelineReport r = run("calibrated", true, &model);
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_GE(r.cluster_sizes.size(), 3u);
+  EXPECT_TRUE(r.merge.unmerged.empty());
+  const ModelComparison c = CompareToGroundTruth(model, ws.block.ground_truth, ws.block.gsd_m);
+  ASSERT_TRUE(c.success);
+  const Camera& truth = ws.block.ground_truth.cameras.at(1);
+  const Camera& found = model.cameras.at(1);
+  std::printf("self-calibrated: %zu/%zu registered, centre RMSE %.3f GSD, %.3f px, f %.2f (true %.2f, prior %.2f), "
+              "k1 %.4f (%.4f) k2 %.4f (%.4f), %.1f s\n",
+              c.num_registered, c.num_ground_truth_images, c.center_error_rmse_gsd, c.mean_reprojection_error_px,
+              found.fx(), truth.fx(), 1.1 * truth.fx(), found.params[kK1], truth.params[kK1], found.params[kK2],
+              truth.params[kK2], r.metrics.time_s);
+  EXPECT_GE(c.registered_ratio, 0.99);
+  EXPECT_NEAR(found.fx() / truth.fx(), 1.0, 0.005);
+  EXPECT_LT(c.center_error_rmse_gsd, 0.5);
+  EXPECT_LT(c.mean_reprojection_error_px, 0.6);
+  // The clusters ran with the WCDS model's intrinsics, fixed.
+  for (const JobResult& job : r.jobs) EXPECT_TRUE(job.success) << job.name;
+  const nlohmann::json intrinsics = r.ToJson().at("intrinsics");
+  EXPECT_EQ(intrinsics.at("mode"), "self-calibrated");
+  ASSERT_EQ(intrinsics.at("cameras").size(), 1u);
+  EXPECT_NEAR(intrinsics.at("cameras")[0].at("focal_change_percent").get<double>(), -100.0 / 11, 0.6);
+  const nlohmann::json spec = nlohmann::json::parse(std::ifstream(ws.dir + "/calibrated/jobs/cluster_000.spec.json"));
+  ASSERT_TRUE(spec.contains("cameras"));
+  EXPECT_EQ(spec.at("mapper").at("self_calibration").at("fixed_camera_ids"), nlohmann::json::array({1}));
+
+  // Today's behaviour, fixed intrinsics from the wrong prior: far worse.
+  Reconstruction fixed_model;
+  const PipelineReport f = run("fixed", false, &fixed_model);
+  const ModelComparison fc = CompareToGroundTruth(fixed_model, ws.block.ground_truth, ws.block.gsd_m);
+  std::printf("fixed: %zu registered, centre RMSE %.3f GSD, %.3f px\n", fc.num_registered, fc.center_error_rmse_gsd,
+              fc.mean_reprojection_error_px);
+  if (fc.success) EXPECT_GT(fc.center_error_rmse_gsd, 4 * c.center_error_rmse_gsd);
+  testing::RemoveParallelWorkspace(ws);
 }
 
 }  // namespace
