@@ -70,6 +70,7 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
   app.add_option("--pairs", o->pairs_path,
                  "Pair list, one \"name1 name2\" line per pair (psfm pairs); none: all pairs if <= 50 images");
   AddThreadsOption(app, &o->matching.num_threads);
+  app.add_option("--matcher", o->engine,
                  "Nearest-neighbour engine: exact (blocked GEMM, recall 1) or flann (approximate k-d trees)")
       ->capture_default_str();
   app.add_option("--ratio", o->matching.matching.max_ratio, "Lowe ratio test: max nearest / second-nearest distance")
