@@ -19,9 +19,11 @@
 namespace psfm {
 
 struct GpsPairOptions {
-  // Defaults measured on psfm's rendered surveys (80% forward / 70% side overlap, GPS noise
-  // sigma 3 m): see tests/retrieval/pair_selection_test.cc and the README.
-  int num_neighbors = 20;      // nearest images per image, >= 1 (capped by N - 1)
+  // Defaults measured on psfm's rendered nadir surveys with GPS sigma 3 m (tests/retrieval/
+  // pair_selection_test.cc): recall of the pairs sharing >= 30% of their footprint 1.000 at
+  // 80/70% forward/side overlap and 0.984 at 85/80% (k = 20: 0.996 and 0.841; COLMAP's spatial
+  // matcher takes 50).
+  int num_neighbors = 30;      // nearest images per image, >= 1 (capped by N - 1)
   double radius_ratio = 1.0;   // automatic radius = this x median distance to the k-th nearest, >= 0
   double max_distance_m = 0;   // > 0: radius in metres instead of the automatic one
   bool use_altitude = false;   // true: 3D distance; false: east/north only
