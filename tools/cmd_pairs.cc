@@ -1,6 +1,7 @@
 // `psfm pairs`: selects the image pairs to match (retrieval/pair_selection.h) — vocabulary-tree
 // retrieval (default; a tree is trained on the dataset itself when --vocab-tree is not given),
-// exhaustive or sequential — and writes them as "name1 name2" lines (features/pairs_io.h).
+// EXIF GPS neighbours (gps, retrieval/gps_pairs.h), both (their union), exhaustive or
+// sequential — and writes them as "name1 name2" lines (features/pairs_io.h).
 #include <cstdio>
 #include <memory>
 #include <optional>
