@@ -8,7 +8,9 @@
 #include <sqlite3.h>
 
 #include <cmath>
+#include <cstdint>
 #include <cstring>
+#include <limits>
 #include <unordered_set>
 
 #include "core/check.h"
@@ -102,10 +104,13 @@ std::vector<Keypoint> Database::ReadKeypoints(image_t image_id) const {
   sqlite3_bind_int64(stmt, 1, image_id);
   std::vector<Keypoint> keypoints;
   if (sqlite3_step(stmt) == SQLITE_ROW) {
-    const int rows = sqlite3_column_int(stmt, 0), cols = sqlite3_column_int(stmt, 1);
+    const int64_t rows64 = sqlite3_column_int64(stmt, 0);  // as NumKeypoints reads it
+    const int rows = static_cast<int>(rows64), cols = sqlite3_column_int(stmt, 1);
     const std::vector<float> data = BlobAt<float>(stmt, 2);
     sqlite3_reset(stmt);
     const std::string what = "database " + path_ + ": keypoints of image " + std::to_string(image_id);
+    if (rows64 < 0 || rows64 > std::numeric_limits<int>::max())
+      throw InputError(what + " have an invalid row count " + std::to_string(rows64));
     if (rows > 0 && cols != 2 && cols != 4 && cols != 6)
       throw InputError(what + " have " + std::to_string(cols) + " columns (expected 2, 4 or 6)");
     if (data.size() != static_cast<size_t>(rows) * cols)

@@ -64,7 +64,9 @@ void BindValue(sqlite3_stmt* stmt, int col, FuzzedDataProvider* in, bool blob_ex
   } else if (blob_expected || kind == 3) {
     const std::string blob = in->ConsumeRandomLengthString(1 << 12);
     sqlite3_bind_blob(stmt, col, blob.data(), static_cast<int>(blob.size()), SQLITE_TRANSIENT);
-  } else if (kind < 7) {  // small integers: the plausible rows / cols / ids / model values
+  } else if (kind < 6) {  // small integers: the plausible rows / cols / model values and their neighbours
+    sqlite3_bind_int64(stmt, col, in->ConsumeIntegralInRange<int64_t>(-2, 8));
+  } else if (kind == 6) {
     sqlite3_bind_int64(stmt, col, in->ConsumeIntegralInRange<int64_t>(-3, 140));
   } else {
     sqlite3_bind_int64(stmt, col, in->ConsumeIntegral<int64_t>());
