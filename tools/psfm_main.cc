@@ -61,6 +61,7 @@ int main(int argc, char** argv) {
     runners.emplace_back(sub, spec.setup(*sub));
   }
   // The first word that is not a global flag must be a command.
+  bool has_command = false;
   for (int i = 1; i < argc; ++i) {
     const std::string word = argv[i];
     if (!word.empty() && word[0] == '-') continue;
@@ -70,6 +71,7 @@ int main(int argc, char** argv) {
                 << "Run `psfm COMMAND --help` for its options.\n";
       return 2;
     }
+    has_command = true;
     break;
   }
   try {
@@ -81,7 +83,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::CallForVersion& e) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
-    if (app.get_subcommands().empty() && argc <= 1) {
+    if (!has_command) {
       std::cerr << "psfm: a command is required. Commands:\n" << CommandList(table)
                 << "Run `psfm COMMAND --help` for its options, `psfm --version` for the version.\n";
       return 2;

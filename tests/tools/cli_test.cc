@@ -16,6 +16,7 @@
 #include <fstream>
 #include <functional>
 #include <map>
+#include <regex>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -419,7 +420,8 @@ TEST(cli, HelpShowsDefaultsRequiredOptionsAndOneThreadsConvention) {
       const bool takes_value = line.find(" TEXT") != std::string::npos || line.find(" INT") != std::string::npos ||
                                line.find(" FLOAT") != std::string::npos || line.find(" UINT") != std::string::npos;
       if (takes_value)
-        EXPECT_TRUE(line.find("[") != std::string::npos || line.find("REQUIRED") != std::string::npos ||
+        EXPECT_TRUE(std::regex_search(line, std::regex("(TEXT|INT|FLOAT|UINT)(:[^ =]+)?=")) ||
+                    line.find("REQUIRED") != std::string::npos ||
                     line.find("(required") != std::string::npos || line.find("none: ") != std::string::npos)
             << c << ": no default shown: " << line;
       if (line.find("--threads") != std::string::npos)
