@@ -6,6 +6,8 @@
 //
 // The shared inputs (a 20-image synthetic block, its map, a 6-image rendered survey) are generated
 // once per psfm binary into <build>/cli_test_fixture and never written by the tests.
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -83,6 +85,11 @@ std::map<std::string, std::string> Snapshot(const fs::path& root) {
   }
   for (const auto& e : fs::recursive_directory_iterator(root)) {
     const std::string rel = fs::relative(e.path(), root).string();
+    // SQLite's -wal/-shm files of a reader come and go while tests run in parallel (ctest -j); the
+    // database file itself is compared.
+    const std::string name = e.path().filename().string();
+    if (name.size() > 4 && (name.compare(name.size() - 4, 4, "-wal") == 0 || name.compare(name.size() - 4, 4, "-shm") == 0))
+      continue;
     out[rel] = e.is_directory() ? "dir" : digest(e.path());
   }
   return out;
@@ -113,6 +120,9 @@ const fs::path& Fixture() {
     struct stat st {};
     ::stat(kPsfm.c_str(), &st);
     const std::string stamp = std::to_string(st.st_size) + " " + std::to_string(st.st_mtime) + "\n";
+    // One process generates, the others (ctest -j) wait for it; the lock is released at exit.
+    const int lock = ::open((d.string() + ".lock").c_str(), O_CREAT | O_RDWR, 0644);
+    if (lock >= 0) ::flock(lock, LOCK_EX);
     if (fs::exists(d / "stamp") && ReadAll(d / "stamp") == stamp) return d;
     const fs::path tmp = d.string() + ".tmp-" + std::to_string(::getpid());
     fs::remove_all(tmp);
@@ -129,8 +139,8 @@ const fs::path& Fixture() {
     WriteAll(tmp / "stamp", stamp);
     std::error_code ec;
     fs::remove_all(d, ec);
-    fs::rename(tmp, d, ec);  // another test process may have won the race: then use its copy
-    if (ec) fs::remove_all(tmp, ec);
+    fs::rename(tmp, d, ec);
+    if (ec) ADD_FAILURE() << "cannot rename " << tmp << " to " << d << ": " << ec.message();
     return d;
   }();
   return dir;
