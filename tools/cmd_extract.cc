@@ -1,6 +1,7 @@
 // `psfm extract`: SIFT (RootSIFT) features of every image of a folder into the workspace
 // database. Re-running skips the images already done; bad files are listed and skipped.
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <string>
 
@@ -24,6 +25,11 @@ int RunExtract(const ExtractCommandOptions& o) {
   RequireInputFolder("--images", o.image_dir);
   if (!o.extraction.camera_file.empty()) RequireInputFile("--camera", o.extraction.camera_file);
   // The database is created, or one that exists is added to: it must be an SQLite database.
+  std::error_code ec;
+  if (std::filesystem::is_regular_file(o.database_path, ec) && !IsSqliteFile(o.database_path))
+    throw InputError("--database " + o.database_path +
+                     " exists and is not an SQLite database; psfm extract adds to a database and never writes over "
+                     "other files");
   CheckOutputFile("--database", o.database_path, "extract", IsSqliteFile, {o.image_dir, o.extraction.camera_file});
   Database database(o.database_path);
   const ExtractionSummary s = ExtractFeatures(o.image_dir, &database, o.extraction, MakeProgress());
