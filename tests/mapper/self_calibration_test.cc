@@ -1,5 +1,7 @@
 #include "mapper/self_calibration.h"
 
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -28,10 +30,10 @@ TEST(CheckIntrinsicsBounds, HandMadeCases) {
   c.params[kK1] = -0.06;
   c.params[kK2] = 0.02;
   EXPECT_EQ(CheckIntrinsicsBounds(c, prior, o), "");
-  // Corner radius^2 of this camera: (499.5^2 + 399.5^2) / 900^2 = 0.505; with k1 = -0.45 the
-  // radial map's slope 1 + 3 k1 t is 1 - 1.35 * 0.505 * 1.21 < 0.05 near the corners: it folds.
-  c.params[kK1] = -0.45;
-  c.params[kK2] = 0;
+  // Corner radius^2 of this camera: t = (499.5^2 + 399.5^2) / 900^2 = 0.505, checked to
+  // 1.21 t = 0.611; k1 = k2 = -0.3: slope 1 + 3 k1 t + 5 k2 t^2 = 1 - 0.55 - 0.56 < 0: it folds.
+  c.params[kK1] = -0.3;
+  c.params[kK2] = -0.3;
   EXPECT_NE(CheckIntrinsicsBounds(c, prior, o).find("folds"), std::string::npos);
   c = prior;
   c.params[kCx] += 49;  // 49 px < 50 px = 5% of 1000
@@ -102,7 +104,8 @@ TEST(SelfCalibration, MapperRecoversFocalAndDistortionFromAWrongPrior) {
   EXPECT_NEAR(c.params[kK1], truth.params[kK1], 0.01);
   EXPECT_EQ(c.cx(), s.biased.cameras.at(1).cx());  // principal point not refined by default
   EXPECT_LT(calibrated_rmse, 0.3 * fixed_rmse);
-  EXPECT_LT(UpdateReprojectionErrors(&const_cast<Reconstruction&>(b.models[0])), 0.6);
+  Reconstruction model = b.models[0];
+  EXPECT_LT(UpdateReprojectionErrors(&model), 0.6);
 }
 
 TEST(SelfCalibration, CameraLeavingItsBoundsIsResetToThePriorAndFixed) {

@@ -116,7 +116,8 @@ TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
 // (k1 = -0.05, k2 = 0.02, small p1, p2, principal point a few px off centre), the database
 // holds a prior 10% off in focal with no distortion (what EXIF gives), and no camera file:
 // the pipeline self-calibrates on the WCDS model, runs the clusters with those intrinsics
-// fixed and refines again in the final BA.
+// fixed and refines again in the final BA. Measured (2 threads): 80/80, focal 0.09% off,
+// centre RMSE 0.43 GSD (calibrated camera, fixed: 0.24 GSD), 0.31 px, 10 s CPU.
 TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   SyntheticBlockOptions options;
   options.num_images = 80;
@@ -140,6 +141,9 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
     o.num_threads = 2;
     o.seed = 3;
     o.mapper.self_calibration.enabled = calibrate;
+    // The block's principal point is (4, -2) px off the prior's image centre: without refining
+    // it the centres come out 2.7 GSD RMSE from the truth (focal 0.24% off); with it 0.43 GSD.
+    o.mapper.self_calibration.refine_principal_point = true;
     return RunReconstructionPipeline(o, model);
   };
   Reconstruction model;
