@@ -141,9 +141,11 @@ void CollectModels(std::vector<JobResult>* jobs, Reconstruction* global, std::ve
 
 // Self-calibration in the parallel pipeline: the WCDS job (which spans the survey) runs first
 // and calibrates the cameras; every cluster job then gets those intrinsics, fixed, so the
-// clusters share one camera and agree at the merge threshold.
-void CalibrateOnWcds(const PipelineOptions& o, std::vector<ReconstructionJob>* jobs, PipelineReport* report,
-                     const ProgressCallback& progress) {
+// clusters share one camera and agree at the merge threshold. A camera the WCDS model could not
+// calibrate (too few images or observations, or it left its bounds) keeps its database values
+// and is self-calibrated by the cluster jobs themselves.
+void CalibrateOnWcds(const PipelineOptions& o, const Database& db, std::vector<ReconstructionJob>* jobs,
+                     PipelineReport* report, const ProgressCallback& progress) {
   ReconstructionJob& wcds = (*jobs)[0];
   wcds.mapper.num_threads = wcds.mapper.ba.num_threads = ResolveThreads(o.num_threads);
   WriteTextFileAtomic(wcds.output_dir + ".spec.json", JobToJson(wcds).dump(2));
@@ -151,10 +153,15 @@ void CalibrateOnWcds(const PipelineOptions& o, std::vector<ReconstructionJob>* j
   report->jobs.push_back(std::move(first[0]));
   const JobResult& result = report->jobs.back();
   if (result.models.empty()) return;  // the clusters then calibrate on their own
+  std::map<camera_t, Camera> calibrated;
+  for (const auto& [id, camera] : result.models[0].cameras) {
+    const std::optional<Camera> prior = db.ReadCamera(id);
+    if (prior && prior->params != camera.params) calibrated[id] = camera;
+  }
   for (size_t j = 1; j < jobs->size(); ++j) {
     ReconstructionJob& job = (*jobs)[j];
-    job.cameras = result.models[0].cameras;
-    for (const auto& [id, camera] : job.cameras) job.mapper.self_calibration.fixed_camera_ids.insert(id);
+    job.cameras = calibrated;
+    for (const auto& [id, camera] : calibrated) job.mapper.self_calibration.fixed_camera_ids.insert(id);
   }
 }
 
@@ -163,7 +170,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
                      const ProgressCallback& progress) {
   Stage run("jobs", report);
   const bool calibrate_first = o.mapper.self_calibration.enabled && !jobs.empty();
-  if (calibrate_first) CalibrateOnWcds(o, &jobs, report, progress);
+  if (calibrate_first) CalibrateOnWcds(o, db, &jobs, report, progress);
   const size_t first_job = calibrate_first ? 1 : 0;
   for (size_t j = first_job; j < jobs.size(); ++j)
     WriteTextFileAtomic(jobs[j].output_dir + ".spec.json", JobToJson(jobs[j]).dump(2));

@@ -103,6 +103,8 @@ TEST(SelfCalibration, MapperRecoversFocalAndDistortionFromAWrongPrior) {
   EXPECT_DOUBLE_EQ(c.fy(), c.fx());  // one focal length, the prior's aspect ratio
   EXPECT_NEAR(c.params[kK1], truth.params[kK1], 0.01);
   EXPECT_EQ(c.cx(), s.biased.cameras.at(1).cx());  // principal point not refined by default
+  // Measured: fixed 1.01 m, self-calibrated 0.024 m (f 899.1 px, k1 -0.0494, k2 0.0104).
+  EXPECT_LT(calibrated_rmse, 0.075);
   EXPECT_LT(calibrated_rmse, 0.3 * fixed_rmse);
   Reconstruction model = b.models[0];
   EXPECT_LT(UpdateReprojectionErrors(&model), 0.6);
