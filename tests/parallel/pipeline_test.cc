@@ -180,7 +180,9 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   const ModelComparison fc = CompareToGroundTruth(fixed_model, ws.block.ground_truth, ws.block.gsd_m);
   std::printf("fixed: %zu registered, centre RMSE %.3f GSD, %.3f px\n", fc.num_registered, fc.center_error_rmse_gsd,
               fc.mean_reprojection_error_px);
-  if (fc.success) EXPECT_GT(fc.center_error_rmse_gsd, 4 * c.center_error_rmse_gsd);
+  if (fc.success) {
+    EXPECT_GT(fc.center_error_rmse_gsd, 4 * c.center_error_rmse_gsd);
+  }
   testing::RemoveParallelWorkspace(ws);
 }
 
