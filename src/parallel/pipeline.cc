@@ -165,6 +165,31 @@ void CalibrateOnWcds(const PipelineOptions& o, const Database& db, std::vector<R
   }
 }
 
+// A camera the WCDS model was too small to calibrate but the clusters calibrated: the global
+// model takes the values of the largest cluster model that has it, and is re-adjusted with
+// them (fixed), so M and the clusters share one camera before merging (the merge keeps M's).
+void AdoptClusterCalibration(const Database& db, const PipelineOptions& o, const std::vector<ClusterModel>& clusters,
+                             Reconstruction* global) {
+  bool changed = false;
+  for (auto& [id, camera] : global->cameras) {
+    const std::optional<Camera> prior = db.ReadCamera(id);
+    if (!prior || prior->params != camera.params) continue;  // calibrated on the WCDS model
+    size_t best = 0;
+    for (const ClusterModel& c : clusters) {
+      auto it = c.model.cameras.find(id);
+      if (it == c.model.cameras.end() || it->second.params == prior->params) continue;
+      const size_t n = NumRegisteredImages(c.model);
+      if (n > best) best = n, camera = it->second, changed = true;
+    }
+  }
+  if (!changed || NumRegisteredImages(*global) < 2) return;
+  BundleAdjustmentOptions ba = o.merge.ba;
+  ba.refine_intrinsics = false;
+  ba.num_threads = o.num_threads;
+  GlobalBundleAdjust(ba, global);
+  FilterObservations(o.merge.filter_max_reproj_error_px, global);
+}
+
 void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
                      std::vector<ReconstructionJob> jobs, Reconstruction* model, PipelineReport* report,
                      const ProgressCallback& progress) {
@@ -190,6 +215,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
   std::vector<ClusterModel> clusters;
   std::map<image_t, std::string> reasons;
   CollectModels(&report->jobs, &global, &clusters, &reasons);
+  if (o.mapper.self_calibration.enabled) AdoptClusterCalibration(db, o, clusters, &global);
   const std::vector<image_t> expected = ImageIdsOf(graph, [&] {
     std::vector<int> all(graph.NumVertices());
     for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
