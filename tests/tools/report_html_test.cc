@@ -57,6 +57,11 @@ ReportInputs MakeInputs() {
                         {{"name", "merge"}, {"time_s", 1.0}, {"peak_memory_bytes", 3 << 20}}}},
             {"missing_images", {{{"image_id", 9}, {"reason", "too few matches"}}}},
             {"georef", {{"check_points", {{{"name", "gcp_4"}, {"residual_m", {0.01, -0.02, 0.03}}}}}}}};
+  const nlohmann::json prior = {{"focal_px", 1540.0}, {"cx", 799.5}, {"cy", 599.5}, {"k1", 0.0}, {"k2", 0.0}};
+  const nlohmann::json final_values = {{"focal_px", 1400.0}, {"cx", 803.5}, {"cy", 597.5}, {"k1", -0.05}, {"k2", 0.02}};
+  in.run["intrinsics"] = {{"mode", "self-calibrated"},
+                          {"cameras", {{{"camera_id", 1}, {"width", 1600}, {"height", 1200}, {"refined", true},
+                                        {"prior", prior}, {"final", final_values}, {"focal_change_percent", -9.09}}}}};
   return in;
 }
 
@@ -65,6 +70,7 @@ TEST(RenderReportHtml, EverySectionRendersWithFigures) {
   const std::string html = RenderReportHtml(in);
   for (const auto& title : ReportSectionTitles()) EXPECT_NE(html.find("<h2>" + title), std::string::npos) << title;
   EXPECT_EQ(Count(html, "Not available"), 0u);
+  EXPECT_NE(html.find("<td>1540.00</td><td>1400.00</td><td>-9.09 %</td>"), std::string::npos);
   // 2 stage charts + 2 graph drawings + top view + 2 error charts + 3 check-point charts.
   EXPECT_EQ(Count(html, "<svg"), 10u);
   // Graph drawings: one circle per image in each; the top view adds one per camera.
