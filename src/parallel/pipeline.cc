@@ -158,9 +158,11 @@ void CollectModels(std::vector<JobResult>* jobs, Reconstruction* global, std::ve
 
 // Self-calibration in the parallel pipeline: the WCDS job (which spans the survey) runs first
 // and calibrates the cameras; every cluster job then gets those intrinsics, fixed, so the
-// clusters share one camera and agree at the merge threshold.
-void CalibrateOnWcds(const PipelineOptions& o, std::vector<ReconstructionJob>* jobs, PipelineReport* report,
-                     const ProgressCallback& progress) {
+// clusters share one camera and agree at the merge threshold. A camera the WCDS model could not
+// calibrate (too few images or observations, or it left its bounds) keeps its database values
+// and is self-calibrated by the cluster jobs themselves.
+void CalibrateOnWcds(const PipelineOptions& o, const Database& db, std::vector<ReconstructionJob>* jobs,
+                     PipelineReport* report, const ProgressCallback& progress) {
   ReconstructionJob& wcds = (*jobs)[0];
   wcds.mapper.num_threads = wcds.mapper.ba.num_threads = ResolveThreads(o.num_threads);
   WriteTextFileAtomic(wcds.output_dir + ".spec.json", JobToJson(wcds).dump(2));
@@ -168,11 +170,41 @@ void CalibrateOnWcds(const PipelineOptions& o, std::vector<ReconstructionJob>* j
   report->jobs.push_back(std::move(first[0]));
   const JobResult& result = report->jobs.back();
   if (result.models.empty()) return;  // the clusters then calibrate on their own
+  std::map<camera_t, Camera> calibrated;
+  for (const auto& [id, camera] : result.models[0].cameras) {
+    const std::optional<Camera> prior = db.ReadCamera(id);
+    if (prior && prior->params != camera.params) calibrated[id] = camera;
+  }
   for (size_t j = 1; j < jobs->size(); ++j) {
     ReconstructionJob& job = (*jobs)[j];
-    job.cameras = result.models[0].cameras;
-    for (const auto& [id, camera] : job.cameras) job.mapper.self_calibration.fixed_camera_ids.insert(id);
+    job.cameras = calibrated;
+    for (const auto& [id, camera] : calibrated) job.mapper.self_calibration.fixed_camera_ids.insert(id);
   }
+}
+
+// A camera the WCDS model was too small to calibrate but the clusters calibrated: the global
+// model takes the values of the largest cluster model that has it, and is re-adjusted with
+// them (fixed), so M and the clusters share one camera before merging (the merge keeps M's).
+void AdoptClusterCalibration(const Database& db, const PipelineOptions& o, const std::vector<ClusterModel>& clusters,
+                             Reconstruction* global) {
+  bool changed = false;
+  for (auto& [id, camera] : global->cameras) {
+    const std::optional<Camera> prior = db.ReadCamera(id);
+    if (!prior || prior->params != camera.params) continue;  // calibrated on the WCDS model
+    size_t best = 0;
+    for (const ClusterModel& c : clusters) {
+      auto it = c.model.cameras.find(id);
+      if (it == c.model.cameras.end() || it->second.params == prior->params) continue;
+      const size_t n = NumRegisteredImages(c.model);
+      if (n > best) best = n, camera = it->second, changed = true;
+    }
+  }
+  if (!changed || NumRegisteredImages(*global) < 2) return;
+  BundleAdjustmentOptions ba = o.merge.ba;
+  ba.refine_intrinsics = false;
+  ba.num_threads = o.num_threads;
+  GlobalBundleAdjust(ba, global);
+  FilterObservations(o.merge.filter_max_reproj_error_px, global);
 }
 
 void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
@@ -180,7 +212,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
                      const ProgressCallback& progress) {
   Stage run("jobs", report);
   const bool calibrate_first = o.mapper.self_calibration.enabled && !jobs.empty();
-  if (calibrate_first) CalibrateOnWcds(o, &jobs, report, progress);
+  if (calibrate_first) CalibrateOnWcds(o, db, &jobs, report, progress);
   const size_t first_job = calibrate_first ? 1 : 0;
   for (size_t j = first_job; j < jobs.size(); ++j)
     WriteTextFileAtomic(jobs[j].output_dir + ".spec.json", JobToJson(jobs[j]).dump(2));
@@ -200,6 +232,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
   std::vector<ClusterModel> clusters;
   std::map<image_t, std::string> reasons;
   CollectModels(&report->jobs, &global, &clusters, &reasons);
+  if (o.mapper.self_calibration.enabled) AdoptClusterCalibration(db, o, clusters, &global);
   const std::vector<image_t> expected = ImageIdsOf(graph, [&] {
     std::vector<int> all(graph.NumVertices());
     for (size_t v = 0; v < all.size(); ++v) all[v] = static_cast<int>(v);
