@@ -279,9 +279,9 @@ std::string FlaggedControlPoints(const json& run) {
   for (const auto& cp : g["control_points"]) {
     if (!cp.is_object() || !cp.value("flagged", false)) continue;
     if (n++ == 0)
-      s << "<p class=\"flagged\"><b>Control points flagged as outliers</b> (residual after the absolute BA "
-           "&gt; 5&times; the median and &gt; 3 GSD: a wrong surveyed coordinate or image measurement; "
-        << (g.value("refit_without_flagged", false) ? "left out, the adjustment was re-run without them"
+      s << "<p class=\"flagged\"><b>Control points flagged as outliers</b> (far off a similarity fitted robustly "
+           "to the control points: a wrong surveyed coordinate or image measurement; "
+        << (g.value("refit_without_flagged", false) ? "left out of the adjustment"
                                                     : "kept, the model may be distorted")
         << ")</p><table><tr><th>control point</th><th>residual (m)</th></tr>";
     double norm = 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <set>
 
@@ -283,17 +284,58 @@ bool AdjustToControlPoints(const Reconstruction& rec, const std::vector<Resolved
   return true;
 }
 
-// Control points whose residual is > outlier_ratio x the median and > outlier_min_gsd GSD.
-std::set<std::string> FindControlOutliers(const GeoreferenceReport& report, const GeoreferenceOptions& options) {
-  std::vector<double> norms;
-  for (const auto& r : report.control_points)
-    if (r.valid) norms.push_back(r.residual_m.norm());
-  const double median = Median(norms);
-  std::set<std::string> out;
-  for (const auto& r : report.control_points)
-    if (r.valid && r.residual_m.norm() > options.outlier_ratio * median &&
-        r.residual_m.norm() > options.outlier_min_gsd * report.gsd_m)
-      out.insert(r.name);
+// Control points far off the others, found before the BA (the BA would absorb a wrong point
+// into the model: measured on a 50 m error, its residual after the BA is 0.04 m while check
+// points move by 23 m). Least-median similarity over every triple of control points, refit on
+// the points within outlier_ratio x its median residual (or outlier_min_gsd GSD); a point is
+// flagged when its residual is > outlier_ratio x the median and > outlier_min_gsd GSD.
+// Needs 4 control points (3 always fit up to the similarity's redundancy). Returns name ->
+// residual (metres); *gsd_m is the GSD used (metres).
+std::map<std::string, double> FindControlOutliers(const Reconstruction& rec, const std::vector<ResolvedGcp>& resolved,
+                                                  const GeoreferenceOptions& options, double* gsd_m) {
+  std::vector<std::string> names;
+  std::vector<Eigen::Vector3d> model_xyz, local_xyz;
+  for (const auto& g : resolved) {
+    if (!g.control) continue;
+    if (auto x = TriangulateGcp(rec, g.observations, options.triangulation)) {
+      names.push_back(g.name);
+      model_xyz.push_back(*x);
+      local_xyz.push_back(g.surveyed_local);
+    }
+  }
+  const size_t n = names.size();
+  if (n < 4) return {};
+  auto residuals_of = [&](const Sim3d& sim) {
+    std::vector<double> r(n);
+    for (size_t i = 0; i < n; ++i) r[i] = (sim * model_xyz[i] - local_xyz[i]).norm();
+    return r;
+  };
+  std::optional<Sim3d> best;
+  double best_median = std::numeric_limits<double>::infinity();
+  for (size_t a = 0; a < n; ++a)
+    for (size_t b = a + 1; b < n; ++b)
+      for (size_t c = b + 1; c < n; ++c) {
+        const auto sim = EstimateSim3d({model_xyz[a], model_xyz[b], model_xyz[c]},
+                                       {local_xyz[a], local_xyz[b], local_xyz[c]});
+        if (!sim) continue;
+        const double median = Median(residuals_of(*sim));
+        if (median < best_median) best_median = median, best = sim;
+      }
+  if (!best) return {};
+  *gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(rec) * best->scale;
+  std::vector<double> r = residuals_of(*best);
+  std::vector<Eigen::Vector3d> in_model, in_local;
+  for (size_t i = 0; i < n; ++i)
+    if (r[i] <= std::max(options.outlier_ratio * best_median, options.outlier_min_gsd * *gsd_m)) {
+      in_model.push_back(model_xyz[i]);
+      in_local.push_back(local_xyz[i]);
+    }
+  if (in_model.size() >= kMinControlPoints)
+    if (const auto refit = EstimateSim3d(in_model, in_local)) r = residuals_of(*refit);
+  const double median = Median(r);
+  std::map<std::string, double> out;
+  for (size_t i = 0; i < n; ++i)
+    if (r[i] > options.outlier_ratio * median && r[i] > options.outlier_min_gsd * *gsd_m) out[names[i]] = r[i];
   return out;
 }
 
@@ -314,54 +356,46 @@ GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList
   report.mode = "gcp";
   std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, options.gcp_image_long_side_px,
                                                   &report.frame, &report.warnings);
+  double gsd_m = 0;
+  const std::map<std::string, double> flagged = FindControlOutliers(rec, resolved, options, &gsd_m);
+  size_t num_control = 0;
+  for (const auto& g : resolved) num_control += g.control;
+  const bool refit = !flagged.empty() && options.refit_without_flagged && num_control - flagged.size() >= kMinControlPoints;
+  for (const auto& [name, residual_m] : flagged) {
+    std::ostringstream s;
+    s << "control point '" << name << "' is off by " << FormatLength(residual_m, gsd_m)
+      << " from the similarity fitted robustly to the control points (more than " << options.outlier_ratio
+      << "x their median and " << options.outlier_min_gsd
+      << " GSD): probably a wrong surveyed coordinate or image measurement; "
+      << (refit ? "left out of the adjustment (listed as a flagged control point)"
+                : "kept (fewer than 3 control points would remain), the model may be distorted");
+    report.warnings.push_back(s.str());
+  }
+  if (refit)
+    for (auto& g : resolved)
+      if (flagged.count(g.name) > 0) g.control = false;
   if (!AdjustToControlPoints(rec, resolved, options, &result)) return result;
-  const std::set<std::string> flagged = FindControlOutliers(report, options);
+  if (report.ba_run && report.ba.final_rmse_px > std::max(3 * report.ba.initial_rmse_px, report.ba.initial_rmse_px + 2)) {
+    std::ostringstream s;
+    s << "the absolute BA raised the reprojection RMSE from " << report.ba.initial_rmse_px << " to "
+      << report.ba.final_rmse_px << " px: the control points disagree with the model (a wrong control point?)";
+    report.warnings.push_back(s.str());
+  }
   if (!flagged.empty()) {
-    std::vector<double> norms;
-    for (const auto& r : report.control_points)
-      if (r.valid) norms.push_back(r.residual_m.norm());
-    const double median = Median(norms);
-    const bool refit = options.refit_without_flagged && report.control_points.size() - flagged.size() >= kMinControlPoints;
-    for (const auto& r : report.control_points) {
-      if (flagged.count(r.name) == 0) continue;
-      std::ostringstream s;
-      s << "control point '" << r.name << "' is off by " << FormatLength(r.residual_m.norm(), report.gsd_m)
-        << " after the absolute BA (median of the control points " << FormatLength(median, report.gsd_m)
-        << ", BA reprojection RMSE " << report.ba.final_rmse_px
-        << " px): probably a wrong surveyed coordinate or image measurement; "
-        << (refit ? "left out, the adjustment was re-run without it"
-                  : "kept (fewer than 3 control points would remain), the model may be distorted");
-      report.warnings.push_back(s.str());
-    }
-    if (refit) {
-      for (auto& g : resolved)
-        if (flagged.count(g.name) > 0) g.control = false;
-      GeoreferenceResult second;
-      second.report.mode = report.mode;
-      second.report.frame = report.frame;
-      second.report.warnings = report.warnings;
-      if (!AdjustToControlPoints(rec, resolved, options, &second)) {
-        second.report.message += " (re-run without the flagged control points)";
-        return second;
+    // Left out of the adjustment, they were compared as check points: list them as control points.
+    auto& checks = report.check_points;
+    for (auto it = checks.begin(); it != checks.end();) {
+      if (flagged.count(it->name) == 0) {
+        ++it;
+        continue;
       }
-      // The flagged points were compared as check points: list them as flagged control points.
-      auto& checks = second.report.check_points;
-      for (auto it = checks.begin(); it != checks.end();) {
-        if (flagged.count(it->name) == 0) {
-          ++it;
-          continue;
-        }
-        second.report.control_points.push_back(*it);
-        it = checks.erase(it);
-      }
-      second.report.refit_without_flagged = true;
-      result = std::move(second);
+      report.control_points.push_back(*it);
+      it = checks.erase(it);
     }
     for (auto& r : report.control_points)
-      if (flagged.count(r.name) > 0) {
-        r.flagged = r.control = true;
-      }
-    report.flagged_control_points.assign(flagged.begin(), flagged.end());
+      if (flagged.count(r.name) > 0) r.flagged = r.control = true;
+    for (const auto& [name, residual_m] : flagged) report.flagged_control_points.push_back(name);
+    report.refit_without_flagged = refit;
     report.control_stats = ComputeResidualStatistics(report.control_points);
     report.check_stats = ComputeResidualStatistics(report.check_points);
   }

@@ -43,14 +43,16 @@ struct GeoreferenceOptions {
   std::string gps_crs;              // GPS mode: metric CRS definition; empty: UTM zone of the mean position
   RansacOptions gps_ransac;         // GPS mode: max_error is the inlier distance in metres
   TriangulationOptions triangulation;  // GCP triangulation (angle in degrees)
-  // GCP mode: a control point whose residual after the absolute BA exceeds both
-  // outlier_ratio x the median control-point residual and outlier_min_gsd GSDs is flagged
-  // (a wrong survey coordinate or image measurement) and warned about by name.
+  // GCP mode, with 4 or more control points: a control point whose residual from a similarity
+  // fitted robustly to all of them (least median over every triple, before the BA, which
+  // would absorb a wrong point into the model) exceeds both outlier_ratio x the median
+  // residual and outlier_min_gsd GSDs is flagged (a wrong survey coordinate or image
+  // measurement) and warned about by name.
   double outlier_ratio = 5.0;          // x the median control-point residual
   double outlier_min_gsd = 3.0;        // GSD
-  // Flagged control points are left out and the similarity + BA re-run on the others (when at
-  // least 3 remain), so that one bad point does not distort the model; they are still listed
-  // (flagged) with their residual against the re-run model.
+  // Flagged control points are left out of the similarity + BA (when at least 3 remain), so
+  // that one bad point does not distort the model; they are still listed (flagged) with their
+  // residual against the adjusted model.
   bool refit_without_flagged = true;
   AbsoluteBundleAdjustmentOptions ba;
   GeoreferenceOptions() {
@@ -99,7 +101,7 @@ struct GeoreferenceReport {
   BundleAdjustmentSummary ba;
   std::vector<std::string> warnings;  // e.g. a check point that could not be triangulated
   std::vector<std::string> flagged_control_points;  // names (see GeoreferenceOptions::outlier_ratio)
-  bool refit_without_flagged = false;  // the model is the re-run without them
+  bool refit_without_flagged = false;  // they were left out of the adjustment
 };
 
 struct GeoreferenceResult {
@@ -114,7 +116,8 @@ struct GeoreferenceResult {
 // triangulated. Warned about in report.warnings instead: an observation on an image that is
 // not in the model (ignored), a check point seen in fewer than 2 registered images (listed
 // as not valid, left out of the statistics), and a control point far off the others after the
-// BA (flagged; see GeoreferenceOptions::outlier_ratio).
+// BA (flagged; see GeoreferenceOptions::outlier_ratio), and a BA whose reprojection RMSE rises
+// far above its initial value (control points that disagree with the model).
 GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
                                         const std::vector<std::string>& control_names,
                                         const GeoreferenceOptions& options);

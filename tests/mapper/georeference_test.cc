@@ -80,7 +80,8 @@ TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
 }
 
 // One of five control points surveyed 50 m off: flagged by name (warning, report, CSV), left
-// out, and the re-run on the other four meets the accuracy of the clean run.
+// out, and the adjustment on the other four meets the accuracy of the clean run. Kept in the
+// adjustment it distorts the model (the BA RMSE rise is warned about).
 TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
   const auto& scene = Scene();
   const double gsd = scene.block.gsd_m;
@@ -98,6 +99,9 @@ TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
     std::printf("  %s residual %.3f m\n", r.name.c_str(), r.residual_m.norm());
   EXPECT_EQ(kept.report.flagged_control_points, std::vector<std::string>{"gcp_9"});
   EXPECT_FALSE(kept.report.refit_without_flagged);
+  bool rmse_warned = false;
+  for (const auto& w : kept.report.warnings) rmse_warned |= w.find("raised the reprojection RMSE") != std::string::npos;
+  EXPECT_TRUE(rmse_warned);
 
   const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, control, {});
   const GeoreferenceReport& report = result.report;
@@ -110,7 +114,7 @@ TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
   ASSERT_EQ(report.control_points.size(), 5u);
   for (const auto& r : report.control_points) {
     EXPECT_EQ(r.flagged, r.name == "gcp_9") << r.name;
-    if (r.flagged) EXPECT_NEAR(r.residual_m.norm(), 50.0, 1.0);  // the re-run model is not pulled by it
+    if (r.flagged) EXPECT_NEAR(r.residual_m.norm(), 50.0, 1.0);  // the model is not pulled by it
   }
   EXPECT_EQ(report.control_stats.count, 4u);
   EXPECT_EQ(report.check_stats.count, 4u);

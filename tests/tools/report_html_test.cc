@@ -120,7 +120,7 @@ TEST(RenderReportHtml, ShowsFlaggedControlPoints) {
   EXPECT_EQ(Count(html, "Control points flagged as outliers"), 1u);
   EXPECT_NE(html.find("<td>gcp_9</td><td>50.000</td>"), std::string::npos);
   EXPECT_EQ(html.find("<td>gcp_1</td>"), std::string::npos);
-  EXPECT_NE(html.find("re-run without them"), std::string::npos);
+  EXPECT_NE(html.find("left out of the adjustment"), std::string::npos);
   in.run["georef"]["control_points"][1]["flagged"] = false;
   EXPECT_EQ(Count(RenderReportHtml(in), "flagged as outliers"), 0u);
 }
