@@ -18,7 +18,7 @@ fail() {
   for log in "$WORK"/*.log; do [ -f "$log" ] && { echo "--- $log" >&2; tail -5 "$log" >&2; }; done
   exit 1
 }
-sql() { sqlite3 -readonly "$1" "$2" 2>/dev/null || true; }
+sql() { [ -f "$1" ] && sqlite3 -readonly "$1" "$2" 2>/dev/null || echo 0; }
 integrity() { [ "$(sqlite3 -readonly "$1" 'PRAGMA integrity_check')" = ok ] || fail "$1 fails PRAGMA integrity_check"; }
 
 # kill_when LOG CONDITION CMD...: runs CMD in the background and sends SIGKILL as soon as the
@@ -33,8 +33,8 @@ kill_when() {
       wait "$pid" || true
       fail "'$*' ended before the kill point ($cond)"
     fi
-    if eval "$cond"; then
-      kill -9 "$pid"
+    if eval "$cond" 2>/dev/null; then
+      kill -9 "$pid" 2>/dev/null || { wait "$pid" || true; fail "'$*' ended before the kill point ($cond)"; }
       wait "$pid" 2>/dev/null || true
       TRIALS=$((TRIALS + 1))
       return 0
@@ -80,30 +80,30 @@ integrity kill.db
 [ "$(features_of kill.db)" = "$(features_of ref.db)" ] || fail "extract: resumed features differ from the reference"
 echo "extract: killed after $done_at_kill/$NUM_IMAGES images, resumed, features identical"
 
-# ---- match --------------------------------------------------------------------------------
+# after_half SECONDS: a kill condition true once half of a reference run's time has passed.
+after_half() { echo "[ \$(echo \"\$(date +%s.%N) - $(date +%s.%N) > $1 / 2\" | bc) = 1 ]"; }
+timed() { local start; start=$(date +%s.%N); "$@"; ELAPSED=$(echo "$(date +%s.%N) - $start" | bc); }
+
+# ---- match (one transaction per block of images: here one block, written at its end) ----------
 "$PSFM" pairs --database ref.db --output pairs.txt --method exhaustive >pairs.log 2>&1 || fail "pairs"
 NUM_PAIRS=$(wc -l <pairs.txt)
 MATCH=(match --pairs pairs.txt --threads 1)
-"$PSFM" "${MATCH[@]}" --database ref.db >ref_match.log 2>&1 || fail "match (reference)"
-kill_when kill_match.log "[ \"\$(sql kill.db 'SELECT count(*) FROM two_view_geometries')\" -ge 5 ]" \
-  "$PSFM" "${MATCH[@]}" --database kill.db
+timed "$PSFM" "${MATCH[@]}" --database ref.db >ref_match.log 2>&1 || fail "match (reference)"
+kill_when kill_match.log "$(after_half "$ELAPSED")" "$PSFM" "${MATCH[@]}" --database kill.db
 done_at_kill=$(sql kill.db 'SELECT count(*) FROM two_view_geometries')
 integrity kill.db
 [ "$done_at_kill" -lt "$NUM_PAIRS" ] || fail "match finished before the kill"
 "$PSFM" "${MATCH[@]}" --database kill.db >resume_match.log 2>&1 || fail "match (resumed)"
 integrity kill.db
 [ "$(pairs_of kill.db)" = "$(pairs_of ref.db)" ] || fail "match: resumed pairs differ from the reference"
-echo "match: killed after $done_at_kill/$NUM_PAIRS pairs, resumed, verified pairs identical"
+echo "match: killed at half its run time with $done_at_kill/$NUM_PAIRS pairs committed, resumed, verified pairs identical"
 
 # ---- map ----------------------------------------------------------------------------------
 MAP=(map --database ref.db --threads 1)
-start=$(date +%s.%N)
-"$PSFM" "${MAP[@]}" --output map_ref >ref_map.log 2>&1 || fail "map (reference)"
-map_s=$(echo "$(date +%s.%N) - $start" | bc)
+timed "$PSFM" "${MAP[@]}" --output map_ref >ref_map.log 2>&1 || fail "map (reference)"
+map_s=$ELAPSED
 db_sum=$(md5sum <ref.db)
-start=$(date +%s.%N)
-kill_when kill_map.log "[ \$(echo \"\$(date +%s.%N) - $start > $map_s / 2\" | bc) = 1 ]" \
-  "$PSFM" "${MAP[@]}" --output map_kill
+kill_when kill_map.log "$(after_half "$map_s")" "$PSFM" "${MAP[@]}" --output map_kill
 [ ! -e map_kill ] || [ -z "$(ls -A map_kill)" ] || fail "map: a killed run left a partial map_kill/"
 "$PSFM" "${MAP[@]}" --output map_kill >resume_map.log 2>&1 || fail "map (rerun)"
 [ "$(models_of map_kill)" = "$(models_of map_ref)" ] || fail "map: rerun model differs from the reference"
@@ -114,7 +114,7 @@ echo "map: killed at half its run time ($map_s s), rerun identical, database unt
 # ---- reconstruct (extract .. jobs .. merge), killed twice ------------------------------------
 REC=(reconstruct --images survey/images --threads 1)
 "$PSFM" "${REC[@]}" --output rec_ref >ref_rec.log 2>&1 || fail "reconstruct (reference)"
-kill_when kill_rec1.log "[ \"\$(sql rec_kill/database.db 'SELECT count(*) FROM two_view_geometries')\" -ge 3 ]" \
+kill_when kill_rec1.log "[ \"\$(sql rec_kill/database.db 'SELECT count(*) FROM descriptors')\" -ge 3 ]" \
   "$PSFM" "${REC[@]}" --output rec_kill
 integrity rec_kill/database.db
 kill_when kill_rec2.log "ls rec_kill/jobs/*.spec.json >/dev/null 2>&1" "$PSFM" "${REC[@]}" --output rec_kill
@@ -124,6 +124,6 @@ integrity rec_kill/database.db
 [ "$(features_of rec_kill/database.db)" = "$(features_of rec_ref/database.db)" ] || fail "reconstruct: features differ"
 [ "$(pairs_of rec_kill/database.db)" = "$(pairs_of rec_ref/database.db)" ] || fail "reconstruct: pairs differ"
 [ "$(models_of rec_kill/sparse)" = "$(models_of rec_ref/sparse)" ] || fail "reconstruct: resumed model differs"
-echo "reconstruct: killed in match and in jobs, resumed, database and model identical"
+echo "reconstruct: killed in extract and in jobs, resumed, database and model identical"
 
 echo "kill-resume: $TRIALS trials, 0 lost"
