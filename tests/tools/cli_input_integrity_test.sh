@@ -32,7 +32,7 @@ leaf=$(sqlite3 corrupt.db "SELECT pageno FROM dbstat WHERE name='two_view_geomet
                            ORDER BY pageno LIMIT 1 OFFSET 3" 2>/dev/null || true)
 [ -n "$leaf" ] || leaf=$((pages - 3))
 printf '\xff%.0s' $(seq 16) | dd of=corrupt.db bs=1 seek=$(((leaf - 1) * 4096)) conv=notrunc status=none
-[ "$(sqlite3 corrupt.db 'PRAGMA integrity_check' | head -1)" != ok ] || fail "the page overwrite did not corrupt"
+[ "$(sqlite3 corrupt.db 'PRAGMA integrity_check' 2>/dev/null | head -1)" != ok ] || fail "the page overwrite did not corrupt"
 for cmd in "database --info" "graph --output g" "map --output m"; do
   # shellcheck disable=SC2086
   expect 2 "corrupt.db: the database is corrupt" "$PSFM" $cmd --database corrupt.db
