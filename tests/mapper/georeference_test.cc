@@ -114,7 +114,9 @@ TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
   ASSERT_EQ(report.control_points.size(), 5u);
   for (const auto& r : report.control_points) {
     EXPECT_EQ(r.flagged, r.name == "gcp_9") << r.name;
-    if (r.flagged) EXPECT_NEAR(r.residual_m.norm(), 50.0, 1.0);  // the model is not pulled by it
+    if (r.flagged) {
+      EXPECT_NEAR(r.residual_m.norm(), 50.0, 1.0);  // the model is not pulled by it
+    }
   }
   EXPECT_EQ(report.control_stats.count, 4u);
   EXPECT_EQ(report.check_stats.count, 4u);
