@@ -13,15 +13,24 @@ namespace psfm {
 
 void WriteTextFileAtomic(const std::string& path, const std::string& contents) {
   const fs::path target(path);
-  if (target.has_parent_path()) fs::create_directories(target.parent_path());
   const fs::path tmp = target.string() + ".tmp";
+  std::error_code ec;
+  if (fs::is_directory(target, ec)) throw InputError("cannot write " + path + ": it is a folder");
+  if (target.has_parent_path()) {
+    fs::create_directories(target.parent_path(), ec);
+    if (ec) throw InputError("cannot write " + path + ": " + ec.message());
+  }
   {
     std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
     if (!out) throw InputError("cannot write " + tmp.string());
     out.write(contents.data(), static_cast<std::streamsize>(contents.size()));
     if (!out) throw InputError("cannot write " + tmp.string());
   }
-  fs::rename(tmp, target);
+  fs::rename(tmp, target, ec);
+  if (ec) {
+    fs::remove(tmp);
+    throw InputError("cannot write " + path + ": " + ec.message());
+  }
 }
 
 ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, double time_s) {
