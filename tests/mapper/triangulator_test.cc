@@ -1,5 +1,9 @@
 #include "mapper/triangulator.h"
 
+#include <algorithm>
+#include <cstdio>
+#include <set>
+
 #include <gtest/gtest.h>
 
 #include "testing/mapper_scene.h"
@@ -11,9 +15,12 @@ struct Fixture {
   testing::MapperScene scene;
   CorrespondenceGraph graph;
   MapperState state;
-  explicit Fixture(double outlier_ratio)
+  // Registers every image at its true pose, or only `registered` if given.
+  explicit Fixture(double outlier_ratio, const std::vector<image_t>& registered = {})
       : scene(MakeScene(outlier_ratio)), graph(scene.input), state(MakeState()) {
-    for (const auto& [id, image] : scene.truth.images) RegisterImagePose(&state, id, image.cam_from_world);
+    for (const auto& [id, image] : scene.truth.images)
+      if (registered.empty() || std::count(registered.begin(), registered.end(), id))
+        RegisterImagePose(&state, id, image.cam_from_world);
   }
   static testing::MapperScene MakeScene(double outlier_ratio) {
     testing::MapperSceneOptions o;
@@ -42,12 +49,45 @@ TEST(TriangulateImage, CreatesThenContinuesPoints) {
   EXPECT_GE(r1.num_created, 0.95 * f.graph.NumObservations(1));  // every matched feature of the corner image
   EXPECT_EQ(r1.num_continued, 0u);
   EXPECT_LT(f.MaxPointError(), 1.0);
-  // Image 2's features matched to those points continue them instead of creating new ones.
+  // With every image registered, image 1's new points already hold its matches in image 2.
   const size_t before = f.state.rec.points3D.size();
   const TriangulationReport r2 = TriangulateImage(2, {}, &f.state);
   EXPECT_EQ(f.state.rec.points3D.size(), before + r2.num_created);
   // Counters: image 5 sees the points of images 1 and 2 through its matches.
   EXPECT_GT(f.state.num_visible[f.graph.ImageIndex(5)], 100);
+}
+
+// Image 2 registered after image 1 was triangulated: its features matched to image 1's points
+// join them (continuation) instead of creating new points.
+TEST(TriangulateImage, LaterImageContinuesExistingPoints) {
+  Fixture f(0, {1, 3, 5});
+  const TriangulationReport r1 = TriangulateImage(1, {}, &f.state);
+  ASSERT_GT(r1.num_created, 100u);
+  std::set<point3D_t> old_ids;
+  for (const auto& kv : f.state.rec.points3D) old_ids.insert(kv.first);
+  RegisterImagePose(&f.state, 2, f.scene.truth.images.at(2).cam_from_world);
+  const TriangulationReport r2 = TriangulateImage(2, {}, &f.state);
+  // Counted independently: old points that now hold image 2 are the continued ones.
+  size_t continued = 0, new_with_image1 = 0;
+  for (const auto& [id, p] : f.state.rec.points3D) {
+    bool has1 = false, has2 = false;
+    for (const TrackElement& el : p.track) {
+      has1 |= el.image_id == 1;
+      has2 |= el.image_id == 2;
+    }
+    if (old_ids.count(id)) continued += has2;
+    else new_with_image1 += has1;
+  }
+  EXPECT_EQ(r2.num_continued, continued);
+  EXPECT_EQ(f.state.rec.points3D.size(), old_ids.size() + r2.num_created);
+  // Nearly every image-2 feature matched to image 1 continued one of its points.
+  const int matches12 = f.graph.NumCorrespondencesBetween(1, 2);
+  ASSERT_GT(matches12, 50);
+  std::printf("continued %zu of %d matches with image 1, created %zu\n", r2.num_continued, matches12, r2.num_created);
+  EXPECT_GE(r2.num_continued, 0.9 * matches12);
+  // The rest of those matches (image-1 features left without a point by the first pass,
+  // when image 2 was not registered) form new points with image 2: no match is lost.
+  EXPECT_EQ(continued + new_with_image1, static_cast<size_t>(matches12));
 }
 
 TEST(TriangulateImage, RejectsOutlierMatches) {
