@@ -1,11 +1,13 @@
 #include "mapper/colmap_io.h"
 
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include <Eigen/Geometry>
+
 #include <gtest/gtest.h>
 
 #include "core/check.h"
@@ -71,6 +73,31 @@ void ExpectBitEqual(double a, double b, const char* what) {
   EXPECT_EQ(std::memcmp(&a, &b, sizeof(double)), 0) << what << ": " << a << " vs " << b;
 }
 
+// Every reference inside the model resolves: image -> camera, observation -> point whose track
+// holds it, track element -> image and observation that point back.
+void ExpectConsistent(const Reconstruction& rec) {
+  for (const auto& [id, im] : rec.images) {
+    EXPECT_TRUE(rec.cameras.count(im.camera_id)) << "image " << id;
+    for (size_t k = 0; k < im.points2D.size(); ++k) {
+      const point3D_t pid = im.points2D[k].point3D_id;
+      if (pid == kInvalidPoint3DId) continue;
+      auto it = rec.points3D.find(pid);
+      ASSERT_NE(it, rec.points3D.end()) << "image " << id << " observation " << k << " -> missing point " << pid;
+      bool found = false;
+      for (const TrackElement& el : it->second.track) found |= el.image_id == id && el.point2D_idx == k;
+      EXPECT_TRUE(found) << "point " << pid << " does not list image " << id << " observation " << k;
+    }
+  }
+  for (const auto& [pid, p] : rec.points3D) {
+    for (const TrackElement& el : p.track) {
+      auto it = rec.images.find(el.image_id);
+      ASSERT_NE(it, rec.images.end()) << "point " << pid << " -> missing image " << el.image_id;
+      ASSERT_LT(el.point2D_idx, it->second.points2D.size()) << "point " << pid;
+      EXPECT_EQ(it->second.points2D[el.point2D_idx].point3D_id, pid) << "point " << pid;
+    }
+  }
+}
+
 void ExpectSameModel(const Reconstruction& a, const Reconstruction& b) {
   ASSERT_EQ(a.cameras.size(), b.cameras.size());
   for (const auto& [id, c] : a.cameras) {
@@ -87,6 +114,7 @@ void ExpectSameModel(const Reconstruction& a, const Reconstruction& b) {
     EXPECT_EQ(im.registered, o.registered);
     ExpectBitEqual(im.cam_from_world.rotation.w(), o.cam_from_world.rotation.w(), "qw");
     ExpectBitEqual(im.cam_from_world.rotation.x(), o.cam_from_world.rotation.x(), "qx");
+    ExpectBitEqual(im.cam_from_world.rotation.y(), o.cam_from_world.rotation.y(), "qy");
     ExpectBitEqual(im.cam_from_world.rotation.z(), o.cam_from_world.rotation.z(), "qz");
     for (int k = 0; k < 3; ++k) ExpectBitEqual(im.cam_from_world.translation[k], o.cam_from_world.translation[k], "t");
     ASSERT_EQ(im.points2D.size(), o.points2D.size());
@@ -266,6 +294,7 @@ TEST(ColmapIo, MalformedBinaryNamesFileAndRecord) {
   }
   // Garbage everywhere: still an InputError, never a crash.
   Rng rng = MakeRng(9);
+  int num_read = 0, num_rejected = 0;
   for (int trial = 0; trial < 50; ++trial) {
     WriteColmapModel(MakeModel(), dir.string(), ColmapFormat::kBinary);
     const fs::path f = dir / (trial % 3 == 0 ? "cameras.bin" : trial % 3 == 1 ? "images.bin" : "points3D.bin");
@@ -277,11 +306,19 @@ TEST(ColmapIo, MalformedBinaryNamesFileAndRecord) {
       io.write(&c, 1);
     }
     io.close();
+    // Either an InputError, or a model whose cross-references are all valid (no index that
+    // points outside its image or to a missing point, camera or image).
     try {
-      ReadColmapModel(dir.string());
+      const Reconstruction rec = ReadColmapModel(dir.string());
+      ++num_read;
+      ExpectConsistent(rec);
     } catch (const InputError&) {
+      ++num_rejected;
     }
   }
+  EXPECT_EQ(num_read + num_rejected, 50);
+  EXPECT_GT(num_rejected, 10);  // most byte flips in counts, ids and references are caught
+  std::printf("corrupted binary models: %d rejected, %d read consistently\n", num_rejected, num_read);
 }
 
 TEST(ColmapIo, MissingModelIsInputError) {

@@ -67,9 +67,10 @@ TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
   EXPECT_LT(report.ba.final_rmse_px, 0.8);
   EXPECT_NEAR(report.gsd_m, gsd, 0.2 * gsd);  // estimated from the model
   const Eigen::Vector3d mean_gsd = report.check_stats.mean_abs_m / gsd;
-  EXPECT_LE(mean_gsd.x(), 1.5);
-  EXPECT_LE(mean_gsd.y(), 1.5);
-  EXPECT_LE(mean_gsd.z(), 2.5);
+  // Measured 0.18 / 0.18 / 0.74 GSD (the paper's goal: 1.5 / 1.5 / 2.5); asserted within 3x.
+  EXPECT_LE(mean_gsd.x(), 0.54);
+  EXPECT_LE(mean_gsd.y(), 0.54);
+  EXPECT_LE(mean_gsd.z(), 2.2);
   EXPECT_LT(MeanCenterErrorM(result), 3 * gsd);
   RecordProperty("check_mean_abs_gsd_x", std::to_string(mean_gsd.x()));
   RecordProperty("check_mean_abs_gsd_y", std::to_string(mean_gsd.y()));
@@ -79,20 +80,34 @@ TEST(GeoreferenceWithGcps, ThreeControlPointsMeetTable3Accuracy) {
               report.check_stats.max_abs_m.y() / gsd, report.check_stats.max_abs_m.z() / gsd, gsd);
 }
 
-TEST(GeoreferenceWithGcps, InputModelIsNotTouched) {
+// Without the BA the result is the input moved by the reported similarity, nothing else: every
+// camera centre and point maps through local_from_model, tracks and registrations are kept.
+TEST(GeoreferenceWithGcps, SimilarityOnlyResultIsTheInputTransformed) {
   const auto& scene = Scene();
-  const Reconstruction copy = scene.model;
-  const GeoreferenceOptions options = [] {
-    GeoreferenceOptions o;
-    o.run_ba = false;  // the BA is where the copy matters; the similarity touches everything too
-    return o;
-  }();
-  GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), options);
-  ASSERT_TRUE(MainResult().report.success);  // the BA run on the same input
-  for (const auto& [id, image] : copy.images) {
-    EXPECT_EQ(scene.model.images.at(id).cam_from_world.translation, image.cam_from_world.translation);
+  GeoreferenceOptions options;
+  options.run_ba = false;
+  const GeoreferenceResult result =
+      GeoreferenceWithGcps(scene.model, scene.gcps, testing::GeorefSpreadControlNames(), options);
+  ASSERT_TRUE(result.report.success) << result.report.message;
+  const Sim3d& sim = result.report.local_from_model;
+  EXPECT_GT(std::abs(sim.scale - 1.0) + sim.translation.norm(), 1e-3);  // not the identity
+  ASSERT_EQ(result.model.images.size(), scene.model.images.size());
+  size_t num_registered = 0;
+  for (const auto& [id, image] : scene.model.images) {
+    const Image& moved = result.model.images.at(id);
+    ASSERT_EQ(moved.registered, image.registered) << id;
+    if (!image.registered) continue;
+    ++num_registered;
+    const Eigen::Vector3d expected = sim * ProjectionCenter(image.cam_from_world);
+    EXPECT_LT((ProjectionCenter(moved.cam_from_world) - expected).norm(), 1e-6 * sim.scale) << id;
   }
-  EXPECT_EQ(scene.model.points3D.size(), copy.points3D.size());
+  EXPECT_GT(num_registered, 10u);
+  ASSERT_EQ(result.model.points3D.size(), scene.model.points3D.size());
+  for (const auto& [id, point] : scene.model.points3D) {
+    const Point3D& moved = result.model.points3D.at(id);
+    EXPECT_LT((moved.xyz - sim * point.xyz).norm(), 1e-6 * sim.scale) << id;
+    EXPECT_EQ(moved.track.size(), point.track.size()) << id;
+  }
 }
 
 TEST(GeoreferenceWithGcps, SimilarityOnlyIsLessAccurateThanAbsoluteBa) {
@@ -228,7 +243,7 @@ TEST(GeoreferenceWithGps, AlignmentWithinGpsNoise) {
   EXPECT_EQ(result.report.cameras.size(), gps.size());
   EXPECT_EQ(result.report.camera_stats.count, gps.size());  // no outliers at 1 m noise
   const double center_error = MeanCenterErrorM(result);
-  EXPECT_LT(center_error, sigma_m);
+  EXPECT_LT(center_error, 0.99 * sigma_m);  // measured 0.33 m; asserted within 3x
   // Residuals against the GPS are the GPS noise: mean |N(0, s)| = 0.8 s.
   EXPECT_GT(result.report.camera_stats.mean_abs_m.minCoeff(), 0.4 * sigma_m);
   EXPECT_LT(result.report.camera_stats.mean_abs_m.maxCoeff(), 1.3 * sigma_m);
