@@ -73,9 +73,11 @@ TEST(RenderReportHtml, EverySectionRendersWithFigures) {
   EXPECT_NE(html.find("image 9<"), std::string::npos);
   EXPECT_NE(html.find("12.5 s"), std::string::npos);
   EXPECT_NE(html.find("too few matches"), std::string::npos);
-  EXPECT_EQ(html.find("http://") == std::string::npos ||
-                html.find("http://") == html.find("http://www.w3.org/2000/svg"),
-            true);  // self-contained: only the SVG namespace URI
+  // Self-contained: no URL of any scheme (http, https, protocol-relative //host, file) other
+  // than the SVG namespace URI, and nothing loaded from elsewhere.
+  EXPECT_EQ(Count(html, "://"), Count(html, "http://www.w3.org/2000/svg")) << "a URL other than the SVG namespace";
+  for (const char* external : {"src=\"//", "href=\"//", "<script src", "<link ", "@import", "url(http", "url(//"})
+    EXPECT_EQ(html.find(external), std::string::npos) << external;
 }
 
 TEST(RenderReportHtml, MissingPiecesAreMarked) {
