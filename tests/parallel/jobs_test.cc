@@ -4,6 +4,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <utility>
 
@@ -17,6 +18,13 @@ namespace psfm {
 namespace {
 
 namespace fs = std::filesystem;
+
+std::set<image_t> RegisteredIds(const Reconstruction& rec) {
+  std::set<image_t> ids;
+  for (const auto& [id, image] : rec.images)
+    if (image.registered) ids.insert(id);
+  return ids;
+}
 
 class JobsTest : public ::testing::Test {
  protected:
@@ -63,6 +71,8 @@ TEST_F(JobsTest, RunsWritesAndResumes) {
   EXPECT_TRUE(second.reused);
   EXPECT_NE(second.message.find("reused"), std::string::npos);
   ASSERT_EQ(second.models.size(), first.models.size());
+  // Same images registered (MaxCenterDistance only compares the common ones), same poses.
+  EXPECT_EQ(RegisteredIds(second.models[0]), RegisteredIds(first.models[0]));
   EXPECT_EQ(testing::MaxCenterDistance(first.models[0], second.models[0]), 0.0);
   EXPECT_EQ(second.models[0].points3D.size(), first.models[0].points3D.size());
 
@@ -95,11 +105,14 @@ TEST_F(JobsTest, SameResultForAnyThreadCount) {
     a.push_back(Job("t1_" + std::to_string(k), half));
     b.push_back(Job("t2_" + std::to_string(k), half));
   }
+  const size_t half_size = ids.size() / 2;
   const std::vector<JobResult> one = RunReconstructionJobs(a, 1);
   const std::vector<JobResult> two = RunReconstructionJobs(b, 2);
   for (int k = 0; k < 2; ++k) {
     ASSERT_EQ(one[k].models.size(), two[k].models.size());
     ASSERT_FALSE(one[k].models.empty());
+    EXPECT_GE(one[k].num_registered, 0.9 * half_size) << k;
+    EXPECT_EQ(RegisteredIds(one[k].models[0]), RegisteredIds(two[k].models[0])) << k;
     EXPECT_EQ(testing::MaxCenterDistance(one[k].models[0], two[k].models[0]), 0.0);
     EXPECT_EQ(one[k].num_points3D, two[k].num_points3D);
   }
@@ -129,24 +142,7 @@ TEST_F(JobsTest, LoneJobReportsMapperProgress) {
   EXPECT_EQ(last["jobs"], std::make_pair(size_t{2}, size_t{2}));
 }
 
-TEST(JobJson, RoundTrip) {
-  ReconstructionJob job;
-  job.name = "cluster_001";
-  job.database_path = "/data/db.sqlite";
-  job.image_ids = {3, 1, 7};
-  job.output_dir = "/out/jobs/cluster_001";
-  job.mapper.seed = 42;
-  job.mapper.init_min_num_inliers = 77;
-  job.mapper.ba.loss = LossType::kHuber;
-  const ReconstructionJob back = JobFromJson(JobToJson(job));
-  EXPECT_EQ(back.name, job.name);
-  EXPECT_EQ(back.image_ids, job.image_ids);
-  EXPECT_EQ(back.mapper.seed, 42u);
-  EXPECT_EQ(back.mapper.init_min_num_inliers, 77);
-  EXPECT_EQ(back.mapper.ba.loss, LossType::kHuber);
-  EXPECT_EQ(JobToJson(back), JobToJson(job));
-  EXPECT_THROW(JobFromJson(nlohmann::json{{"name", "x"}}), InputError);
-}
+// JSON round trips of specs and results: jobs_json_test.cc.
 
 }  // namespace
 }  // namespace psfm

@@ -130,7 +130,11 @@ TEST(ExtractWcds, SelectedRatioFallsAsVertexWeightRatioRises) {
   std::string line;
   for (double r : ratios) line += std::to_string(r).substr(0, 5) + " ";
   std::printf("selected ratio for R_vw = 0.0 .. 1.0: %s\n", line.c_str());
-  EXPECT_GT(ratios[0], 1.5 * ratios[10]);
+  // Measured: 0.743 at R_vw = 0 and 0.086 at R_vw = 1 (an 8.6x drop); asserted within 3x: the
+  // drop at least 8.6 / 3, the end points no further than 3x (resp. 1/1.5 toward 1) off.
+  EXPECT_GT(ratios[0], 2.87 * ratios[10]);
+  EXPECT_LT(ratios[10], 3 * 0.086);
+  EXPECT_GT(ratios[0], 0.743 / 1.5);
   EXPECT_GT(ratios[0], ratios[5]);
   EXPECT_GT(ratios[5], ratios[10]);
   for (int k = 1; k <= 10; ++k) EXPECT_LE(ratios[k], ratios[k - 1] + 0.03) << "R_vw " << 0.1 * k;
