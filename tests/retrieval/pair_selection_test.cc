@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <map>
 
 #include <unistd.h>
 
@@ -115,8 +116,18 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
   RecordProperty("recall", std::to_string(recall));
   std::printf("rendered survey: %zu images, %zu overlapping pairs, %zu retrieved (K = %d), recall %.3f, %zu words\n",
               n, overlapping.size(), pairs.size(), options.top_k, recall, tree.NumWords());
+  // Measured: recall 0.958 (a miss rate of 0.042; 0.9 allows 2.4x that), 417 pairs retrieved.
   EXPECT_GE(recall, 0.9);
-  EXPECT_LT(pairs.size(), n * (n - 1) / 2);  // retrieval, not all pairs
+  // Top-K retrieval: every image is in at least K pairs (its own K best), and there are at
+  // most n K distinct pairs (each query adds at most K): 735 here, of 1,176 in all.
+  std::map<image_t, size_t> pairs_of;
+  for (const auto& p : pairs) {
+    ++pairs_of[p.first];
+    ++pairs_of[p.second];
+  }
+  ASSERT_EQ(pairs_of.size(), n);
+  for (const auto& [id, count] : pairs_of) EXPECT_GE(count, static_cast<size_t>(options.top_k)) << id;
+  EXPECT_LE(pairs.size(), n * options.top_k);
 }
 
 // The database driver: features read from SQLite, top-scale selection, tree trained on the fly.
