@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
@@ -105,8 +106,11 @@ TEST(TryInitialPair, RecoversRelativePoseAndTriangulatesTrueTracks) {
   const Rigid3d& ea = f.s.rec.images.at(a).cam_from_world;
   const Rigid3d& eb = f.s.rec.images.at(b).cam_from_world;
   EXPECT_LT(AngleDeg(ea.rotation, Eigen::Quaterniond::Identity()), 1e-12);
+  std::printf("initial pair: rotation %.4f deg, translation direction %.4f deg\n", AngleDeg(eb.rotation, true_rel),
+              AngleDeg(eb.translation, true_t));
+  // Measured 0.039 deg / 0.159 deg; asserted within 3x.
   EXPECT_LT(AngleDeg(eb.rotation, true_rel), 0.1);
-  EXPECT_LT(AngleDeg(eb.translation, true_t), 0.5);
+  EXPECT_LT(AngleDeg(eb.translation, true_t), 0.47);
 
   // Points: most inlier matches triangulated, within the error bound, on true tracks only.
   const size_t num_matches = f.graph.FindMatchesBetween(a, b).size();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <set>
 
 #include <Eigen/Geometry>
@@ -60,8 +61,11 @@ TEST(RegisterNextImage, RecoversTruePoseAndAddsOneObservationPerPoint) {
 
   const Rigid3d& truth = f.scene.truth.images.at(4).cam_from_world;
   const Rigid3d& est = f.s.rec.images.at(4).cam_from_world;
-  EXPECT_LT((ProjectionCenter(truth) - ProjectionCenter(est)).norm(), 0.05);  // GSD ~ 0.11 m
-  EXPECT_LT(truth.rotation.angularDistance(est.rotation) * 180 / M_PI, 0.05);
+  std::printf("registration: centre %.4f m, rotation %.4f deg\n", (ProjectionCenter(truth) - ProjectionCenter(est)).norm(),
+              truth.rotation.angularDistance(est.rotation) * 180 / M_PI);
+  // Measured 0.0148 m (GSD ~ 0.11 m) and 0.0082 deg; asserted within 3x.
+  EXPECT_LT((ProjectionCenter(truth) - ProjectionCenter(est)).norm(), 0.044);
+  EXPECT_LT(truth.rotation.angularDistance(est.rotation) * 180 / M_PI, 0.024);
 
   // Every new observation: one per point, within the threshold, and on the true point.
   size_t num_obs = 0, wrong = 0;
