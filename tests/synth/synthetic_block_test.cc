@@ -1,5 +1,7 @@
 #include "synth/synthetic_block.h"
 
+#include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <set>
 
@@ -8,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "core/check.h"
+#include "core/timer.h"
 
 namespace psfm {
 namespace {
@@ -134,15 +137,27 @@ TEST(GenerateSyntheticBlock, ObliqueRigSeesWalls) {
   EXPECT_GT(cross, 20u);
 }
 
+// Measured 2.0 s CPU (16 s wall on the loaded 2-core machine); asserted within 3x.
+constexpr double kMaxCpuSeconds = 6;
+
 TEST(GenerateSyntheticBlock, ThousandImageObliqueBlock) {
   SyntheticBlockOptions o;
   o.rig = RigType::kOblique5;
   o.num_images = 1000;
   o.points_per_image = 300;  // full density timing is reported by the CLI (psfm synth-block)
+  const std::clock_t cpu_start = std::clock();
+  const Timer wall;
   const SyntheticBlock block = GenerateSyntheticBlock(o);
+  const double wall_s = wall.ElapsedSeconds();
+  const double cpu_s = static_cast<double>(std::clock() - cpu_start) / CLOCKS_PER_SEC;
   EXPECT_NEAR(static_cast<double>(block.stats.num_images), 1000, 100);
   EXPECT_GT(block.stats.num_points3D, 10000u);
-  EXPECT_LT(block.stats.seconds, 60);
+  // The reported time is the generator's own wall time (inside the bracket), and the work
+  // is bounded in CPU seconds, which a loaded machine does not inflate as it does wall time.
+  EXPECT_GT(block.stats.seconds, 0.0);
+  EXPECT_LE(block.stats.seconds, wall_s);
+  std::printf("1000-image oblique block (300 points/image): %.2f s CPU, %.2f s wall\n", cpu_s, wall_s);
+  EXPECT_LT(cpu_s, kMaxCpuSeconds);
   std::cout << "1000-image oblique block: " << block.stats.num_images << " images, " << block.stats.num_points3D
             << " points, " << block.stats.num_pairs << " pairs, " << block.stats.seconds << " s\n";
 }
