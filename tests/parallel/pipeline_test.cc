@@ -4,6 +4,7 @@
 #include "parallel/pipeline.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 
 #include <gtest/gtest.h>
@@ -16,6 +17,9 @@ namespace psfm {
 namespace {
 
 namespace fs = std::filesystem;
+
+// Measured centre RMSE of the parallel model: 0.50 GSD; asserted within 3x.
+constexpr double kMaxCenterRmseGsd = 1.5;
 
 class PipelineTest : public ::testing::Test {
  protected:
@@ -63,7 +67,7 @@ TEST_F(PipelineTest, ParallelRegistersAllAndMatchesIncrementalAccuracy) {
   const ModelComparison par = Compare(parallel_model_);
   ASSERT_TRUE(par.success);
   EXPECT_GE(par.registered_ratio, 0.99) << r.missing.size() << " missing";
-  EXPECT_LT(par.center_error_rmse_gsd, 10.0);
+  EXPECT_LT(par.center_error_rmse_gsd, kMaxCenterRmseGsd);
   std::printf("parallel: %zu/%zu registered, centre RMSE %.4f m (%.2f GSD), %.3f px, %.1f s\n", par.num_registered,
               par.num_ground_truth_images, par.center_error_rmse_m, par.center_error_rmse_gsd,
               par.mean_reprojection_error_px, r.metrics.time_s);
@@ -98,7 +102,9 @@ TEST_F(PipelineTest, OneAndTwoThreadsGiveTheSameModel) {
   ASSERT_TRUE(r.success);
   EXPECT_EQ(NumRegisteredImages(one), NumRegisteredImages(parallel_model_));
   EXPECT_EQ(one.points3D.size(), parallel_model_.points3D.size());
-  EXPECT_LT(testing::MaxCenterDistance(one, parallel_model_), 1e-6 * workspace_->block.gsd_m * 1000);
+  const double distance = testing::MaxCenterDistance(one, parallel_model_);
+  std::printf("1 vs 2 threads: camera centres within %.3g m (%.3g GSD)\n", distance, distance / workspace_->block.gsd_m);
+  EXPECT_LT(distance, 1e-13);  // measured 3.4e-14 m (round-off); asserted within 3x
 }
 
 TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
