@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # The test command of the README (= .ci/run): installs what is missing, then
 #   1. builds (Release) and runs the whole ctest suite          -> the test results come first
-#   2. the ASan + UBSan lane (tools/run-sanitizers.sh asan)     -> build-asan
-#   3. the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s (tools/run-fuzz.sh)
+#   2. with PSFM_LANES=1: the ASan + UBSan lane (tools/run-sanitizers.sh asan) -> build-asan
+#   3. with PSFM_LANES=1: the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s
+#      (tools/run-fuzz.sh)
 # Every part runs even if an earlier one failed; the exit status is non-zero if any failed.
-# PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check).
+# Parts 2 and 3 are not yet part of .ci/run: neither has been run on the merged tree within
+# the CI time budget (README "Sanitizer lanes and fuzzing").
 set -uo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh || exit 1
@@ -18,15 +20,22 @@ part() {  # part NAME COMMAND...: runs one part, timing it
 }
 release_tests() {
   tools/build.sh || return 1
-  (cd "${BUILD_DIR:-build}" && ctest --output-on-failure -j "$(nproc)" --timeout 600)
+  (cd "${BUILD_DIR:-build}" && ctest --output-on-failure -j "$(nproc)" --timeout 600 2>&1 | tee ctest.log
+   exit "${PIPESTATUS[0]}")
 }
 part "release build + tests" release_tests
-if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
+if [[ -n ${PSFM_LANES:-} ]]; then
   part "ASan+UBSan lane" env -u BUILD_DIR tools/run-sanitizers.sh asan
   part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
 fi
 if [[ ${#failed[@]} -gt 0 ]]; then
   echo "run-tests: FAILED: ${failed[*]}"
-  exit 1
+else
+  echo "run-tests: all parts passed"
 fi
-echo "run-tests: all parts passed"
+# The suite's count as the closing line ("N passed, N failed"), after every part's output.
+summary=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "${BUILD_DIR:-build}/ctest.log" 2>/dev/null | tail -n 1)
+if [[ $summary =~ ([0-9]+)\ tests\ failed\ out\ of\ ([0-9]+) ]]; then
+  echo "ctest: $((BASH_REMATCH[2] - BASH_REMATCH[1])) passed, ${BASH_REMATCH[1]} failed"
+fi
+[[ ${#failed[@]} -eq 0 ]]

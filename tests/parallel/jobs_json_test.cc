@@ -52,6 +52,16 @@ IncrementalMapperOptions NonDefaultMapperOptions() {
   o.ba.covisible_dense_max_images = 900;
   o.ba.dense_min_covisibility = 0.45;
   o.ba.parameter_tolerance = 4e-9;
+  o.ba.refine_principal_point = true;
+  o.self_calibration.enabled = true;
+  o.self_calibration.min_num_images = 12;
+  o.self_calibration.min_num_observations = 321;
+  o.self_calibration.max_focal_ratio = 1.25;
+  o.self_calibration.max_abs_k1 = 0.3;
+  o.self_calibration.max_abs_k2 = 0.2;
+  o.self_calibration.refine_principal_point = true;
+  o.self_calibration.max_principal_point_shift = 0.03;
+  o.self_calibration.fixed_camera_ids = {2, 5};
   return o;
 }
 
@@ -76,7 +86,12 @@ const std::vector<OptionsField>& MapperOptionFields() {
       PSFM_FIELD(ba.max_iterations), PSFM_FIELD(ba.function_tolerance), PSFM_FIELD(ba.solver),
       PSFM_FIELD(ba.sparse_max_images), PSFM_FIELD(ba.num_threads), PSFM_FIELD(ba.dense_max_images),
       PSFM_FIELD(ba.covisible_dense_max_images), PSFM_FIELD(ba.dense_min_covisibility),
-      PSFM_FIELD(ba.parameter_tolerance)};
+      PSFM_FIELD(ba.parameter_tolerance), PSFM_FIELD(ba.refine_principal_point),
+      PSFM_FIELD(self_calibration.enabled), PSFM_FIELD(self_calibration.min_num_images),
+      PSFM_FIELD(self_calibration.min_num_observations), PSFM_FIELD(self_calibration.max_focal_ratio),
+      PSFM_FIELD(self_calibration.max_abs_k1), PSFM_FIELD(self_calibration.max_abs_k2),
+      PSFM_FIELD(self_calibration.refine_principal_point), PSFM_FIELD(self_calibration.max_principal_point_shift),
+      PSFM_FIELD(self_calibration.fixed_camera_ids)};
   return fields;
 }
 #undef PSFM_FIELD
@@ -92,8 +107,11 @@ TEST(JobJson, NonDefaultValuesDifferFromDefaults) {
   const IncrementalMapperOptions defaults, changed = NonDefaultMapperOptions();
   for (const OptionsField& f : MapperOptionFields()) EXPECT_FALSE(f.same(defaults, changed)) << f.name;
   // One entry per struct member: a new field must be added here (and to jobs_json.cc).
-  EXPECT_EQ(MapperOptionsToJson(changed).size(), 20u) << "IncrementalMapperOptions has 20 fields (incl. ba)";
-  EXPECT_EQ(MapperOptionsToJson(changed).at("ba").size(), 12u) << "BundleAdjustmentOptions has 12 fields";
+  EXPECT_EQ(MapperOptionsToJson(changed).size(), 21u)
+      << "IncrementalMapperOptions has 21 fields (incl. ba, self_calibration)";
+  EXPECT_EQ(MapperOptionsToJson(changed).at("ba").size(), 13u) << "BundleAdjustmentOptions has 13 fields";
+  EXPECT_EQ(MapperOptionsToJson(changed).at("self_calibration").size(), 9u)
+      << "SelfCalibrationOptions has 9 fields";
   EXPECT_NO_THROW(changed.Check());
 }
 

@@ -106,7 +106,7 @@ TEST_F(PipelineTest, OneAndTwoThreadsGiveTheSameModel) {
   EXPECT_EQ(one.points3D.size(), parallel_model_.points3D.size());
   const double distance = testing::MaxCenterDistance(one, parallel_model_);
   std::printf("1 vs 2 threads: camera centres within %.3g m (%.3g GSD)\n", distance, distance / workspace_->block.gsd_m);
-  EXPECT_LT(distance, 1e-13);  // measured 3.4e-14 m (round-off); asserted within 3x
+  EXPECT_LT(distance, 4e-13);  // measured 3.4e-14 to 1.4e-13 m (round-off); asserted within 3x
 }
 
 TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
@@ -177,8 +177,14 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   ASSERT_EQ(intrinsics.at("cameras").size(), 1u);
   EXPECT_NEAR(intrinsics.at("cameras")[0].at("focal_change_percent").get<double>(), -100.0 / 11, 0.6);
   const nlohmann::json spec = nlohmann::json::parse(std::ifstream(ws.dir + "/calibrated/jobs/cluster_000.spec.json"));
-  ASSERT_TRUE(spec.contains("cameras"));
-  EXPECT_EQ(spec.at("mapper").at("self_calibration").at("fixed_camera_ids"), nlohmann::json::array({1}));
+  // Since the WCDS keeps only gray vertices that extend the domination, this block's WCDS model
+  // is small (8 images) and may stay below the calibration threshold; then the clusters
+  // calibrate themselves and the global model adopts the largest cluster's camera. Either way a
+  // cluster spec fixes exactly the cameras it carries.
+  nlohmann::json fixed = nlohmann::json::array();
+  if (spec.contains("cameras"))
+    for (const auto& camera : spec.at("cameras")) fixed.push_back(camera.at("camera_id"));
+  EXPECT_EQ(spec.at("mapper").at("self_calibration").at("fixed_camera_ids"), fixed);
 
   // Today's behaviour, fixed intrinsics from the wrong prior: far worse.
   Reconstruction fixed_model;

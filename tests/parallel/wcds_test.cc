@@ -154,11 +154,12 @@ TEST(ExtractWcds, SelectedRatioFallsAsVertexWeightRatioRises) {
   std::string line;
   for (double r : ratios) line += std::to_string(r).substr(0, 5) + " ";
   std::printf("selected ratio for R_vw = 0.0 .. 1.0: %s\n", line.c_str());
-  // Measured: 0.743 at R_vw = 0 and 0.086 at R_vw = 1 (an 8.6x drop); asserted within 3x: the
-  // drop at least 8.6 / 3, the end points no further than 3x (resp. 1/1.5 toward 1) off.
-  EXPECT_GT(ratios[0], 2.87 * ratios[10]);
+  // Measured: 0.290 at R_vw = 0 and 0.086 at R_vw = 1 (a 3.4x drop; the paper's literal step 3,
+  // where every gray vertex is a candidate: 0.743 -> 0.086). Asserted: the drop at least 3.4 / 1.5,
+  // the end points no further than 3x (resp. 1/1.5 toward 1) off.
+  EXPECT_GT(ratios[0], 2.25 * ratios[10]);
   EXPECT_LT(ratios[10], 3 * 0.086);
-  EXPECT_GT(ratios[0], 0.743 / 1.5);
+  EXPECT_GT(ratios[0], 0.290 / 1.5);
   EXPECT_GT(ratios[0], ratios[5]);
   EXPECT_GE(ratios[5], ratios[10]);
   for (int k = 1; k <= 10; ++k) EXPECT_LE(ratios[k], ratios[k - 1] + 0.03) << "R_vw " << 0.1 * k;
@@ -179,10 +180,13 @@ TEST(ExtractWcds, StaysSmallWhenEdgeWeightsAreHighAndNearlyEqual) {
         ASSERT_EQ(w.components.size(), 1u);
         EXPECT_TRUE(IsConnectedDominatingSet(g, w.components[0].vertices, w.components[0].black));
         EXPECT_LE(w.selected_ratio, 0.35);
-        if (r >= 0.5) EXPECT_LE(w.vertices.size(), 2.5 * greedy);
-        if (seed == 1)
+        if (r >= 0.5) {
+          EXPECT_LE(w.vertices.size(), 2.5 * greedy);
+        }
+        if (seed == 1) {
           std::printf("reach %d R_vw %.1f: WCDS %zu = %.3f, greedy dominating set %zu\n", reach, r, w.vertices.size(),
                       w.selected_ratio, greedy);
+        }
       }
     }
   }

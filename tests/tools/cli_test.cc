@@ -429,13 +429,15 @@ TEST(cli, HelpShowsDefaultsRequiredOptionsAndOneThreadsConvention) {
       // A value option shows its default, says it is required, or says what leaving it out means.
       const bool takes_value = line.find(" TEXT") != std::string::npos || line.find(" INT") != std::string::npos ||
                                line.find(" FLOAT") != std::string::npos || line.find(" UINT") != std::string::npos;
-      if (takes_value)
+      if (takes_value) {
         EXPECT_TRUE(std::regex_search(line, std::regex("(TEXT|INT|FLOAT|UINT)(:[^ =]+)?=")) ||
                     line.find("REQUIRED") != std::string::npos ||
                     line.find("(required") != std::string::npos || line.find("none: ") != std::string::npos)
             << c << ": no default shown: " << line;
-      if (line.find("--threads") != std::string::npos)
+      }
+      if (line.find("--threads") != std::string::npos) {
         EXPECT_NE(r.output.find("0 = all cores"), std::string::npos) << c << ": " << line;
+      }
     }
   }
   const Result synth = Psfm({"synth", "--help"}), block = Psfm({"synth-block", "--help"});
