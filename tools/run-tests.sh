@@ -1,12 +1,11 @@
 #!/usr/bin/env bash
 # The test command of the README (= .ci/run): installs what is missing, then
 #   1. builds (Release) and runs the whole ctest suite          -> the test results come first
-#   2. with PSFM_LANES=1: the ASan + UBSan lane (tools/run-sanitizers.sh asan) -> build-asan
-#   3. with PSFM_LANES=1: the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s
-#      (tools/run-fuzz.sh)
+#   2. the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s (tools/run-fuzz.sh)
+#   3. with PSFM_LANES=1 only: the ASan + UBSan lane (tools/run-sanitizers.sh asan) -> build-asan;
+#      not yet part of .ci/run (not yet run on the merged tree within the CI time budget)
 # Every part runs even if an earlier one failed; the exit status is non-zero if any failed.
-# Parts 2 and 3 are not yet part of .ci/run: neither has been run on the merged tree within
-# the CI time budget (README "Sanitizer lanes and fuzzing").
+# PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check).
 set -uo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh || exit 1
@@ -24,9 +23,11 @@ release_tests() {
    exit "${PIPESTATUS[0]}")
 }
 part "release build + tests" release_tests
+if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
+  part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
+fi
 if [[ -n ${PSFM_LANES:-} ]]; then
   part "ASan+UBSan lane" env -u BUILD_DIR tools/run-sanitizers.sh asan
-  part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
 fi
 if [[ ${#failed[@]} -gt 0 ]]; then
   echo "run-tests: FAILED: ${failed[*]}"
