@@ -11,21 +11,7 @@
 namespace psfm {
 namespace {
 
-// A tiny survey: 9 small images at 60 m with a coarse texture, so a run takes ~1 s.
-SurveyOptions TinySurvey(const std::string& format) {
-  SurveyOptions o;
-  o.num_images = 9;
-  o.flight.image_width = 320;
-  o.flight.image_height = 240;
-  o.flight.focal_px = 260;
-  o.flight.flight_height_m = 60;
-  o.texel_per_gsd = 1.0;
-  o.num_gcps = 5;
-  o.image_format = format;
-  o.num_threads = 2;
-  o.seed = 3;
-  return o;
-}
+using testing::TinySurvey;
 
 TEST(SurveyOptions, CheckNamesTheBadField) {
   SurveyOptions o;

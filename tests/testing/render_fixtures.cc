@@ -79,4 +79,19 @@ std::string MakeTempDir(const std::string& prefix) {
   return dir.string();
 }
 
+SurveyOptions TinySurvey(const std::string& format) {
+  SurveyOptions o;
+  o.num_images = 9;
+  o.flight.image_width = 320;
+  o.flight.image_height = 240;
+  o.flight.focal_px = 260;
+  o.flight.flight_height_m = 60;
+  o.texel_per_gsd = 1.0;
+  o.num_gcps = 5;
+  o.image_format = format;
+  o.num_threads = 2;
+  o.seed = 3;
+  return o;
+}
+
 }  // namespace psfm::testing

@@ -10,6 +10,7 @@
 #include "geometry/camera.h"
 #include "geometry/rigid.h"
 #include "synth/render.h"
+#include "synth/survey.h"
 #include "synth/terrain.h"
 
 namespace psfm::testing {
@@ -34,5 +35,9 @@ cv::Mat ToBgr(const RgbImage& image);
 
 // A fresh empty directory under the system temp dir (removed by the caller or left for the OS).
 std::string MakeTempDir(const std::string& prefix);
+
+// A tiny survey: 9 small images (320x240) at 60 m with a coarse texture and 5 GCPs, so a run takes
+// about 1 s; format "jpg" or "png".
+SurveyOptions TinySurvey(const std::string& format);
 
 }  // namespace psfm::testing
