@@ -14,7 +14,7 @@
 # Both tools get the same limits: MAX_FEATURES (8192), MAX_IMAGE_SIZE (3200), THREADS (2), CPU.
 # Env: CAMERA=cameras.txt (COLMAP text, one camera): a calibrated camera given to both extractors
 # (psfm --camera; COLMAP --ImageReader.camera_model/camera_params) instead of EXIF focal priors.
-# MATCHER=exact|flann (psfm's engine), MAP=1 (mapping of both databases), SKIP_EXTRACT=1 (reuse
+# MATCHER=exact|flann (psfm's engine), ORIENTATIONS (psfm --max-orientations, default 2 as COLMAP), MAP=1 (mapping of both databases), SKIP_EXTRACT=1 (reuse
 # WORK_DIR's databases, re-match only).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -27,6 +27,7 @@ THREADS=${THREADS:-2}
 MAX_FEATURES=${MAX_FEATURES:-8192}
 MAX_IMAGE_SIZE=${MAX_IMAGE_SIZE:-3200}
 MATCHER=${MATCHER:-exact}
+ORIENTATIONS=${ORIENTATIONS:-2}
 export QT_QPA_PLATFORM=offscreen
 mkdir -p "$WORK"
 
@@ -48,7 +49,8 @@ if [[ ${SKIP_EXTRACT:-0} != 1 ]]; then
   rm -f "$WORK"/psfm.db "$WORK"/colmap.db
   echo "== extraction (psfm, then COLMAP)"
   run_timed PEX "$WORK/psfm_extract.log" "$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" \
-    --max-features "$MAX_FEATURES" --max-image-size "$MAX_IMAGE_SIZE" --threads "$THREADS" "${CAMERA_PSFM[@]}"
+    --max-features "$MAX_FEATURES" --max-orientations "$ORIENTATIONS" --max-image-size "$MAX_IMAGE_SIZE" \
+    --threads "$THREADS" "${CAMERA_PSFM[@]}"
   run_timed CEX "$WORK/colmap_extract.log" colmap feature_extractor --database_path "$WORK/colmap.db" \
     --image_path "$IMAGES" --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 \
     --SiftExtraction.num_threads "$THREADS" --SiftExtraction.max_num_features "$MAX_FEATURES" \
@@ -106,7 +108,7 @@ r() { [[ $1 == n/a || $2 == n/a ]] && echo n/a || ratio "$1" "$2"; }
 n=$(ls "$IMAGES" | wc -l)
 echo
 echo "images: $n   pairs: $MODE ($npairs psfm, $cpairs COLMAP)   threads: $THREADS   max features: $MAX_FEATURES" \
-     "  max image size: $MAX_IMAGE_SIZE   psfm matcher: $MATCHER   work dir: $WORK"
+     "  max image size: $MAX_IMAGE_SIZE   psfm matcher: $MATCHER, orientations $ORIENTATIONS   work dir: $WORK"
 printf "%-30s %12s %12s %12s\n" "" "psfm" "COLMAP 3.8" "COLMAP/psfm"
 printf "%-30s %12s %12s %12s\n" "extraction [s]" "$WALL_PEX" "$WALL_CEX" "$(r "$WALL_CEX" "$WALL_PEX")"
 printf "%-30s %12s %12s\n" "extraction peak [MiB]" "$RSS_PEX" "$RSS_CEX"

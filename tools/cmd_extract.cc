@@ -58,15 +58,10 @@ const RegisterCommand kRegisterExtract({"extract", "Extract SIFT features of an 
       ->required();
   app.add_option("--camera", o->extraction.camera_file,
                  "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
-  app.add_option("--max-features", o->extraction.sift.max_num_features,
-                 "Features kept per image (the largest scales)")
-      ->capture_default_str();
-  app.add_option("--max-image-size", o->extraction.sift.max_image_size,
-                 "Downscale images whose larger side exceeds this many pixels before detection")
-      ->capture_default_str();
+  AddSiftOptions(app, &o->extraction.sift);
   AddThreadsOption(app, &o->extraction.num_threads);
   return [o]() { return RunExtract(*o); };
-}, {{"SiftOptions.max_num_features", "--max-features"}, {"SiftOptions.max_image_size", "--max-image-size"}}});
+}, SiftFlags()});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -146,13 +146,15 @@ int Run(ReconstructCommandOptions& o) {
 }
 
 std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
-  return {{"match graph option min_num_inliers", "--min-inliers"},
+  std::vector<std::pair<std::string, std::string>> flags = SiftFlags();
+  flags.insert(flags.end(), {{"match graph option min_num_inliers", "--min-inliers"},
           {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
           {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
           {"normalized cut option cluster_size", "--cluster-size"},
           {"retrieval option top_k", "--top-k"},
           {"alignment.max_error_px", "--merge-max-error"},
-          {"georef: gcp_image_long_side_px", "--gcp-image-size"}};
+          {"georef: gcp_image_long_side_px", "--gcp-image-size"}});
+  return flags;
 }
 
 const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",
@@ -166,6 +168,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                  "(resumed)");
   app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; none: <output>/database.db)");
   app.add_option("--camera", p.extraction.camera_file, "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
+  AddSiftOptions(app, &p.extraction.sift);
   app.add_option("--mode", o->mode, "parallel (WCDS + clusters + merging) or incremental (one mapper on all images)")
       ->check(CLI::IsMember({"parallel", "incremental"}));
   app.add_option("--cluster-size", p.clustering.cluster_size, "Maximum images per normalized-cut cluster");

@@ -3,6 +3,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <tuple>
 #include <numeric>
 
 #include <opencv2/core.hpp>
@@ -20,9 +22,62 @@ void SiftOptions::Check() const {
   if (!(min_contrast_threshold > 0 && min_contrast_threshold <= contrast_threshold))
     throw InputError("SiftOptions.min_contrast_threshold must be in (0, contrast_threshold]");
   if (!(edge_threshold > 0)) throw InputError("SiftOptions.edge_threshold must be > 0");
+  if (max_num_orientations < 0) throw InputError("SiftOptions.max_num_orientations must be >= 0");
   if (num_octave_layers < 1) throw InputError("SiftOptions.num_octave_layers must be >= 1");
   if (!(sigma > 0)) throw InputError("SiftOptions.sigma must be > 0");
 }
+
+namespace {
+
+bool LargerScale(const cv::KeyPoint& a, const cv::KeyPoint& b) {
+  if (a.size != b.size) return a.size > b.size;
+  return a.response > b.response;
+}
+
+// The detected keypoints grouped by location: OpenCV emits one keypoint per orientation, with
+// equal position, size, octave and response. With max_num_orientations == 0 every keypoint is
+// its own group. At most max_num_orientations keypoints per group are kept (in OpenCV's order).
+std::vector<std::vector<cv::KeyPoint>> GroupByLocation(std::vector<cv::KeyPoint> detected, int max_num_orientations) {
+  std::vector<std::vector<cv::KeyPoint>> groups;
+  std::map<std::tuple<float, float, float, int>, size_t> index;
+  for (cv::KeyPoint& k : detected) {
+    if (max_num_orientations == 0) {
+      groups.push_back({k});
+      continue;
+    }
+    const auto [it, inserted] = index.emplace(std::make_tuple(k.pt.x, k.pt.y, k.size, k.octave), groups.size());
+    if (inserted) groups.emplace_back();
+    std::vector<cv::KeyPoint>& g = groups[it->second];
+    if (static_cast<int>(g.size()) < max_num_orientations) g.push_back(k);
+  }
+  return groups;
+}
+
+// The keypoints ExtractSift keeps, in stored order (see sift.h).
+std::vector<cv::KeyPoint> CapKeypoints(std::vector<cv::KeyPoint> detected, const SiftOptions& options) {
+  std::vector<std::vector<cv::KeyPoint>> groups = GroupByLocation(std::move(detected), options.max_num_orientations);
+  // OpenCV's response is the interpolated |DoG|, so the keypoints passing contrast_threshold are
+  // those with response * layers >= contrast_threshold.
+  const float strong_response = static_cast<float>(options.contrast_threshold / options.num_octave_layers);
+  using Group = std::vector<cv::KeyPoint>;
+  // Strong locations first, largest scales first (COLMAP keeps the coarsest octaves when capping).
+  const auto weak_begin = std::stable_partition(groups.begin(), groups.end(),
+                                                [&](const Group& g) { return g[0].response >= strong_response; });
+  std::stable_sort(groups.begin(), weak_begin, [](const Group& a, const Group& b) { return LargerScale(a[0], b[0]); });
+  // Then the weak ones, strongest first.
+  std::stable_sort(weak_begin, groups.end(), [](const Group& a, const Group& b) {
+    if (a[0].response != b[0].response) return a[0].response > b[0].response;
+    return LargerScale(a[0], b[0]);
+  });
+  if (static_cast<int>(groups.size()) > options.max_num_features) groups.resize(options.max_num_features);
+  std::vector<cv::KeyPoint> kept;
+  for (const Group& g : groups) kept.insert(kept.end(), g.begin(), g.end());
+  // Stored order: by scale, largest first (see sift.h).
+  std::stable_sort(kept.begin(), kept.end(), LargerScale);
+  return kept;
+}
+
+}  // namespace
 
 Descriptors RootSiftToUint8(const Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>& sift) {
   Descriptors out(sift.rows(), 128);
@@ -52,29 +107,12 @@ SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options) {
     sx = static_cast<double>(w) / image.width;
     sy = static_cast<double>(h) / image.height;
   }
-  // One detection at the lowest threshold; OpenCV's response is the interpolated |DoG|, so the
-  // keypoints passing contrast_threshold are those with response * layers >= contrast_threshold.
+  // One detection at the lowest threshold; CapKeypoints separates strong from weak.
   cv::Ptr<cv::SIFT> sift = cv::SIFT::create(0, options.num_octave_layers, options.min_contrast_threshold,
                                             options.edge_threshold, options.sigma);
   std::vector<cv::KeyPoint> detected;
   sift->detect(work, detected);
-  const float strong_response = static_cast<float>(options.contrast_threshold / options.num_octave_layers);
-  const auto by_scale = [](const cv::KeyPoint& a, const cv::KeyPoint& b) {
-    if (a.size != b.size) return a.size > b.size;
-    return a.response > b.response;
-  };
-  // Strong keypoints first, largest scales first (COLMAP keeps the coarsest octaves when capping).
-  const auto weak_begin = std::stable_partition(detected.begin(), detected.end(),
-                                                [&](const cv::KeyPoint& k) { return k.response >= strong_response; });
-  std::stable_sort(detected.begin(), weak_begin, by_scale);
-  // Then the weak ones, strongest first.
-  std::stable_sort(weak_begin, detected.end(), [&](const cv::KeyPoint& a, const cv::KeyPoint& b) {
-    if (a.response != b.response) return a.response > b.response;
-    return by_scale(a, b);
-  });
-  if (static_cast<int>(detected.size()) > options.max_num_features) detected.resize(options.max_num_features);
-  // Stored order: by scale, largest first (see sift.h).
-  std::stable_sort(detected.begin(), detected.end(), by_scale);
+  detected = CapKeypoints(std::move(detected), options);
   cv::Mat desc;
   if (!detected.empty()) sift->compute(work, detected, desc);
   // compute() may drop keypoints it cannot describe; it keeps the order of the rest.

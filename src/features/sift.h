@@ -15,7 +15,12 @@
 namespace psfm {
 
 struct SiftOptions {
-  int max_num_features = 8192;     // features kept per image, count (see ExtractSift)
+  int max_num_features = 8192;     // keypoint locations kept per image (see ExtractSift)
+  // Orientations kept per location (OpenCV, like COLMAP, gives a location one descriptor per
+  // orientation-histogram peak within 80% of the highest). COLMAP's default is 2, so an image
+  // yields up to 2 x max_num_features descriptors. 0: every descriptor counts as one feature
+  // against max_num_features (OpenCV's own capping; psfm before session 6).
+  int max_num_orientations = 2;
   int max_image_size = 3200;       // images larger than this (max side, pixels) are downscaled
                                    // before detection; keypoints are mapped back to full size
   // OpenCV contrastThreshold: a keypoint needs |DoG| >= contrast_threshold / num_octave_layers
@@ -38,9 +43,10 @@ struct SiftFeatures {
 };
 
 // Detects SIFT on a grey image and returns RootSIFT descriptors. Deterministic. Keeps the
-// largest scales among keypoints passing contrast_threshold (as COLMAP); if those are fewer than
-// max_num_features, adds the strongest of those between min_contrast_threshold and
-// contrast_threshold, so an image delivers max_num_features whenever it has them.
+// largest scales among keypoint locations passing contrast_threshold (as COLMAP); if those are
+// fewer than max_num_features, adds the strongest of those between min_contrast_threshold and
+// contrast_threshold, so an image delivers max_num_features locations whenever it has them, each
+// with up to max_num_orientations descriptors.
 SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options);
 
 // RootSIFT (Arandjelovic & Zisserman 2012) as COLMAP stores it: per row, L1-normalise, take the

@@ -1,6 +1,9 @@
 #include "features/sift.h"
 
 #include <cmath>
+#include <map>
+#include <set>
+#include <tuple>
 
 #include <gtest/gtest.h>
 
@@ -35,10 +38,18 @@ TEST(RootSiftToUint8, HandMadeDescriptorExact) {
   EXPECT_EQ(RootSiftToUint8(Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>::Zero(1, 128)).sum(), 0);
 }
 
+// Distinct keypoint locations (x, y, scale) of a feature set.
+size_t NumLocations(const SiftFeatures& f) {
+  std::set<std::tuple<float, float, float>> locations;
+  for (const Keypoint& k : f.keypoints) locations.emplace(k.x, k.y, k.scale);
+  return locations.size();
+}
+
 TEST(ExtractSift, TexturedImageSortedByScale) {
   const GrayImage image = testing::MakeTexturedImage(480, 360, 1);
   SiftOptions options;
   options.max_num_features = 500;
+  options.max_num_orientations = 0;  // every descriptor counts
   const SiftFeatures f = ExtractSift(image, options);
   ASSERT_EQ(f.keypoints.size(), 500u);
   ASSERT_EQ(f.descriptors.rows(), 500);
@@ -61,6 +72,32 @@ TEST(ExtractSift, TexturedImageSortedByScale) {
   ASSERT_GT(all.keypoints.size(), 500u);
   EXPECT_EQ(all.keypoints[499].scale, f.keypoints[499].scale);
   EXPECT_EQ(all.keypoints[0].x, f.keypoints[0].x);
+}
+
+TEST(ExtractSift, CapsLocationsAndKeepsTwoOrientations) {
+  // COLMAP's rule (the default): max_num_features locations, each with up to 2 orientations.
+  const GrayImage image = testing::MakeTexturedImage(480, 360, 1);
+  SiftOptions options;
+  options.max_num_features = 500;
+  const SiftFeatures two = ExtractSift(image, options);
+  EXPECT_EQ(NumLocations(two), 500u);
+  EXPECT_GT(two.keypoints.size(), 500u);   // some locations have a second orientation
+  EXPECT_LE(two.keypoints.size(), 1000u);
+  ASSERT_EQ(static_cast<size_t>(two.descriptors.rows()), two.keypoints.size());
+  std::map<std::tuple<float, float, float>, int> per_location;
+  for (const Keypoint& k : two.keypoints) ++per_location[{k.x, k.y, k.scale}];
+  for (const auto& [loc, n] : per_location) EXPECT_LE(n, 2);
+  for (size_t i = 1; i < two.keypoints.size(); ++i) EXPECT_GE(two.keypoints[i - 1].scale, two.keypoints[i].scale);
+  // One orientation: exactly the 500 locations, one descriptor each.
+  options.max_num_orientations = 1;
+  const SiftFeatures one = ExtractSift(image, options);
+  EXPECT_EQ(one.keypoints.size(), 500u);
+  EXPECT_EQ(NumLocations(one), 500u);
+  // The same locations either way.
+  std::set<std::tuple<float, float, float>> a, b;
+  for (const Keypoint& k : two.keypoints) a.emplace(k.x, k.y, k.scale);
+  for (const Keypoint& k : one.keypoints) b.emplace(k.x, k.y, k.scale);
+  EXPECT_EQ(a, b);
 }
 
 TEST(ExtractSift, DownscalingMapsKeypointsBack) {
@@ -106,12 +143,12 @@ TEST(ExtractSift, AdaptiveThresholdDeliversRequestedCountOnLowContrastImage) {
   fixed.max_num_features = 600;
   fixed.contrast_threshold = fixed.min_contrast_threshold = 0.04;  // no adaptation
   const SiftFeatures strict = ExtractSift(image, fixed);
-  ASSERT_LT(strict.keypoints.size(), 600u);
+  ASSERT_LT(NumLocations(strict), 600u);
   SiftOptions adaptive = fixed;
   adaptive.min_contrast_threshold = 0.005;
   const SiftFeatures got = ExtractSift(image, adaptive);
-  EXPECT_EQ(got.keypoints.size(), 600u);
-  EXPECT_EQ(got.descriptors.rows(), 600);
+  EXPECT_EQ(NumLocations(got), 600u);
+  EXPECT_EQ(static_cast<size_t>(got.descriptors.rows()), got.keypoints.size());
   // Stored order stays by scale, largest first.
   for (size_t i = 1; i < got.keypoints.size(); ++i) EXPECT_GE(got.keypoints[i - 1].scale, got.keypoints[i].scale);
   // Every keypoint of the strict detection is kept (strong ones come first).
