@@ -115,6 +115,12 @@ const RegisterCommand kRegisterPairs(
                       "Vocabulary tree file from `psfm vocab-train`; none: a tree is trained on this dataset");
        app.add_option("--top-k", o->retrieval.top_k, "Images retrieved per query image (capped by N - 1)")
            ->capture_default_str();
+  app.add_option("--score-ratio", o->retrieval.min_score_ratio,
+                 "Adaptive pair budget: beyond --min-top-k, a retrieved image is kept only if its score is at least "
+                 "this share of the query's best score (0: the paper's fixed top-K)")
+      ->capture_default_str();
+  app.add_option("--min-top-k", o->retrieval.min_top_k, "Adaptive pair budget: images kept per query whatever their score")
+      ->capture_default_str();
        app.add_option("--num-features", o->retrieval.num_features,
                       "Largest-scale features per image used for retrieval")
            ->capture_default_str();
@@ -139,7 +145,8 @@ const RegisterCommand kRegisterPairs(
          return Run(*o);
        };
      },
-     {{"retrieval option top_k", "--top-k"}, {"retrieval option num_features", "--num-features"},
+     {{"retrieval option top_k", "--top-k"}, {"retrieval option min_score_ratio", "--score-ratio"},
+          {"retrieval option min_top_k", "--min-top-k"}, {"retrieval option num_features", "--num-features"},
       {"auto tree option max_descriptors", "--max-descriptors"}, {"sequential pairs option overlap", "--overlap"}}});
 
 }  // namespace

@@ -151,7 +151,8 @@ std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
           {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
           {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
           {"normalized cut option cluster_size", "--cluster-size"},
-          {"retrieval option top_k", "--top-k"},
+          {"retrieval option top_k", "--top-k"}, {"retrieval option min_score_ratio", "--score-ratio"},
+          {"retrieval option min_top_k", "--min-top-k"},
           {"alignment.max_error_px", "--merge-max-error"},
           {"georef: gcp_image_long_side_px", "--gcp-image-size"}});
   return flags;
@@ -176,6 +177,12 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--edge-weight-ratio", p.graph.edge_weight_ratio, "R_ew of Eq. 2, in [0, 1]");
   app.add_option("--min-inliers", p.graph.min_num_inliers, "Match-graph edges need this many verified inliers");
   app.add_option("--top-k", p.retrieval.top_k, "Images retrieved per query image (vocabulary tree)");
+  app.add_option("--score-ratio", p.retrieval.min_score_ratio,
+                 "Adaptive pair budget: beyond --min-top-k, a retrieved image is kept only if its score is at least "
+                 "this share of the query's best score (0: the paper's fixed top-K)")
+      ->capture_default_str();
+  app.add_option("--min-top-k", p.retrieval.min_top_k, "Adaptive pair budget: images kept per query whatever their score")
+      ->capture_default_str();
   AddThreadsOption(app, &p.num_threads, "parallel jobs, and threads of single-job stages");
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,

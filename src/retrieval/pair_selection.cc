@@ -17,8 +17,18 @@ namespace psfm {
 void RetrievalOptions::Check() const {
   if (top_k < 1) throw InputError("retrieval option top_k must be >= 1");
   if (num_features < 1) throw InputError("retrieval option num_features must be >= 1");
+  if (!(min_score_ratio >= 0 && min_score_ratio <= 1))
+    throw InputError("retrieval option min_score_ratio must be in [0, 1]");
+  if (min_top_k < 1) throw InputError("retrieval option min_top_k must be >= 1");
 }
 
+size_t AdaptiveCut(const std::vector<RetrievalResult>& results, double floor_score, const RetrievalOptions& options) {
+  if (options.min_score_ratio <= 0 || results.empty()) return results.size();
+  const double cut = floor_score + options.min_score_ratio * (results.front().score - floor_score);
+  size_t keep = std::min(results.size(), static_cast<size_t>(options.min_top_k));
+  while (keep < results.size() && results[keep].score >= cut) ++keep;
+  return keep;
+}
 void AutoTreeOptions::Check() const {
   tree.Check();
   if (max_descriptors < 1) throw InputError("auto tree option max_descriptors must be >= 1");
@@ -92,7 +102,7 @@ ImagePairList RetrievalPairs(const VocabTree& tree, const std::vector<image_t>& 
   PSFM_CHECK(image_ids.size() == descriptors.size());
   const size_t n = image_ids.size();
   if (n < 2) return {};
-  if (static_cast<size_t>(options.top_k) >= n - 1) return ExhaustivePairs(image_ids);
+  if (static_cast<size_t>(options.top_k) >= n - 1 && options.min_score_ratio <= 0) return ExhaustivePairs(image_ids);
   std::vector<std::vector<word_t>> words(n);
   std::atomic<size_t> done{0};
   ParallelFor(0, n, options.num_threads, [&](size_t i) {
@@ -105,9 +115,18 @@ ImagePairList RetrievalPairs(const VocabTree& tree, const std::vector<image_t>& 
   index.Finalize();
   std::vector<ImagePairList> per_query(n);
   ParallelFor(0, n, options.num_threads, [&](size_t i) {
-    for (const RetrievalResult& r : index.QueryIndexed(image_ids[i], static_cast<size_t>(options.top_k))) {
-      per_query[i].emplace_back(image_ids[i], r.image_id);
+    // The adaptive rule needs the query's score floor: the median score over all other images.
+    const bool adaptive = options.min_score_ratio > 0;
+    std::vector<RetrievalResult> results = index.QueryIndexed(image_ids[i], adaptive ? n : static_cast<size_t>(options.top_k));
+    double floor_score = 0;
+    if (adaptive && !results.empty()) {
+      // Results are sorted best first; images sharing no word (not in results) score 0.
+      const size_t median = (n - 1) / 2;
+      floor_score = median < results.size() ? results[median].score : 0;
+      results.resize(std::min(results.size(), static_cast<size_t>(options.top_k)));
     }
+    const size_t keep = AdaptiveCut(results, floor_score, options);
+    for (size_t j = 0; j < keep; ++j) per_query[i].emplace_back(image_ids[i], results[j].image_id);
   });
   ReportProgress(progress, "Query", n, n);
   ImagePairList pairs;
@@ -169,7 +188,8 @@ RetrievalReport SelectRetrievalPairs(const Database& database, const VocabTree* 
     descriptors.push_back(std::move(selected));
   }
   report.num_images = ids.size();
-  const bool need_tree = ids.size() >= 2 && static_cast<size_t>(options.top_k) < ids.size() - 1;
+  const bool need_tree = ids.size() >= 2 && (static_cast<size_t>(options.top_k) < ids.size() - 1 ||
+                                             options.min_score_ratio > 0);
   std::optional<VocabTree> trained;
   if (tree == nullptr && need_tree) {
     trained = TrainTreeOnSample(descriptors, auto_tree, progress);

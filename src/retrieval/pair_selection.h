@@ -14,6 +14,7 @@
 #include "core/types.h"
 #include "features/database.h"
 #include "features/pairs_io.h"
+#include "retrieval/inverted_index.h"
 #include "retrieval/vocab_tree.h"
 
 namespace psfm {
@@ -22,6 +23,13 @@ namespace psfm {
 
 struct RetrievalOptions {
   int top_k = 100;          // images retrieved per query image (capped by N - 1), >= 1
+  // Adaptive budget: of a query's top_k results, the first min_top_k are kept and the rest only
+  // while their score rises above the query's floor (the median score over all other images) by
+  // at least min_score_ratio x the best result's rise. 0: the paper's fixed top-K (every query
+  // keeps top_k). See AdaptiveCut. The defaults (0.1, 10) recall 0.997 of the overlapping pairs
+  // of a rendered 49-image survey with 419 of its 1,176 pairs (tests/retrieval/pair_selection_test).
+  double min_score_ratio = 0.1;
+  int min_top_k = 10;       // results kept whatever their score (capped by top_k), >= 1
   int num_features = 1500;  // largest-scale features per image used for indexing and querying, >= 1
   int num_threads = -1;     // quantisation threads; <= 0 means all cores
   void Check() const;       // throws InputError naming the bad field
@@ -47,8 +55,14 @@ Descriptors SelectTopScaleFeatures(const std::vector<Keypoint>& keypoints, const
 // num_samples / min_descriptors_per_word, at least 1.
 int AutoTreeDepth(size_t num_samples, const AutoTreeOptions& options);
 
+// How many of a query's results (sorted by score, best first) the adaptive rule keeps: all of
+// them when min_score_ratio is 0, else the first min_top_k and after them those scoring at least
+// floor_score + min_score_ratio x (best - floor_score).
+size_t AdaptiveCut(const std::vector<RetrievalResult>& results, double floor_score, const RetrievalOptions& options);
+
 // Pure retrieval kernel: indexes every image (descriptors already selected) and lets each query
-// its top K (K capped by N - 1; when K >= N - 1 every pair is returned). Deterministic.
+// its top K (K capped by N - 1; when K >= N - 1 and the budget is fixed every pair is
+// returned), cut by the adaptive rule of RetrievalOptions. Deterministic.
 ImagePairList RetrievalPairs(const VocabTree& tree, const std::vector<image_t>& image_ids,
                              const std::vector<Descriptors>& descriptors, const RetrievalOptions& options,
                              const ProgressCallback& progress = {});

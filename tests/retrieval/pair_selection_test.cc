@@ -34,6 +34,7 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnSyntheticGrid) {
   auto_tree.min_descriptors_per_word = 4;
   const VocabTree tree = TrainTreeOnSample(scene.descriptors, auto_tree);
   RetrievalOptions options;
+  options.min_score_ratio = 0;  // the paper's fixed top-K
   options.top_k = 12;
   options.num_features = 1500;
   Timer timer;
@@ -74,44 +75,62 @@ double RenderedOverlap(const Survey& survey, const TerrainRenderer& renderer, si
 // 70% side overlap, terrain with relief and buildings), SIFT + RootSIFT on every image, a tree
 // trained on the survey's own top-scale features, top-K = 15 per image. Pairs sharing at least
 // 30% of their footprint (mean of both directions, occlusion-aware) must be retrieved.
-TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
-  SurveyOptions survey_options;
-  survey_options.num_images = 48;
-  survey_options.flight.image_width = 800;
-  survey_options.flight.image_height = 600;
-  survey_options.flight.focal_px = 700;
-  survey_options.seed = 5;
-  Survey survey;
-  std::unique_ptr<TerrainRenderer> renderer;
-  PlanSurvey(survey_options, &survey, &renderer);
-  const size_t n = survey.plan.images.size();
-  ASSERT_GE(n, 40u);
-
-  SiftOptions sift;
-  sift.max_num_features = 4000;
+// A 48-image rendered nadir survey: its top-scale descriptors and the truly overlapping pairs
+// (>= 30% of the footprint shared, mean of both directions).
+struct RenderedRetrievalCase {
   std::vector<image_t> ids;
-  std::vector<Descriptors> top_scale(n);
-  for (size_t k = 0; k < n; ++k) {
-    const RgbImage rgb = renderer->Render(survey.camera, survey.plan.images[k].cam_from_world, k);
-    GrayImage gray{rgb.width, rgb.height, std::vector<uint8_t>(static_cast<size_t>(rgb.width) * rgb.height)};
-    for (size_t p = 0; p < gray.pixels.size(); ++p)
-      gray.pixels[p] = static_cast<uint8_t>(
-          std::lround(0.299 * rgb.data[3 * p] + 0.587 * rgb.data[3 * p + 1] + 0.114 * rgb.data[3 * p + 2]));
-    const SiftFeatures features = ExtractSift(gray, sift);
-    ASSERT_GT(features.keypoints.size(), 800u) << "image " << k;
-    top_scale[k] = SelectTopScaleFeatures(features.keypoints, features.descriptors, 1500);
-    ids.push_back(static_cast<image_t>(k + 1));
-  }
-
+  std::vector<Descriptors> top_scale;
   std::set<std::pair<image_t, image_t>> overlapping;
-  for (size_t i = 0; i < n; ++i)
-    for (size_t j = i + 1; j < n; ++j)
-      if (0.5 * (RenderedOverlap(survey, *renderer, i, j) + RenderedOverlap(survey, *renderer, j, i)) >= 0.3)
-        overlapping.insert({ids[i], ids[j]});
+};
+
+const RenderedRetrievalCase& RenderedCase() {
+  static const RenderedRetrievalCase c = [] {
+    RenderedRetrievalCase out;
+    SurveyOptions survey_options;
+    survey_options.num_images = 48;
+    survey_options.flight.image_width = 800;
+    survey_options.flight.image_height = 600;
+    survey_options.flight.focal_px = 700;
+    survey_options.seed = 5;
+    Survey survey;
+    std::unique_ptr<TerrainRenderer> renderer;
+    PlanSurvey(survey_options, &survey, &renderer);
+    const size_t n = survey.plan.images.size();
+    SiftOptions sift;
+    sift.max_num_features = 4000;
+    out.top_scale.resize(n);
+    for (size_t k = 0; k < n; ++k) {
+      const RgbImage rgb = renderer->Render(survey.camera, survey.plan.images[k].cam_from_world, k);
+      GrayImage gray{rgb.width, rgb.height, std::vector<uint8_t>(static_cast<size_t>(rgb.width) * rgb.height)};
+      for (size_t p = 0; p < gray.pixels.size(); ++p)
+        gray.pixels[p] = static_cast<uint8_t>(
+            std::lround(0.299 * rgb.data[3 * p] + 0.587 * rgb.data[3 * p + 1] + 0.114 * rgb.data[3 * p + 2]));
+      const SiftFeatures features = ExtractSift(gray, sift);
+      out.top_scale[k] = SelectTopScaleFeatures(features.keypoints, features.descriptors, 1500);
+      out.ids.push_back(static_cast<image_t>(k + 1));
+    }
+    for (size_t i = 0; i < n; ++i)
+      for (size_t j = i + 1; j < n; ++j)
+        if (0.5 * (RenderedOverlap(survey, *renderer, i, j) + RenderedOverlap(survey, *renderer, j, i)) >= 0.3)
+          out.overlapping.insert({out.ids[i], out.ids[j]});
+    return out;
+  }();
+  return c;
+}
+
+TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
+  const RenderedRetrievalCase& c = RenderedCase();
+  const std::vector<image_t>& ids = c.ids;
+  const std::vector<Descriptors>& top_scale = c.top_scale;
+  const std::set<std::pair<image_t, image_t>>& overlapping = c.overlapping;
+  const size_t n = ids.size();
+  ASSERT_GE(n, 40u);
+  for (const Descriptors& d : top_scale) ASSERT_EQ(d.rows(), 1500);
   ASSERT_GT(overlapping.size(), 3 * n);  // every image overlaps several others
 
   const VocabTree tree = TrainTreeOnSample(top_scale, AutoTreeOptions());
   RetrievalOptions options;
+  options.min_score_ratio = 0;  // the paper's fixed top-K
   options.top_k = 15;
   const ImagePairList pairs = RetrievalPairs(tree, ids, top_scale, options);
   const double recall = Recall(pairs, overlapping);
@@ -130,6 +149,30 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
   ASSERT_EQ(pairs_of.size(), n);
   for (const auto& [id, count] : pairs_of) EXPECT_GE(count, static_cast<size_t>(options.top_k)) << id;
   EXPECT_LE(pairs.size(), n * options.top_k);
+}
+
+// The adaptive budget (issue 14 "Pairs") on the same survey: the paper's K = 100 asks for every
+// pair of these 49 images; the score rule keeps what overlaps. The sweep over the ratio and the
+// floor K is printed (the measurement behind the defaults); the default rule is asserted.
+TEST(RetrievalPairs, AdaptiveBudgetOnRenderedSurvey) {
+  const RenderedRetrievalCase& c = RenderedCase();
+  const VocabTree tree = TrainTreeOnSample(c.top_scale, AutoTreeOptions());
+  for (double ratio : {0.0, 0.1, 0.15, 0.2, 0.25, 0.3, 0.4}) {
+    for (int min_k : {5, 10}) {
+      RetrievalOptions options;
+      options.min_score_ratio = ratio;
+      options.min_top_k = min_k;
+      const ImagePairList pairs = RetrievalPairs(tree, c.ids, c.top_scale, options);
+      std::printf("adaptive: ratio %.2f, min K %d: %zu pairs, recall %.3f\n", ratio, min_k, pairs.size(),
+                  Recall(pairs, c.overlapping));
+    }
+  }
+  // The default (ratio 0.1, min K 10, at most K = 100). Measured: 419 of 1,176 pairs (the fixed
+  // K = 15 takes 415 and recalls 0.969), recall 0.997 of the 289 overlapping pairs.
+  const ImagePairList pairs = RetrievalPairs(tree, c.ids, c.top_scale, RetrievalOptions());
+  EXPECT_GE(Recall(pairs, c.overlapping), 0.99);
+  EXPECT_LE(pairs.size(), 600u);
+  EXPECT_GE(pairs.size(), c.overlapping.size());
 }
 
 // Truly overlapping pairs of a survey (>= min_overlap of the footprint, mean of both
@@ -222,6 +265,7 @@ TEST(SelectRetrievalPairs, TrainsTreeOnDatabaseAndRecallsOverlaps) {
     db.WriteDescriptors(r.image_id, scene.descriptors[i]);
   }
   RetrievalOptions options;
+  options.min_score_ratio = 0;  // the paper's fixed top-K
   options.top_k = 12;
   AutoTreeOptions auto_tree;
   auto_tree.tree.branching = 8;
@@ -234,6 +278,24 @@ TEST(SelectRetrievalPairs, TrainsTreeOnDatabaseAndRecallsOverlaps) {
   fs::remove_all(dir);
 }
 
+TEST(AdaptiveCut, HandMadeScores) {
+  const std::vector<RetrievalResult> results = {{1, 1.0}, {2, 0.75}, {3, 0.625}, {4, 0.5}, {5, 0.375}, {6, 0.25}};
+  RetrievalOptions options;
+  EXPECT_EQ(AdaptiveCut(results, 0.25, options), 6u);  // ratio 0: fixed top-K
+  options.min_score_ratio = 0.5;                       // cut = 0.25 + 0.5 * (1 - 0.25) = 0.625
+  options.min_top_k = 1;
+  EXPECT_EQ(AdaptiveCut(results, 0.25, options), 3u);
+  options.min_top_k = 4;                               // the first 4 whatever their score
+  EXPECT_EQ(AdaptiveCut(results, 0.25, options), 4u);
+  options.min_top_k = 10;
+  EXPECT_EQ(AdaptiveCut(results, 0.25, options), 6u);
+  options.min_top_k = 1;
+  EXPECT_EQ(AdaptiveCut(results, 0.0, options), 4u);   // floor 0: cut 0.5
+  options.min_score_ratio = 1.0;                       // only results as good as the best
+  EXPECT_EQ(AdaptiveCut(results, 0.25, options), 1u);
+  EXPECT_EQ(AdaptiveCut({}, 0.0, options), 0u);
+}
+
 TEST(RetrievalPairs, TopKAtLeastNMinusOneGivesAllPairs) {
   testing::RetrievalSceneOptions so;
   so.grid_cols = 3;
@@ -242,6 +304,7 @@ TEST(RetrievalPairs, TopKAtLeastNMinusOneGivesAllPairs) {
   const testing::RetrievalScene scene = testing::MakeRetrievalScene(so);
   const VocabTree tree = TrainTreeOnSample(scene.descriptors, {});
   RetrievalOptions options;
+  options.min_score_ratio = 0;  // the paper's fixed top-K
   options.top_k = 5;
   EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options).size(), 15u);
 }
