@@ -62,7 +62,8 @@ find_package(Threads REQUIRED)
 
 # ---------------------------------------------------------------------------
 # Libraries: one per src/ folder; the link lines are the architecture.
-#   core -> geometry -> features -> retrieval -> mapper -> parallel -> synth -> tools
+#   core -> geometry -> features -> scene -> ba -> georef, mapper -> retrieval, parallel -> tools
+#   (synth builds blocks from scene + georef only)
 # ---------------------------------------------------------------------------
 function(psfm_library name dir)
   file(GLOB srcs CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${dir}/*.cc)
@@ -83,11 +84,16 @@ psfm_library(psfm_features features PUBLIC psfm_geometry opencv_core
              PRIVATE PkgConfig::SQLITE3 PkgConfig::FLANN PkgConfig::OPENBLAS PkgConfig::EXIV2 TBB::tbb
                      opencv_imgproc opencv_imgcodecs opencv_features2d opencv_flann)
 psfm_library(psfm_retrieval retrieval PUBLIC psfm_features PRIVATE TBB::tbb)
-psfm_library(psfm_mapper mapper PUBLIC psfm_features psfm_geometry Ceres::ceres PRIVATE TBB::tbb PkgConfig::PROJ nlohmann_json::nlohmann_json)
-psfm_library(psfm_parallel parallel PUBLIC psfm_mapper psfm_retrieval nlohmann_json::nlohmann_json
+# The mapper layer is four libraries: scene data + model I/O, bundle adjustment,
+# geo-referencing, and the incremental engine on top of them.
+psfm_library(psfm_scene scene PUBLIC psfm_features psfm_geometry)
+psfm_library(psfm_ba ba PUBLIC psfm_scene psfm_geometry Ceres::ceres)
+psfm_library(psfm_georef georef PUBLIC psfm_ba psfm_scene psfm_geometry PRIVATE PkgConfig::PROJ)
+psfm_library(psfm_mapper mapper PUBLIC psfm_ba psfm_scene psfm_geometry)
+psfm_library(psfm_parallel parallel PUBLIC psfm_mapper psfm_georef psfm_retrieval nlohmann_json::nlohmann_json
              PRIVATE TBB::tbb)
 target_include_directories(psfm_parallel PRIVATE ${SPECTRA_INCLUDE_DIR})
-psfm_library(psfm_synth synth PUBLIC psfm_mapper psfm_features
+psfm_library(psfm_synth synth PUBLIC psfm_georef psfm_scene psfm_features
              PRIVATE opencv_imgproc opencv_imgcodecs TBB::tbb nlohmann_json::nlohmann_json)
 
 # ---------------------------------------------------------------------------
@@ -115,12 +121,12 @@ if(PSFM_BUILD_TESTS)
   # Shared helpers: tests/testing/<prefix>_*.cc form one small library per prefix, linked to
   # the layer they need; a test links its own layer (plus synth for scene generators), so a
   # half-finished file in an unrelated layer never blocks another layer's tests.
-  set(PSFM_TESTING_PREFIXES geometry features retrieval mapper georef synth render parallel)
+  set(PSFM_TESTING_PREFIXES geometry features retrieval scene georef synth render parallel)
   set(layer_of_geometry geometry)
   set(layer_of_features features)
   set(layer_of_retrieval retrieval)
-  set(layer_of_mapper mapper)
-  set(layer_of_georef mapper)
+  set(layer_of_scene scene)
+  set(layer_of_georef synth)  # georef_scene builds its blocks with synth
   set(layer_of_synth synth)
   set(layer_of_render synth)
   set(layer_of_parallel parallel)
@@ -142,10 +148,19 @@ if(PSFM_BUILD_TESTS)
   set(test_prefixes_features geometry features)
   set(test_libs_retrieval psfm_retrieval psfm_synth)
   set(test_prefixes_retrieval geometry features retrieval)
-  set(test_libs_mapper psfm_mapper psfm_synth)
-  set(test_prefixes_mapper geometry features mapper georef synth)
+  set(test_libs_scene psfm_scene)
+  set(test_prefixes_scene geometry scene)
+  set(test_libs_ba psfm_ba)
+  set(test_prefixes_ba geometry scene)
+  set(test_libs_georef psfm_georef)
+  set(test_prefixes_georef geometry georef)
+  set(test_libs_mapper psfm_mapper)
+  set(test_prefixes_mapper geometry scene)
   set(test_libs_synth psfm_synth)
-  set(test_prefixes_synth geometry features mapper georef synth render)
+  set(test_prefixes_synth geometry features scene georef synth render)
+  # Tests that really use a higher helper: the generators of synth.
+  set(test_extra_ba_absolute_ba_test psfm_testing_georef)
+  set(test_extra_mapper_incremental_mapper_test psfm_synth)
   set(test_libs_parallel psfm_parallel psfm_synth)
   set(test_prefixes_parallel ${PSFM_TESTING_PREFIXES})
   set(test_libs_tools psfm_cli psfm_parallel psfm_synth)
@@ -160,7 +175,7 @@ if(PSFM_BUILD_TESTS)
     add_executable(${target} ${test_src})
     target_include_directories(${target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src
                                ${CMAKE_CURRENT_SOURCE_DIR} ${OPENGV_INCLUDE_DIR} ${SPECTRA_INCLUDE_DIR})
-    target_link_libraries(${target} PRIVATE ${test_libs_${layer}} GTest::gtest_main GTest::gmock
+    target_link_libraries(${target} PRIVATE ${test_libs_${layer}} ${test_extra_${target}} GTest::gtest_main GTest::gmock
                           PkgConfig::SQLITE3 ${OPENGV_LIBRARY} nlohmann_json::nlohmann_json
                           opencv_imgcodecs opencv_imgproc opencv_calib3d opencv_features2d)
     foreach(prefix ${test_prefixes_${layer}})
@@ -187,7 +202,7 @@ endif()
 
 if(PSFM_FUZZ)
   add_custom_target(psfm_fuzz)
-  # The library each target needs (default psfm_mapper, which includes features and geometry).
+  # The library each target needs (psfm_georef, which includes scene, features and geometry).
   # The job-spec target compiles the JSON (de)serialisation alone rather than all of psfm_parallel.
   set(fuzz_sources_job_json ${CMAKE_CURRENT_SOURCE_DIR}/src/parallel/jobs_json.cc)
   file(GLOB PSFM_FUZZERS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/fuzz/*_fuzz.cc)
@@ -196,7 +211,7 @@ if(PSFM_FUZZ)
     string(REGEX REPLACE "_fuzz$" "" fuzz_name ${fuzz_target})
     add_executable(${fuzz_target} ${fuzz_src} ${fuzz_sources_${fuzz_name}})
     target_include_directories(${fuzz_target} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src)
-    target_link_libraries(${fuzz_target} PRIVATE psfm_mapper PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
+    target_link_libraries(${fuzz_target} PRIVATE psfm_mapper psfm_georef PkgConfig::SQLITE3 nlohmann_json::nlohmann_json)
     target_link_options(${fuzz_target} PRIVATE -fsanitize=fuzzer)
     add_dependencies(psfm_fuzz ${fuzz_target})
   endforeach()

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
+#include "ba/bundle_adjustment.h"
 #include "core/random.h"
-#include "mapper/bundle_adjustment.h"
-#include "mapper/colmap_io.h"
+#include "scene/colmap_io.h"
 
 namespace psfm {
 namespace {

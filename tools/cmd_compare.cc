@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/check.h"
-#include "mapper/colmap_io.h"
 #include "parallel/run_report.h"
+#include "scene/colmap_io.h"
 #include "synth/model_compare.h"
 #include "tools/command.h"
 #include "tools/output_guard.h"

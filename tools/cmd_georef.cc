@@ -7,12 +7,12 @@
 
 #include "core/check.h"
 #include "features/database.h"
-#include "mapper/colmap_io.h"
-#include "mapper/gcp.h"
-#include "mapper/georeference.h"
+#include "georef/gcp.h"
+#include "georef/georeference.h"
+#include "scene/colmap_io.h"
 #include "tools/command.h"
-#include "tools/output_guard.h"
 #include "tools/georef_plot.h"
+#include "tools/output_guard.h"
 
 namespace psfm::cli {
 namespace {

@@ -18,10 +18,10 @@
 #include "core/check.h"
 #include "core/timer.h"
 #include "features/database.h"
-#include "mapper/colmap_io.h"
 #include "mapper/incremental_mapper.h"
-#include "mapper/mapper_input.h"
-#include "mapper/ply.h"
+#include "scene/colmap_io.h"
+#include "scene/mapper_input.h"
+#include "scene/ply.h"
 #include "tools/command.h"
 #include "tools/output_guard.h"
 

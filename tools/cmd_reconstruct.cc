@@ -11,8 +11,8 @@
 #include <nlohmann/json.hpp>
 
 #include "core/check.h"
-#include "mapper/gcp.h"
-#include "mapper/georeference.h"
+#include "georef/gcp.h"
+#include "georef/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
 #include "tools/output_guard.h"

@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "mapper/georeference.h"
+#include "georef/georeference.h"
 
 namespace psfm::cli {
 

@@ -11,7 +11,7 @@
 
 #include "core/check.h"
 #include "core/xml_escape.h"
-#include "mapper/colmap_io.h"
+#include "scene/colmap_io.h"
 #include "tools/svg_plot.h"
 
 namespace psfm::report {

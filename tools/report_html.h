@@ -19,7 +19,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
-#include "mapper/scene.h"
+#include "scene/scene.h"
 
 namespace psfm::report {
 

@@ -2,9 +2,9 @@
 # Sanitizer lanes of the test suite (README "Sanitizer lanes"). Each builds only the test
 # targets it runs, with GCC at -O1 -g1, in its own build directory:
 #
-#   tools/run-sanitizers.sh asan   ASan + UBSan (build-asan): the geometry, features, mapper and
-#                                  tools suites and the small parallel pipeline test. Run by
-#                                  tools/run-tests.sh (= .ci/run).
+#   tools/run-sanitizers.sh asan   ASan + UBSan (build-asan): the geometry, features, scene, ba,
+#                                  georef, mapper and tools suites and the small parallel pipeline
+#                                  test. Run by tools/run-tests.sh (= .ci/run).
 #   tools/run-sanitizers.sh tsan   ThreadSanitizer (build-tsan): the thread pool, jobs, merging
 #                                  and parallel pipeline tests.
 #   tools/run-sanitizers.sh asan-all   ASan + UBSan on the whole suite (slow: ~30 min of tests).
@@ -19,7 +19,7 @@ layers=() extra_targets=() extra_regex=""
 case "$lane" in
   asan)
     sanitize=address,undefined BUILD_DIR=${BUILD_DIR:-build-asan}
-    layers=(geometry features mapper tools)
+    layers=(geometry features scene ba georef mapper tools)
     extra_targets=(parallel_pipeline_test)
     extra_regex='^PipelineTest\.ParallelRegistersAllAndMatchesIncrementalAccuracy$'
     ;;

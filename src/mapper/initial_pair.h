@@ -22,8 +22,4 @@ std::vector<std::pair<image_t, image_t>> RankInitialPairs(const MapperState& s, 
 // registered and the points added; on failure the state is unchanged and false is returned.
 bool TryInitialPair(image_t a, image_t b, const IncrementalMapperOptions& options, MapperState* s);
 
-// Fraction (0..1) of cells of a 2^level x 2^level grid over the image that hold a feature,
-// averaged over levels 1..num_levels with weight 2^level (COLMAP-like spread score).
-double SpreadScore(const Camera& camera, const std::vector<Eigen::Vector2d>& pixels, int num_levels = 4);
-
 }  // namespace psfm

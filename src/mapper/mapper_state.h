@@ -10,10 +10,10 @@
 
 #include <Eigen/Core>
 
-#include "mapper/correspondence_graph.h"
-#include "mapper/incremental_mapper.h"
-#include "mapper/mapper_input.h"
-#include "mapper/scene.h"
+#include "mapper/mapper_options.h"
+#include "scene/correspondence_graph.h"
+#include "scene/mapper_input.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

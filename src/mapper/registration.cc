@@ -5,7 +5,7 @@
 
 #include "core/random.h"
 #include "geometry/absolute_pose.h"
-#include "mapper/initial_pair.h"
+#include "mapper/spread_score.h"
 
 namespace psfm {
 

@@ -20,8 +20,8 @@
 #include <string>
 #include <vector>
 
-#include "mapper/bundle_adjustment.h"
-#include "mapper/scene.h"
+#include "ba/bundle_adjustment.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

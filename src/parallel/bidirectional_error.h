@@ -10,8 +10,8 @@
 #include <Eigen/Core>
 
 #include "geometry/similarity.h"
-#include "mapper/scene.h"
 #include "parallel/common_points.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

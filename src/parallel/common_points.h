@@ -9,8 +9,8 @@
 
 #include <vector>
 
-#include "mapper/scene.h"
 #include "parallel/match_source.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

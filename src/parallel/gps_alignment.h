@@ -13,8 +13,8 @@
 #include <nlohmann/json.hpp>
 
 #include "features/database.h"
-#include "mapper/georeference.h"
-#include "mapper/scene.h"
+#include "georef/georeference.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

@@ -10,8 +10,8 @@
 #include "core/thread_pool.h"
 #include "core/timer.h"
 #include "features/database.h"
-#include "mapper/colmap_io.h"
 #include "parallel/run_report.h"
+#include "scene/colmap_io.h"
 
 namespace fs = std::filesystem;
 

@@ -17,7 +17,7 @@
 #include <vector>
 
 #include "features/database.h"
-#include "mapper/mapper_input.h"
+#include "scene/mapper_input.h"
 
 namespace psfm {
 

@@ -12,14 +12,14 @@
 #include <string>
 #include <vector>
 
+#include "ba/bundle_adjustment.h"
 #include "core/progress.h"
 #include "geometry/ransac.h"
-#include "mapper/bundle_adjustment.h"
-#include "mapper/scene.h"
 #include "mapper/self_calibration.h"
 #include "parallel/common_points.h"
 #include "parallel/match_source.h"
 #include "parallel/register_remaining.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

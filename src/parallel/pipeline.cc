@@ -8,9 +8,9 @@
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "core/timer.h"
-#include "mapper/colmap_io.h"
-#include "mapper/ply.h"
 #include "parallel/job_plan.h"
+#include "scene/colmap_io.h"
+#include "scene/ply.h"
 
 namespace fs = std::filesystem;
 

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "mapper/scene.h"
 #include "parallel/match_source.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

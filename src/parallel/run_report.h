@@ -9,10 +9,10 @@
 
 #include <nlohmann/json.hpp>
 
-#include "mapper/scene.h"
 #include "mapper/self_calibration.h"
 #include "parallel/jobs.h"
 #include "parallel/merging.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

@@ -7,7 +7,7 @@
 
 #include "geometry/ransac.h"
 #include "geometry/rigid.h"
-#include "mapper/scene.h"
+#include "scene/scene.h"
 
 namespace psfm {
 

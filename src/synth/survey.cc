@@ -8,7 +8,7 @@
 
 #include "core/check.h"
 #include "core/random.h"
-#include "mapper/coordinates.h"
+#include "georef/coordinates.h"
 
 namespace psfm {
 namespace {

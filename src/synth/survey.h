@@ -24,8 +24,8 @@
 #include <Eigen/Core>
 
 #include "core/progress.h"
-#include "mapper/gcp.h"
-#include "mapper/scene.h"
+#include "georef/gcp.h"
+#include "scene/scene.h"
 #include "synth/flight_plan.h"
 #include "synth/render.h"
 #include "synth/terrain.h"

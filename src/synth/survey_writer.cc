@@ -15,7 +15,7 @@
 #include "core/thread_pool.h"
 #include "core/timer.h"
 #include "features/exif.h"
-#include "mapper/colmap_io.h"
+#include "scene/colmap_io.h"
 #include "synth/survey.h"
 
 namespace psfm {

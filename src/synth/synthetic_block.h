@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "features/database.h"
-#include "mapper/mapper_input.h"
-#include "mapper/scene.h"
+#include "scene/mapper_input.h"
+#include "scene/scene.h"
 #include "synth/flight_plan.h"
 #include "synth/terrain.h"
 

@@ -4,7 +4,7 @@
 
 #include "core/check.h"
 #include "fuzz/fuzz_input.h"
-#include "mapper/colmap_io.h"
+#include "scene/colmap_io.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::vector<std::string> files = psfm::fuzz::SplitFiles(data, size, 3);

@@ -4,7 +4,7 @@
 #include <string>
 
 #include "core/check.h"
-#include "mapper/gcp.h"
+#include "georef/gcp.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size));

@@ -3,7 +3,7 @@
 #include <string>
 
 #include "core/check.h"
-#include "mapper/ply.h"
+#include "scene/ply.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::istringstream in(std::string(reinterpret_cast<const char*>(data), size), std::ios::binary);

@@ -6,7 +6,7 @@
 #include "core/timer.h"
 #include "synth/model_compare.h"
 #include "synth/synthetic_block.h"
-#include "testing/mapper_scene.h"
+#include "testing/scene_synthetic.h"
 
 namespace psfm {
 namespace {

@@ -4,7 +4,7 @@
 
 #include <gtest/gtest.h>
 
-#include "mapper/correspondence_graph.h"
+#include "scene/correspondence_graph.h"
 
 namespace psfm {
 namespace {

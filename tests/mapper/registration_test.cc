@@ -8,9 +8,10 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
-#include "mapper/correspondence_graph.h"
 #include "mapper/initial_pair.h"
-#include "testing/mapper_scene.h"
+#include "mapper/spread_score.h"
+#include "scene/correspondence_graph.h"
+#include "testing/scene_synthetic.h"
 
 namespace psfm {
 namespace {

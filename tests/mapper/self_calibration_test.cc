@@ -6,7 +6,7 @@
 
 #include "core/check.h"
 #include "mapper/incremental_mapper.h"
-#include "testing/mapper_scene.h"
+#include "testing/scene_synthetic.h"
 
 namespace psfm {
 namespace {

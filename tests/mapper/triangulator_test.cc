@@ -6,7 +6,7 @@
 
 #include <gtest/gtest.h>
 
-#include "testing/mapper_scene.h"
+#include "testing/scene_synthetic.h"
 
 namespace psfm {
 namespace {

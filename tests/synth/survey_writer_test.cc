@@ -14,9 +14,9 @@
 #include "core/check.h"
 #include "features/exif.h"
 #include "features/image_reader.h"
-#include "mapper/colmap_io.h"
-#include "mapper/coordinates.h"
-#include "mapper/gcp.h"
+#include "georef/coordinates.h"
+#include "georef/gcp.h"
+#include "scene/colmap_io.h"
 #include "testing/render_fixtures.h"
 
 namespace psfm {

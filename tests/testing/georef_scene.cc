@@ -7,7 +7,7 @@
 #include <Eigen/Geometry>
 
 #include "core/random.h"
-#include "mapper/coordinates.h"
+#include "georef/coordinates.h"
 
 namespace psfm::testing {
 namespace {

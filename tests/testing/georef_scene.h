@@ -12,8 +12,8 @@
 #include <Eigen/Core>
 
 #include "geometry/rigid.h"
-#include "mapper/gcp.h"
-#include "mapper/scene.h"
+#include "georef/gcp.h"
+#include "scene/scene.h"
 #include "synth/synthetic_block.h"
 #include "testing/georef_temp_dir.h"
 

@@ -6,8 +6,8 @@
 
 #include <vector>
 
-#include "mapper/mapper_input.h"
-#include "mapper/scene.h"
+#include "scene/mapper_input.h"
+#include "scene/scene.h"
 
 namespace psfm::testing {
 

@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "core/check.h"
-#include "mapper/colmap_io.h"
+#include "scene/colmap_io.h"
 
 namespace psfm::report {
 namespace {

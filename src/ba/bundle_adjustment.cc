@@ -1,0 +1,352 @@
+// Ceres implementation of the BundleAdjuster interface: minimises paper Eq. 1 (sum of robust
+// squared reprojection errors of the Brown camera model) over the poses of the variable images
+// and the 3D points, intrinsics fixed unless refine_intrinsics.
+#include "ba/bundle_adjustment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <unordered_map>
+#include <unordered_set>
+
+#include <ceres/ceres.h>
+
+#include "ba/cost_functions.h"
+#include "core/check.h"
+#include "core/thread_pool.h"
+#include "core/timer.h"
+
+namespace psfm {
+
+void BundleAdjustmentOptions::Check() const {
+  if (!(loss_scale_px > 0)) throw InputError("BundleAdjustmentOptions.loss_scale_px must be > 0");
+  if (max_iterations < 1) throw InputError("BundleAdjustmentOptions.max_iterations must be >= 1");
+  if (!(function_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.function_tolerance must be >= 0");
+  if (!(parameter_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.parameter_tolerance must be >= 0");
+  if (sparse_max_images < 1) throw InputError("BundleAdjustmentOptions.sparse_max_images must be >= 1");
+  if (dense_max_images < 0) throw InputError("BundleAdjustmentOptions.dense_max_images must be >= 0");
+  if (covisible_dense_max_images < 0)
+    throw InputError("BundleAdjustmentOptions.covisible_dense_max_images must be >= 0");
+  if (!(dense_min_covisibility >= 0 && dense_min_covisibility <= 1))
+    throw InputError("BundleAdjustmentOptions.dense_min_covisibility must be in [0, 1]");
+}
+
+namespace {
+
+// One observation entering the problem.
+struct Residual {
+  image_t image_id;
+  point3D_t point3D_id;
+  point2D_t point2D_idx;
+  bool constant_pose;
+};
+
+ceres::LossFunction* MakeLoss(const BundleAdjustmentOptions& o) {
+  switch (o.loss) {
+    case LossType::kHuber: return new ceres::HuberLoss(o.loss_scale_px);
+    case LossType::kCauchy: return new ceres::CauchyLoss(o.loss_scale_px);
+    case LossType::kTrivial: break;
+  }
+  return nullptr;
+}
+
+// Collects the points and observations described by `config` (deterministic order).
+std::vector<Residual> CollectResiduals(const BundleAdjustmentConfig& config, const Reconstruction& rec,
+                                       std::vector<point3D_t>* point_ids) {
+  std::set<point3D_t> points;
+  for (image_t id : config.variable_images)
+    for (const Point2D& p : rec.images.at(id).points2D)
+      if (p.HasPoint3D()) points.insert(p.point3D_id);
+  if (!config.points_of_variable_images_only)
+    for (image_t id : config.constant_images)
+      for (const Point2D& p : rec.images.at(id).points2D)
+        if (p.HasPoint3D()) points.insert(p.point3D_id);
+  std::vector<Residual> residuals;
+  for (point3D_t pid : points) {
+    for (const TrackElement& el : rec.points3D.at(pid).track) {
+      const bool variable = config.variable_images.count(el.image_id) > 0;
+      const bool constant = config.constant_images.count(el.image_id) > 0;
+      if (!variable && !constant) {
+        if (!config.points_of_variable_images_only || !rec.images.at(el.image_id).registered) continue;
+      }
+      residuals.push_back(Residual{el.image_id, pid, el.point2D_idx, !variable});
+    }
+  }
+  point_ids->assign(points.begin(), points.end());
+  return residuals;
+}
+
+double Rmse(const Reconstruction& rec, const std::vector<Residual>& residuals) {
+  if (residuals.empty()) return 0;
+  double sum = 0;
+  for (const Residual& r : residuals) {
+    const double e = ReprojectionError(rec, rec.points3D.at(r.point3D_id), TrackElement{r.image_id, r.point2D_idx});
+    sum += std::isfinite(e) ? e * e : 1e6;
+  }
+  return std::sqrt(sum / residuals.size());
+}
+
+// Index (0..2) of the largest |component| of the baseline from `image` to `center`, expressed
+// in the image's camera frame: the translation component that carries the scale gauge.
+int ScaleComponent(const Image& image, const Eigen::Vector3d& center) {
+  const Eigen::Vector3d b = image.cam_from_world.rotation * (center - ProjectionCenter(image.cam_from_world));
+  int k = 0;
+  b.cwiseAbs().maxCoeff(&k);
+  return k;
+}
+
+// A translation with one coordinate held fixed, as a manifold of full tangent size 3 whose
+// k-th tangent direction has no effect (a zero Jacobian column, which LM's damping keeps
+// regular). Equivalent to ceres::SubsetManifold(3, {k}), but every camera block keeps the
+// same tangent size, so Ceres picks its statically sized Schur eliminator (<2, 3, 3>) instead
+// of the dynamic one: ~20% less time per global BA (3.2 vs 4.0 s, bench/ba_solver_bench).
+class TranslationFixedComponentManifold : public ceres::Manifold {
+ public:
+  explicit TranslationFixedComponentManifold(int k) : k_(k) {}
+  int AmbientSize() const override { return 3; }
+  int TangentSize() const override { return 3; }
+  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
+    for (int i = 0; i < 3; ++i) x_plus_delta[i] = x[i] + (i == k_ ? 0.0 : delta[i]);
+    return true;
+  }
+  bool PlusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+  bool Minus(const double* y, const double* x, double* y_minus_x) const override {
+    for (int i = 0; i < 3; ++i) y_minus_x[i] = i == k_ ? 0.0 : y[i] - x[i];
+    return true;
+  }
+  bool MinusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+
+ private:
+  bool Projector(double* jacobian) const {  // 3x3 row-major identity without (k, k)
+    for (int i = 0; i < 9; ++i) jacobian[i] = 0;
+    for (int i = 0; i < 3; ++i) jacobian[4 * i] = i == k_ ? 0.0 : 1.0;
+    return true;
+  }
+  int k_;
+};
+
+class CeresBundleAdjuster : public BundleAdjuster {
+ public:
+  explicit CeresBundleAdjuster(const BundleAdjustmentOptions& options) : options_(options) { options_.Check(); }
+
+  BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) override;
+
+ private:
+  void FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used, Reconstruction* rec,
+                ceres::Problem* problem) const;
+  BASolver ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
+                        BundleAdjustmentSummary* summary) const;
+  void SetSolverOptions(BASolver choice, ceres::Solver::Options* solver, BundleAdjustmentSummary* summary) const;
+
+  BundleAdjustmentOptions options_;
+};
+
+BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) {
+  Timer timer;
+  BundleAdjustmentSummary summary;
+  for (image_t id : config.variable_images)
+    PSFM_CHECK_MSG(rec->images.count(id) && rec->images.at(id).registered, "variable image " << id);
+  for (image_t id : config.constant_images)
+    PSFM_CHECK_MSG(rec->images.count(id) && rec->images.at(id).registered, "constant image " << id);
+  std::vector<point3D_t> point_ids;
+  const std::vector<Residual> residuals = CollectResiduals(config, *rec, &point_ids);
+  summary.num_residuals = residuals.size();
+  summary.num_points = point_ids.size();
+  summary.num_variable_images = config.variable_images.size();
+  summary.initial_rmse_px = Rmse(*rec, residuals);
+  if (residuals.empty()) {
+    summary.message = "no residuals";
+    summary.final_rmse_px = 0;
+    return summary;
+  }
+
+  // One loss shared by all residuals, owned here (the problem must not delete it per block).
+  std::unique_ptr<ceres::LossFunction> loss_owner(MakeLoss(options_));
+  ceres::LossFunction* loss = loss_owner.get();
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  ceres::Problem problem(problem_options);
+  std::set<image_t> constant_used;
+  std::set<camera_t> cameras_used;
+  // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
+  std::map<camera_t, double> aspect;
+  if (options_.refine_intrinsics)
+    for (const auto& [id, camera] : rec->cameras)
+      if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect[id] = camera.fy() / camera.fx();
+  for (const Residual& r : residuals) {
+    Image& image = rec->images.at(r.image_id);
+    Point3D& point = rec->points3D.at(r.point3D_id);
+    double* camera_params = rec->cameras.at(image.camera_id).params.data();
+    const auto refined = aspect.find(image.camera_id);
+    const bool fixed_camera = refined == aspect.end();
+    if (!fixed_camera) cameras_used.insert(image.camera_id);
+    const double fy_over_fx = fixed_camera ? 0.0 : refined->second;
+    const Eigen::Vector2d& xy = image.points2D[r.point2D_idx].xy;
+    if (r.constant_pose) {
+      constant_used.insert(r.image_id);
+      const Rigid3d& pose = image.cam_from_world;
+      if (fixed_camera) {
+        problem.AddResidualBlock(
+            ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
+            loss, point.xyz.data());
+      } else {
+        problem.AddResidualBlock(
+            ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx), loss,
+            point.xyz.data(), camera_params);
+      }
+    } else if (fixed_camera) {
+      problem.AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
+                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
+                               point.xyz.data());
+    } else {
+      problem.AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss,
+                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
+                               point.xyz.data(), camera_params);
+    }
+  }
+  summary.num_constant_images = constant_used.size();
+  for (image_t id : config.variable_images) {
+    double* q = rec->images.at(id).cam_from_world.rotation.coeffs().data();
+    if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
+  }
+  // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block of
+  // which only the focal length (fx; fy follows) and radial k1, k2 vary, plus the principal
+  // point if asked (as COLMAP refines focal and radial terms): k3 and the tangential terms are
+  // poorly constrained by a UAV block and, left free from an EXIF prior, drift.
+  std::vector<int> fixed_params = {kFy, kK3, kP1, kP2};
+  if (!options_.refine_principal_point) fixed_params.insert(fixed_params.end(), {kCx, kCy});
+  for (camera_t id : cameras_used) {
+    double* params = rec->cameras.at(id).params.data();
+    if (problem.HasParameterBlock(params))
+      problem.SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, fixed_params));
+  }
+  for (point3D_t id : config.constant_points) {
+    auto it = rec->points3D.find(id);
+    if (it != rec->points3D.end() && problem.HasParameterBlock(it->second.xyz.data()))
+      problem.SetParameterBlockConstant(it->second.xyz.data());
+  }
+  if (config.fix_gauge) FixGauge(config, constant_used, rec, &problem);
+
+  ceres::Solver::Options solver_options;
+  SetSolverOptions(ChooseSolver(config, *rec, &summary), &solver_options, &summary);
+  // No explicit elimination ordering: Ceres' own Schur ordering follows the (deterministic)
+  // insertion order, whereas a ParameterBlockOrdering is keyed by address and would make the
+  // floating-point summation order, hence the last bits, vary from run to run.
+
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, &problem, &ceres_summary);
+  for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
+  for (camera_t id : cameras_used) {
+    Camera& camera = rec->cameras.at(id);
+    camera.params[kFy] = camera.params[kFx] * aspect.at(id);
+  }
+
+  summary.success = ceres_summary.IsSolutionUsable();
+  summary.num_iterations = static_cast<int>(ceres_summary.iterations.size());
+  summary.message = ceres_summary.message;
+  summary.final_rmse_px = Rmse(*rec, residuals);
+  summary.time_s = timer.ElapsedSeconds();
+  return summary;
+}
+
+void CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used,
+                                   Reconstruction* rec, ceres::Problem* problem) const {
+  std::vector<image_t> variable;
+  for (image_t id : config.variable_images)
+    if (problem->HasParameterBlock(rec->images.at(id).cam_from_world.translation.data())) variable.push_back(id);
+  if (variable.empty() || constant_used.size() >= 2) return;
+  Eigen::Vector3d anchor_center;
+  size_t next = 0;
+  if (constant_used.empty()) {
+    Rigid3d& first = rec->images.at(variable[0]).cam_from_world;
+    problem->SetParameterBlockConstant(first.rotation.coeffs().data());
+    problem->SetParameterBlockConstant(first.translation.data());
+    anchor_center = ProjectionCenter(first);
+    next = 1;
+  } else {
+    anchor_center = ProjectionCenter(rec->images.at(*constant_used.begin()).cam_from_world);
+  }
+  if (next >= variable.size()) return;
+  Image& second = rec->images.at(variable[next]);
+  const int k = ScaleComponent(second, anchor_center);
+  problem->SetManifold(second.cam_from_world.translation.data(), new TranslationFixedComponentManifold(k));
+}
+
+BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
+                                           BundleAdjustmentSummary* summary) const {
+  if (options_.solver != BASolver::kAuto) return options_.solver;
+  const int n = static_cast<int>(config.variable_images.size());
+  if (n <= options_.dense_max_images) return BASolver::kDenseSchur;
+  if (n <= options_.covisible_dense_max_images) {
+    summary->covisibility = CovisibilityDensity(rec, config.variable_images);
+    if (summary->covisibility >= options_.dense_min_covisibility) return BASolver::kDenseSchur;
+  }
+  return n <= options_.sparse_max_images ? BASolver::kSparseSchur : BASolver::kIterativeSchur;
+}
+
+void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Options* solver,
+                                           BundleAdjustmentSummary* summary) const {
+  switch (choice) {
+    case BASolver::kDenseSchur:
+      solver->linear_solver_type = ceres::DENSE_SCHUR;
+      summary->solver = "DENSE_SCHUR";
+      break;
+    case BASolver::kSparseSchur:
+    case BASolver::kAuto:
+      solver->linear_solver_type = ceres::SPARSE_SCHUR;
+      solver->sparse_linear_algebra_library_type =
+          ceres::IsSparseLinearAlgebraLibraryTypeAvailable(ceres::SUITE_SPARSE) ? ceres::SUITE_SPARSE
+                                                                                : ceres::EIGEN_SPARSE;
+      summary->solver = "SPARSE_SCHUR";
+      break;
+    case BASolver::kIterativeSchur:
+      solver->linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver->preconditioner_type = ceres::SCHUR_JACOBI;
+      summary->solver = "ITERATIVE_SCHUR";
+      break;
+  }
+  solver->max_num_iterations = options_.max_iterations;
+  solver->function_tolerance = options_.function_tolerance;
+  solver->gradient_tolerance = 1e-10;
+  solver->parameter_tolerance = options_.parameter_tolerance;
+  solver->num_threads = ResolveThreads(options_.num_threads);
+  solver->logging_type = ceres::SILENT;
+  solver->minimizer_progress_to_stdout = false;
+}
+
+}  // namespace
+
+double CovisibilityDensity(const Reconstruction& rec, const std::set<image_t>& images) {
+  const size_t n = images.size();
+  if (n < 2) return 0;
+  std::unordered_map<image_t, size_t> index;
+  for (image_t id : images) index.emplace(id, index.size());
+  std::vector<bool> linked(n * n, false);  // upper triangle, row-major
+  std::vector<size_t> in_track;
+  for (const auto& [point_id, point] : rec.points3D) {
+    in_track.clear();
+    for (const TrackElement& el : point.track) {
+      auto it = index.find(el.image_id);
+      if (it != index.end()) in_track.push_back(it->second);
+    }
+    for (size_t a = 0; a < in_track.size(); ++a)
+      for (size_t b = a + 1; b < in_track.size(); ++b) {
+        const auto [i, j] = std::minmax(in_track[a], in_track[b]);
+        if (i != j) linked[i * n + j] = true;
+      }
+  }
+  const size_t num_linked = std::count(linked.begin(), linked.end(), true);
+  return static_cast<double>(num_linked) / (n * (n - 1) / 2);
+}
+
+std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options) {
+  return std::make_unique<CeresBundleAdjuster>(options);
+}
+
+BundleAdjustmentSummary GlobalBundleAdjust(const BundleAdjustmentOptions& options, Reconstruction* rec) {
+  BundleAdjustmentConfig config;
+  for (image_t id : RegisteredImageIds(*rec)) config.variable_images.insert(id);
+  return MakeCeresBundleAdjuster(options)->Solve(config, rec);
+}
+
+}  // namespace psfm

@@ -1,0 +1,94 @@
+// Bundle adjustment behind a solver-agnostic interface (paper Eq. 1). The mapper and the
+// merging layer describe *what* to optimise (a BundleAdjustmentConfig) and call an adjuster;
+// CeresBundleAdjuster is the implementation; another solver plugs in by implementing
+// BundleAdjuster. The residual is the templated Brown projection of geometry/camera.h.
+#pragma once
+
+#include <memory>
+#include <set>
+#include <string>
+
+#include "core/types.h"
+#include "scene/scene.h"
+
+namespace psfm {
+
+enum class LossType { kTrivial, kHuber, kCauchy };
+enum class BASolver { kAuto, kSparseSchur, kIterativeSchur, kDenseSchur };
+
+struct BundleAdjustmentOptions {
+  LossType loss = LossType::kCauchy;
+  double loss_scale_px = 1.0;        // robust-loss scale, pixels
+  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines one
+                                     // focal length (fy / fx of the camera kept), k1 and k2 of every
+                                     // camera not in config.constant_cameras (k3, p1, p2 stay fixed;
+                                     // scheduling and bounds: mapper/self_calibration.h)
+  bool refine_principal_point = false;  // with refine_intrinsics: cx, cy variable too
+  int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
+  double function_tolerance = 1e-6;
+  // kAuto picks by the number N of variable images and their covisibility density d (see
+  // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
+  // and d >= dense_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
+  // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
+  // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
+  BASolver solver = BASolver::kAuto;
+  int sparse_max_images = 1000;
+  int num_threads = 1;                // Ceres threads; <= 0: all cores
+  int dense_max_images = 25;
+  int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
+  double dense_min_covisibility = 0.2;
+  double parameter_tolerance = 1e-8;  // Ceres relative step tolerance (dimensionless)
+  void Check() const;                 // throws InputError naming the bad field
+};
+
+// Which parameters are variable. Images not listed are not part of the problem; points are
+// the ones observed by listed images (or listed explicitly).
+struct BundleAdjustmentConfig {
+  std::set<image_t> variable_images;   // pose optimised
+  std::set<image_t> constant_images;   // pose held fixed, residuals included
+  std::set<point3D_t> constant_points; // held fixed
+  std::set<camera_t> constant_cameras; // intrinsics held fixed even with refine_intrinsics
+  // Gauge: when no image is constant, the first variable image's pose is fixed and the
+  // translation component of the second with the largest baseline coordinate is fixed.
+  // With one constant image, one translation component of the first variable image is fixed
+  // (the scale about the constant image); with two or more constant images nothing is fixed.
+  bool fix_gauge = true;
+  // Local-BA mode: points are only those observed by variable_images, and their observations
+  // in every other registered image of the reconstruction enter with the pose held constant
+  // (constant_images are then implied and may stay empty).
+  bool points_of_variable_images_only = false;
+};
+
+struct BundleAdjustmentSummary {
+  bool success = false;
+  double initial_rmse_px = 0;   // sqrt(mean squared residual norm) over the observations, px
+  double final_rmse_px = 0;
+  int num_iterations = 0;
+  size_t num_residuals = 0;
+  double time_s = 0;
+  std::string message;
+  size_t num_variable_images = 0;
+  size_t num_constant_images = 0;  // images whose residuals enter with a constant pose
+  size_t num_points = 0;
+  std::string solver;              // linear solver used
+  double covisibility = -1;        // CovisibilityDensity of the variable images (-1: not computed)
+};
+
+class BundleAdjuster {
+ public:
+  virtual ~BundleAdjuster() = default;
+  virtual BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) = 0;
+};
+
+std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options);
+
+// Fraction of the pairs of `images` that observe a common 3D point (0..1; 0 with < 2 images):
+// the share of non-zero 6x6 blocks in BA's reduced camera system, which decides whether a
+// dense or a sparse Cholesky factorisation of it is faster.
+double CovisibilityDensity(const Reconstruction& rec, const std::set<image_t>& images);
+
+// Convenience: global BA over all registered images (gauge fixed), the schedule's and the
+// merge's final step.
+BundleAdjustmentSummary GlobalBundleAdjust(const BundleAdjustmentOptions& options, Reconstruction* rec);
+
+}  // namespace psfm

@@ -1,0 +1,237 @@
+#include "ba/bundle_adjustment.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include <ceres/gradient_checker.h>
+#include <ceres/manifold.h>
+
+#include "ba/cost_functions.h"
+#include "core/check.h"
+#include "core/random.h"
+#include "testing/scene_synthetic.h"
+
+namespace psfm {
+namespace {
+
+// Ground-truth scene with noisy observations (0.5 px) and true points.
+testing::MapperScene Scene() {
+  testing::MapperSceneOptions o;
+  o.num_points = 400;
+  return testing::MakeMapperScene(o);
+}
+
+// Perturbs every point by ~0.3 m and every pose but the first by ~0.2 deg / 0.2 m.
+void Perturb(Reconstruction* rec, uint64_t seed) {
+  Rng rng = MakeRng(seed);
+  std::normal_distribution<double> n(0, 1);
+  for (auto& [id, p] : rec->points3D) p.xyz += 0.3 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+  for (auto& [id, image] : rec->images) {
+    if (id == rec->images.begin()->first) continue;
+    const Eigen::Vector3d c = ProjectionCenter(image.cam_from_world) + 0.2 * Eigen::Vector3d(n(rng), n(rng), n(rng));
+    image.cam_from_world.rotation =
+        (image.cam_from_world.rotation * Eigen::AngleAxisd(0.0035 * n(rng), Eigen::Vector3d::UnitX())).normalized();
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * c);
+  }
+}
+
+TEST(ReprojectionErrorCost, JacobianMatchesNumericDifferentiation) {
+  const Camera camera = testing::MakeMapperScene({}).truth.cameras.at(1);
+  std::unique_ptr<ceres::CostFunction> cost(ReprojectionErrorCost::Create(Eigen::Vector2d(400, 300)));
+  Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
+  Eigen::Vector3d t(0.5, -0.2, 4), x(0.3, 0.1, 2);
+  std::array<double, kNumBrownParams> params = camera.params;
+  ceres::EigenQuaternionManifold quat_manifold;
+  std::vector<const ceres::Manifold*> manifolds = {&quat_manifold, nullptr, nullptr, nullptr};
+  ceres::NumericDiffOptions numeric;
+  ceres::GradientChecker checker(cost.get(), &manifolds, numeric);
+  ceres::GradientChecker::ProbeResults results;
+  const double* blocks[] = {q.coeffs().data(), t.data(), x.data(), params.data()};
+  EXPECT_TRUE(checker.Probe(blocks, 1e-7, &results)) << results.error_log;
+}
+
+TEST(ReprojectionErrorConstantPoseCost, AgreesWithFullCost) {
+  const Camera camera = testing::MakeMapperScene({}).truth.cameras.at(1);
+  const Eigen::Quaterniond q(Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()));
+  const Eigen::Vector3d t(0.1, 0.2, 3), x(0.4, -0.3, 1.5);
+  const Eigen::Vector2d obs(510, 380);
+  double r1[2], r2[2];
+  const ReprojectionErrorCost full(obs);
+  const ReprojectionErrorConstantPoseCost constant_pose(q, t, obs);
+  full(q.coeffs().data(), t.data(), x.data(), camera.params.data(), r1);
+  constant_pose(x.data(), camera.params.data(), r2);
+  EXPECT_NEAR(r1[0], r2[0], 1e-9);
+  EXPECT_NEAR(r1[1], r2[1], 1e-9);
+}
+
+TEST(CeresBundleAdjuster, PerturbedSceneConvergesToNoiseLevel) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction rec = scene.truth;
+  Perturb(&rec, 3);
+  const Rigid3d first = rec.images.begin()->second.cam_from_world;
+  BundleAdjustmentOptions options;
+  options.loss = LossType::kHuber;
+  const BundleAdjustmentSummary s = GlobalBundleAdjust(options, &rec);
+  ASSERT_TRUE(s.success) << s.message;
+  EXPECT_GT(s.initial_rmse_px, 5.0);
+  // Residual norm of 2D Gaussian noise with sigma 0.5 px: RMSE ~ 0.5 * sqrt(2) = 0.71 px.
+  EXPECT_LT(s.final_rmse_px, 0.75);
+  EXPECT_GT(s.final_rmse_px, 0.5);
+  // BA of the unperturbed scene reaches the same optimum: the centre error is the noise's.
+  Reconstruction reference = scene.truth;
+  GlobalBundleAdjust(options, &reference);
+  std::cout << "centre RMSE vs truth " << testing::AlignedCenterRmse(scene.truth, rec) << " m, vs BA of truth "
+            << testing::AlignedCenterRmse(reference, rec) << " m\n";
+  EXPECT_LT(testing::AlignedCenterRmse(reference, rec), 0.005);
+  EXPECT_LT(testing::AlignedCenterRmse(scene.truth, rec), 0.1);  // GSD 0.11 m
+  // Gauge: the first pose did not move.
+  EXPECT_TRUE(rec.images.begin()->second.cam_from_world.rotation.isApprox(first.rotation, 1e-12));
+  EXPECT_TRUE(rec.images.begin()->second.cam_from_world.translation.isApprox(first.translation, 1e-12));
+  // Intrinsics fixed by default.
+  EXPECT_EQ(rec.cameras.at(1).params, scene.truth.cameras.at(1).params);
+  EXPECT_EQ(s.num_variable_images, rec.images.size());
+}
+
+TEST(CeresBundleAdjuster, GaugeFixesScaleOfSecondImage) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction rec = scene.truth;
+  Perturb(&rec, 4);
+  BundleAdjustmentConfig config;
+  config.variable_images = {1, 2, 3};
+  const Eigen::Vector3d c1 = ProjectionCenter(rec.images.at(1).cam_from_world);
+  const Image& second = rec.images.at(2);
+  const Eigen::Vector3d b = second.cam_from_world.rotation * (c1 - ProjectionCenter(second.cam_from_world));
+  int k = 0;
+  b.cwiseAbs().maxCoeff(&k);
+  const double before = second.cam_from_world.translation[k];
+  const Eigen::Vector3d t_before = second.cam_from_world.translation;
+  MakeCeresBundleAdjuster({})->Solve(config, &rec);
+  EXPECT_EQ(rec.images.at(2).cam_from_world.translation[k], before);
+  EXPECT_GT((rec.images.at(2).cam_from_world.translation - t_before).norm(), 1e-4);  // the rest moved
+}
+
+TEST(CeresBundleAdjuster, ConstantImagesAndPointsStayFixed) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction rec = scene.truth;
+  Perturb(&rec, 5);
+  BundleAdjustmentConfig config;
+  for (const auto& [id, image] : rec.images) (id <= 4 ? config.constant_images : config.variable_images).insert(id);
+  const point3D_t fixed_point = rec.points3D.begin()->first;
+  config.constant_points = {fixed_point};
+  const Reconstruction before = rec;
+  const BundleAdjustmentSummary s = MakeCeresBundleAdjuster({})->Solve(config, &rec);
+  ASSERT_TRUE(s.success);
+  EXPECT_EQ(s.num_constant_images, 4u);
+  for (image_t id : config.constant_images) {
+    EXPECT_EQ(rec.images.at(id).cam_from_world.translation, before.images.at(id).cam_from_world.translation);
+    EXPECT_EQ(rec.images.at(id).cam_from_world.rotation.coeffs(), before.images.at(id).cam_from_world.rotation.coeffs());
+  }
+  EXPECT_EQ(rec.points3D.at(fixed_point).xyz, before.points3D.at(fixed_point).xyz);
+  EXPECT_LT(s.final_rmse_px, 0.8 * s.initial_rmse_px);
+}
+
+TEST(CeresBundleAdjuster, LocalModeHoldsOtherObservingImagesConstant) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction rec = scene.truth;
+  Perturb(&rec, 6);
+  BundleAdjustmentConfig config;
+  config.variable_images = {5, 6};
+  config.points_of_variable_images_only = true;
+  const Reconstruction before = rec;
+  const BundleAdjustmentSummary s = MakeCeresBundleAdjuster({})->Solve(config, &rec);
+  ASSERT_TRUE(s.success);
+  EXPECT_GE(s.num_constant_images, 2u);
+  for (const auto& [id, image] : rec.images) {
+    if (!config.variable_images.count(id)) {
+      EXPECT_EQ(image.cam_from_world.translation, before.images.at(id).cam_from_world.translation);
+    }
+  }
+  EXPECT_NE(rec.images.at(5).cam_from_world.translation, before.images.at(5).cam_from_world.translation);
+}
+
+TEST(CeresBundleAdjuster, RefineIntrinsicsRecoversFocal) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction rec = scene.truth;
+  rec.cameras.at(1).params[kFx] *= 1.01;
+  rec.cameras.at(1).params[kFy] *= 1.01;
+  BundleAdjustmentOptions options;
+  options.refine_intrinsics = true;
+  BundleAdjustmentConfig config;
+  for (const auto& [id, image] : rec.images) config.variable_images.insert(id);
+  // Fix the points: the scale/focal ambiguity of a near-planar scene is then removed.
+  for (const auto& [id, p] : rec.points3D) config.constant_points.insert(id);
+  config.fix_gauge = false;
+  const BundleAdjustmentSummary s = MakeCeresBundleAdjuster(options)->Solve(config, &rec);
+  ASSERT_TRUE(s.success) << s.message;
+  // Focal and camera height are only weakly separable over 10 m of relief: 909 -> ~897 px.
+  EXPECT_NEAR(rec.cameras.at(1).params[kFx], scene.truth.cameras.at(1).params[kFx], 5.0);
+  EXPECT_LT(s.final_rmse_px, 0.75);
+  // Only fx, fy, k1, k2 are refined.
+  for (int k : {kCx, kCy, kK3, kP1, kP2}) EXPECT_EQ(rec.cameras.at(1).params[k], scene.truth.cameras.at(1).params[k]) << k;
+}
+
+TEST(CeresBundleAdjuster, SolversAgree) {
+  const testing::MapperScene scene = Scene();
+  for (BASolver solver : {BASolver::kDenseSchur, BASolver::kSparseSchur, BASolver::kIterativeSchur}) {
+    Reconstruction rec = scene.truth;
+    Perturb(&rec, 7);
+    BundleAdjustmentOptions options;
+    options.solver = solver;
+    const BundleAdjustmentSummary s = GlobalBundleAdjust(options, &rec);
+    EXPECT_TRUE(s.success) << s.solver;
+    EXPECT_LT(s.final_rmse_px, 0.75) << s.solver;
+  }
+}
+
+TEST(CovisibilityDensity, CountsImagePairsSharingAPoint) {
+  Reconstruction rec;
+  auto add_point = [&rec](point3D_t id, std::vector<image_t> images) {
+    Point3D& p = rec.points3D[id];
+    for (image_t image : images) p.track.push_back(TrackElement{image, 0});
+  };
+  add_point(1, {1, 2});
+  add_point(2, {2, 3});
+  add_point(3, {2, 1});  // the same pair again
+  add_point(4, {4});
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 2, 3, 4}), 2.0 / 6);  // 1-2, 2-3 of 6 pairs
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 2, 4}), 1.0 / 3);     // 1-2 of 3
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {1, 3}), 0.0);
+  EXPECT_DOUBLE_EQ(CovisibilityDensity(rec, {2}), 0.0);
+}
+
+TEST(CeresBundleAdjuster, AutoSolverFollowsSizeAndCovisibility) {
+  const testing::MapperScene scene = Scene();
+  auto solve = [&scene](BundleAdjustmentOptions options) {
+    Reconstruction rec = scene.truth;
+    return GlobalBundleAdjust(options, &rec);
+  };
+  BundleAdjustmentOptions o;
+  EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");  // few images
+  EXPECT_EQ(solve(o).covisibility, -1);
+  o.dense_max_images = 0;
+  const BundleAdjustmentSummary covisible = solve(o);
+  EXPECT_EQ(covisible.solver, "DENSE_SCHUR");
+  EXPECT_EQ(covisible.covisibility, 1.0);  // every image of the scene sees every other
+  o.dense_min_covisibility = 1.0;            // the threshold is inclusive
+  EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");
+  o.covisible_dense_max_images = 0;
+  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.sparse_max_images = 1;
+  EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
+  o.dense_min_covisibility = 1.5;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+TEST(CeresBundleAdjuster, EmptyProblemAndBadOptions) {
+  Reconstruction rec;
+  const BundleAdjustmentSummary s = GlobalBundleAdjust({}, &rec);
+  EXPECT_FALSE(s.success);
+  BundleAdjustmentOptions bad;
+  bad.loss_scale_px = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+  EXPECT_THROW(MakeCeresBundleAdjuster(bad), InputError);
+}
+
+}  // namespace
+}  // namespace psfm
