@@ -53,7 +53,7 @@ void RunSolver(benchmark::State& state, BASolver solver) {
     return;
   }
   BundleAdjustmentOptions options;
-  options.solver = solver;
+  options.ceres.solver = solver;
   options.max_iterations = 10;
   options.function_tolerance = 0;  // run all iterations: time per iteration is comparable
   options.parameter_tolerance = 0;

@@ -19,16 +19,23 @@
 namespace psfm {
 
 void BundleAdjustmentOptions::Check() const {
+  const std::vector<std::string> backends = BundleAdjusterBackendNames();
+  if (std::find(backends.begin(), backends.end(), backend) == backends.end())
+    throw InputError("BundleAdjustmentOptions.backend '" + backend + "' is not a BA backend");
   if (!(loss_scale_px > 0)) throw InputError("BundleAdjustmentOptions.loss_scale_px must be > 0");
   if (max_iterations < 1) throw InputError("BundleAdjustmentOptions.max_iterations must be >= 1");
   if (!(function_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.function_tolerance must be >= 0");
   if (!(parameter_tolerance >= 0)) throw InputError("BundleAdjustmentOptions.parameter_tolerance must be >= 0");
-  if (sparse_max_images < 1) throw InputError("BundleAdjustmentOptions.sparse_max_images must be >= 1");
-  if (dense_max_images < 0) throw InputError("BundleAdjustmentOptions.dense_max_images must be >= 0");
+  ceres.Check();
+}
+
+void CeresBundleAdjustmentOptions::Check() const {
+  if (sparse_max_images < 1) throw InputError("BundleAdjustmentOptions.ceres.sparse_max_images must be >= 1");
+  if (dense_max_images < 0) throw InputError("BundleAdjustmentOptions.ceres.dense_max_images must be >= 0");
   if (covisible_dense_max_images < 0)
-    throw InputError("BundleAdjustmentOptions.covisible_dense_max_images must be >= 0");
+    throw InputError("BundleAdjustmentOptions.ceres.covisible_dense_max_images must be >= 0");
   if (!(dense_min_covisibility >= 0 && dense_min_covisibility <= 1))
-    throw InputError("BundleAdjustmentOptions.dense_min_covisibility must be in [0, 1]");
+    throw InputError("BundleAdjustmentOptions.ceres.dense_min_covisibility must be in [0, 1]");
 }
 
 namespace {
@@ -274,14 +281,15 @@ void CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config, const s
 
 BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                                            BundleAdjustmentSummary* summary) const {
-  if (options_.solver != BASolver::kAuto) return options_.solver;
+  const CeresBundleAdjustmentOptions& o = options_.ceres;
+  if (o.solver != BASolver::kAuto) return o.solver;
   const int n = static_cast<int>(config.variable_images.size());
-  if (n <= options_.dense_max_images) return BASolver::kDenseSchur;
-  if (n <= options_.covisible_dense_max_images) {
+  if (n <= o.dense_max_images) return BASolver::kDenseSchur;
+  if (n <= o.covisible_dense_max_images) {
     summary->covisibility = CovisibilityDensity(rec, config.variable_images);
-    if (summary->covisibility >= options_.dense_min_covisibility) return BASolver::kDenseSchur;
+    if (summary->covisibility >= o.dense_min_covisibility) return BASolver::kDenseSchur;
   }
-  return n <= options_.sparse_max_images ? BASolver::kSparseSchur : BASolver::kIterativeSchur;
+  return n <= o.sparse_max_images ? BASolver::kSparseSchur : BASolver::kIterativeSchur;
 }
 
 void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Options* solver,
@@ -343,10 +351,16 @@ std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOp
   return std::make_unique<CeresBundleAdjuster>(options);
 }
 
+std::unique_ptr<BundleAdjuster> MakeCeresIterativeBundleAdjuster(const BundleAdjustmentOptions& options) {
+  BundleAdjustmentOptions iterative = options;
+  iterative.ceres.solver = BASolver::kIterativeSchur;
+  return std::make_unique<CeresBundleAdjuster>(iterative);
+}
+
 BundleAdjustmentSummary GlobalBundleAdjust(const BundleAdjustmentOptions& options, Reconstruction* rec) {
   BundleAdjustmentConfig config;
   for (image_t id : RegisteredImageIds(*rec)) config.variable_images.insert(id);
-  return MakeCeresBundleAdjuster(options)->Solve(config, rec);
+  return MakeBundleAdjuster(options)->Solve(config, rec);
 }
 
 }  // namespace psfm

@@ -1,13 +1,16 @@
 // Bundle adjustment behind a solver-agnostic interface (paper Eq. 1). The mapper and the
-// merging layer describe *what* to optimise (a BundleAdjustmentConfig) and call an adjuster;
-// CeresBundleAdjuster is the implementation; another solver plugs in by implementing
-// BundleAdjuster. The residual is the templated Brown projection of geometry/camera.h.
+// merging layer describe *what* to optimise (a BundleAdjustmentConfig) and call the adjuster
+// MakeBundleAdjuster builds for options.backend; the Ceres backends are the implementations,
+// another solver plugs in by implementing BundleAdjuster and adding one line to ba/backends.cc.
+// The residual is the templated Brown projection of geometry/camera.h.
 #pragma once
 
 #include <memory>
 #include <set>
 #include <string>
+#include <vector>
 
+#include "core/fields.h"
 #include "core/types.h"
 #include "scene/scene.h"
 
@@ -15,17 +18,11 @@ namespace psfm {
 
 enum class LossType { kTrivial, kHuber, kCauchy };
 enum class BASolver { kAuto, kSparseSchur, kIterativeSchur, kDenseSchur };
+constexpr int EnumCount(LossType) { return 3; }  // values are 0 .. count - 1 (JSON range check)
+constexpr int EnumCount(BASolver) { return 4; }
 
-struct BundleAdjustmentOptions {
-  LossType loss = LossType::kCauchy;
-  double loss_scale_px = 1.0;        // robust-loss scale, pixels
-  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines one
-                                     // focal length (fy / fx of the camera kept), k1 and k2 of every
-                                     // camera not in config.constant_cameras (k3, p1, p2 stay fixed;
-                                     // scheduling and bounds: mapper/self_calibration.h)
-  bool refine_principal_point = false;  // with refine_intrinsics: cx, cy variable too
-  int max_iterations = 50;           // Ceres iterations (global BA; the mapper sets its local BA)
-  double function_tolerance = 1e-6;
+// Settings of the Ceres backends only ("ceres", "ceres_iterative"; ba/bundle_adjustment.cc).
+struct CeresBundleAdjustmentOptions {
   // kAuto picks by the number N of variable images and their covisibility density d (see
   // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
   // and d >= dense_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
@@ -33,13 +30,52 @@ struct BundleAdjustmentOptions {
   // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
   BASolver solver = BASolver::kAuto;
   int sparse_max_images = 1000;
-  int num_threads = 1;                // Ceres threads; <= 0: all cores
   int dense_max_images = 25;
   int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
   double dense_min_covisibility = 0.2;
-  double parameter_tolerance = 1e-8;  // Ceres relative step tolerance (dimensionless)
-  void Check() const;                 // throws InputError naming the bad field
+  void Check() const;                     // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): job-spec JSON, reuse key, round-trip test.
+PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
+  PSFM_FIELD(solver);
+  PSFM_FIELD(sparse_max_images);
+  PSFM_FIELD(dense_max_images);
+  PSFM_FIELD(covisible_dense_max_images);
+  PSFM_FIELD(dense_min_covisibility);
+}
+
+// What to solve and when to stop, for any backend; `backend` names the solver (MakeBundleAdjuster).
+struct BundleAdjustmentOptions {
+  std::string backend = "ceres";     // a name of BundleAdjusterBackendNames()
+  LossType loss = LossType::kCauchy;
+  double loss_scale_px = 1.0;        // robust-loss scale, pixels
+  bool refine_intrinsics = false;    // intrinsics fixed by default (the paper); true refines one
+                                     // focal length (fy / fx of the camera kept), k1 and k2 of every
+                                     // camera not in config.constant_cameras (k3, p1, p2 stay fixed;
+                                     // scheduling and bounds: mapper/self_calibration.h)
+  bool refine_principal_point = false;  // with refine_intrinsics: cx, cy variable too
+  int max_iterations = 50;           // solver iterations (global BA; the mapper sets its local BA)
+  double function_tolerance = 1e-6;  // relative cost change that stops the solver
+  double parameter_tolerance = 1e-8; // relative step that stops the solver (dimensionless)
+  int num_threads = 1;               // solver threads; <= 0: all cores
+  CeresBundleAdjustmentOptions ceres;  // used by the Ceres backends
+  void Check() const;                // throws InputError naming the bad field
+};
+
+// The field list (core/fields.h): job-spec JSON, reuse key, round-trip test.
+PSFM_VISIT_FIELDS(BundleAdjustmentOptions) {
+  PSFM_FIELD(backend);
+  PSFM_FIELD(loss);
+  PSFM_FIELD(loss_scale_px);
+  PSFM_FIELD(refine_intrinsics);
+  PSFM_FIELD(refine_principal_point);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(function_tolerance);
+  PSFM_FIELD(parameter_tolerance);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(ceres);
+}
 
 // Which parameters are variable. Images not listed are not part of the problem; points are
 // the ones observed by listed images (or listed explicitly).
@@ -80,7 +116,15 @@ class BundleAdjuster {
   virtual BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) = 0;
 };
 
+// The adjuster of options.backend: the one factory every BA call site uses. A backend is a
+// BundleAdjuster implementation plus one line in the table of ba/backends.cc.
+std::unique_ptr<BundleAdjuster> MakeBundleAdjuster(const BundleAdjustmentOptions& options);
+std::vector<std::string> BundleAdjusterBackendNames();
+
+// The backends of the table: Ceres with options.ceres.solver ("ceres"), and Ceres with
+// iterative Schur + Schur-Jacobi whatever the problem size ("ceres_iterative").
 std::unique_ptr<BundleAdjuster> MakeCeresBundleAdjuster(const BundleAdjustmentOptions& options);
+std::unique_ptr<BundleAdjuster> MakeCeresIterativeBundleAdjuster(const BundleAdjustmentOptions& options);
 
 // Fraction of the pairs of `images` that observe a common 3D point (0..1; 0 with < 2 images):
 // the share of non-zero 6x6 blocks in BA's reduced camera system, which decides whether a

@@ -109,7 +109,7 @@ void LocalRefinement(image_t image_id, const IncrementalMapperOptions& options, 
   BundleAdjustmentConfig config;
   config.variable_images = LocalWindow(image_id, options.local_ba_num_images, *s);
   config.points_of_variable_images_only = true;
-  stats->num_local_ba_iterations += MakeCeresBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec).num_iterations;
+  stats->num_local_ba_iterations += MakeBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec).num_iterations;
   ++stats->num_local_ba;
   std::set<point3D_t> changed;
   for (image_t id : config.variable_images)

@@ -3,6 +3,7 @@
 #include <string>
 
 #include "core/check.h"
+#include "mapper/next_view_policy.h"
 
 namespace psfm {
 
@@ -26,6 +27,7 @@ void IncrementalMapperOptions::Check() const {
   if (!(init_max_error_px > 0)) fail("init_max_error_px", "> 0");
   if (local_ba_max_iterations < 1) fail("local_ba_max_iterations", ">= 1");
   if (min_num_visible_to_try < 0) fail("min_num_visible_to_try", ">= 0");
+  if (!FindNextViewPolicy(next_view_policy)) fail("next_view_policy", "a policy of next_view_policy.cc");
   ba.Check();
   self_calibration.Check();
 }

@@ -5,8 +5,10 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <string>
 
 #include "ba/bundle_adjustment.h"
+#include "core/fields.h"
 #include "mapper/self_calibration.h"
 
 namespace psfm {
@@ -32,10 +34,37 @@ struct IncrementalMapperOptions {
   int local_ba_max_iterations = 25;   // Ceres iterations of a local BA (ba.max_iterations: global)
   int min_num_visible_to_try = 0;     // next-best view: candidates need this many visible points
                                       // (0: abs_pose_min_num_inliers)
+  std::string next_view_policy = "visible_x_spread";  // next-best-view ranking (next_view_policy.h)
   BundleAdjustmentOptions ba;         // ba.refine_intrinsics is ignored: see self_calibration
   SelfCalibrationOptions self_calibration;  // intrinsics refined in global BAs (off: fixed)
   void Check() const;                 // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): job-spec JSON, reuse key, round-trip test.
+PSFM_VISIT_FIELDS(IncrementalMapperOptions) {
+  PSFM_FIELD(seed);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(min_num_matches);
+  PSFM_FIELD(init_min_num_inliers);
+  PSFM_FIELD(init_min_tri_angle_deg);
+  PSFM_FIELD(abs_pose_min_num_inliers);
+  PSFM_FIELD(abs_pose_max_error_px);
+  PSFM_FIELD(filter_max_reproj_error_px);
+  PSFM_FIELD(filter_min_tri_angle_deg);
+  PSFM_FIELD(tri_max_error_px);
+  PSFM_FIELD(global_ba_growth);
+  PSFM_FIELD(local_ba_num_images);
+  PSFM_FIELD(max_reg_trials);
+  PSFM_FIELD(multiple_models);
+  PSFM_FIELD(min_model_size);
+  PSFM_FIELD(init_max_num_trials);
+  PSFM_FIELD(init_max_error_px);
+  PSFM_FIELD(local_ba_max_iterations);
+  PSFM_FIELD(min_num_visible_to_try);
+  PSFM_FIELD(next_view_policy);
+  PSFM_FIELD(ba);
+  PSFM_FIELD(self_calibration);
+}
 
 struct MapperStats {
   double time_registration_s = 0;
@@ -52,5 +81,22 @@ struct MapperStats {
   size_t num_points_merged = 0;       // merges of 3D points found to be one track
   size_t num_points_filtered = 0;     // observations removed by the filters
 };
+
+// The field list (core/fields.h): job-spec JSON, reuse key, round-trip test.
+PSFM_VISIT_FIELDS(MapperStats) {
+  PSFM_FIELD(time_registration_s);
+  PSFM_FIELD(time_triangulation_s);
+  PSFM_FIELD(time_local_ba_s);
+  PSFM_FIELD(time_global_ba_s);
+  PSFM_FIELD(time_total_s);
+  PSFM_FIELD(num_local_ba);
+  PSFM_FIELD(num_global_ba);
+  PSFM_FIELD(num_local_ba_iterations);
+  PSFM_FIELD(num_global_ba_iterations);
+  PSFM_FIELD(num_registration_failures);
+  PSFM_FIELD(num_initial_pair_trials);
+  PSFM_FIELD(num_points_merged);
+  PSFM_FIELD(num_points_filtered);
+}
 
 }  // namespace psfm

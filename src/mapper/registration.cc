@@ -3,31 +3,26 @@
 #include <algorithm>
 #include <map>
 
+#include "core/check.h"
 #include "core/random.h"
 #include "geometry/absolute_pose.h"
-#include "mapper/spread_score.h"
+#include "geometry/pixel_threshold.h"
+#include "mapper/next_view_policy.h"
 
 namespace psfm {
-
-double NextImageScore(const MapperState& s, image_t image_id) {
-  const Image& image = s.rec.images.at(image_id);
-  std::vector<Eigen::Vector2d> visible;
-  const size_t offset = s.graph->FeatureIndex(image_id, 0);
-  for (size_t k = 0; k < image.points2D.size(); ++k)
-    if (s.num_tri_corrs[offset + k] > 0) visible.push_back(image.points2D[k].xy);
-  return visible.size() * SpreadScore(s.rec.cameras.at(image.camera_id), visible, 6);
-}
 
 std::vector<image_t> RankNextImages(const MapperState& s, const IncrementalMapperOptions& options) {
   const int min_visible = options.min_num_visible_to_try > 0 ? options.min_num_visible_to_try
                                                              : options.abs_pose_min_num_inliers;
+  const NextViewScore score = FindNextViewPolicy(options.next_view_policy);
+  PSFM_CHECK_MSG(score, "next_view_policy " << options.next_view_policy);  // Check() names it first
   std::vector<std::pair<double, image_t>> scored;
   const std::vector<image_t>& ids = s.graph->ImageIds();
   for (size_t i = 0; i < ids.size(); ++i) {
     if (s.used[i] || s.rec.images.at(ids[i]).registered) continue;
     if (s.num_visible[i] < min_visible || s.num_reg_trials[i] >= options.max_reg_trials) continue;
     if (s.num_reg_trials[i] > 0 && s.num_visible[i] < 1.2 * s.visible_at_last_failure[i]) continue;
-    scored.emplace_back(NextImageScore(s, ids[i]), ids[i]);
+    scored.emplace_back(score(s, ids[i]), ids[i]);
   }
   std::sort(scored.begin(), scored.end(), [](const auto& x, const auto& y) {
     return x.first != y.first ? x.first > y.first : x.second < y.second;
@@ -87,7 +82,7 @@ RegistrationReport RegisterNextImage(image_t image_id, const IncrementalMapperOp
   }
   const Camera& camera = s->rec.cameras.at(s->rec.images.at(image_id).camera_id);
   RansacOptions ransac;
-  ransac.max_error = options.abs_pose_max_error_px / camera.MeanFocal();
+  ransac.max_error = PixelsToNormalized(options.abs_pose_max_error_px, camera);
   ransac.seed = DeriveSeed(options.seed, (static_cast<uint64_t>(image_id) << 8) + s->num_reg_trials[index]);
   const AbsolutePoseReport pose = EstimateAbsolutePose(bearings, points, ransac);
   report.num_inliers = pose.num_inliers;

@@ -12,12 +12,9 @@
 namespace psfm {
 
 // Unregistered, unused images with enough visible points and registration trials left, best
-// first. An image that failed is offered again only once its visible count grew by 20%.
-// Researchers change the next-best-view policy here.
+// first by the score of options.next_view_policy (next_view_policy.h; ties: smaller id). An
+// image that failed is offered again only once its visible count grew by 20%.
 std::vector<image_t> RankNextImages(const MapperState& s, const IncrementalMapperOptions& options);
-
-// Score of one candidate: visible points x multi-resolution spread of the visible features.
-double NextImageScore(const MapperState& s, image_t image_id);
 
 struct RegistrationReport {
   bool success = false;

@@ -118,7 +118,7 @@ BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOption
     ba_options.refine_principal_point = options.refine_principal_point;
     // Snapshot of poses and points, so a camera that leaves its bounds is undone whole.
     const Reconstruction snapshot = any_variable ? *rec : Reconstruction();
-    summary = MakeCeresBundleAdjuster(ba_options)->Solve(config, rec);
+    summary = MakeBundleAdjuster(ba_options)->Solve(config, rec);
     if (!any_variable) break;
     bool reset = false;
     for (const auto& [id, camera] : rec->cameras) {

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "ba/bundle_adjustment.h"
+#include "core/fields.h"
 #include "scene/scene.h"
 
 namespace psfm {
@@ -37,6 +38,19 @@ struct SelfCalibrationOptions {
   std::set<camera_t> fixed_camera_ids;     // never refined (e.g. calibrated on the WCDS model)
   void Check() const;                 // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): job-spec JSON, reuse key, round-trip test.
+PSFM_VISIT_FIELDS(SelfCalibrationOptions) {
+  PSFM_FIELD(enabled);
+  PSFM_FIELD(min_num_images);
+  PSFM_FIELD(min_num_observations);
+  PSFM_FIELD(max_focal_ratio);
+  PSFM_FIELD(max_abs_k1);
+  PSFM_FIELD(max_abs_k2);
+  PSFM_FIELD(refine_principal_point);
+  PSFM_FIELD(max_principal_point_shift);
+  PSFM_FIELD(fixed_camera_ids);
+}
 
 // Outcome of one camera's calibration so far.
 struct CameraCalibration {

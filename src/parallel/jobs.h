@@ -21,6 +21,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "mapper/incremental_mapper.h"
 
@@ -54,6 +55,24 @@ struct JobResult {
   double time_s = 0;               // wall time of the run (of the original run when reused)
   size_t peak_memory_bytes = 0;    // process peak RSS at the job's end (shared by concurrent jobs)
 };
+
+// The field list of JobResult (core/fields.h) for job.json: all but the models (they stay in
+// the folder) and unregistered (keyed by image id).
+PSFM_VISIT_FIELDS(JobResult) {
+  PSFM_FIELD(name);
+  PSFM_FIELD(success);
+  PSFM_FIELD(reused);
+  PSFM_FIELD(message);
+  PSFM_FIELD(model_dir);
+  PSFM_FIELD(stats);
+  PSFM_FIELD(num_images);
+  PSFM_FIELD(num_registered);
+  PSFM_FIELD(num_points3D);
+  PSFM_FIELD(num_models);
+  PSFM_FIELD(time_s);
+  PSFM_FIELD(peak_memory_bytes);
+}
+
 
 nlohmann::json JobToJson(const ReconstructionJob& job);
 ReconstructionJob JobFromJson(const nlohmann::json& json);  // throws InputError on missing fields

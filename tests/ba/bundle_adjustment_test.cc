@@ -177,7 +177,7 @@ TEST(CeresBundleAdjuster, SolversAgree) {
     Reconstruction rec = scene.truth;
     Perturb(&rec, 7);
     BundleAdjustmentOptions options;
-    options.solver = solver;
+    options.ceres.solver = solver;
     const BundleAdjustmentSummary s = GlobalBundleAdjust(options, &rec);
     EXPECT_TRUE(s.success) << s.solver;
     EXPECT_LT(s.final_rmse_px, 0.75) << s.solver;
@@ -209,17 +209,17 @@ TEST(CeresBundleAdjuster, AutoSolverFollowsSizeAndCovisibility) {
   BundleAdjustmentOptions o;
   EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");  // few images
   EXPECT_EQ(solve(o).covisibility, -1);
-  o.dense_max_images = 0;
+  o.ceres.dense_max_images = 0;
   const BundleAdjustmentSummary covisible = solve(o);
   EXPECT_EQ(covisible.solver, "DENSE_SCHUR");
   EXPECT_EQ(covisible.covisibility, 1.0);  // every image of the scene sees every other
-  o.dense_min_covisibility = 1.0;            // the threshold is inclusive
+  o.ceres.dense_min_covisibility = 1.0;  // the threshold is inclusive
   EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");
-  o.covisible_dense_max_images = 0;
+  o.ceres.covisible_dense_max_images = 0;
   EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
-  o.sparse_max_images = 1;
+  o.ceres.sparse_max_images = 1;
   EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
-  o.dense_min_covisibility = 1.5;
+  o.ceres.dense_min_covisibility = 1.5;
   EXPECT_THROW(o.Check(), InputError);
 }
 
@@ -231,6 +231,22 @@ TEST(CeresBundleAdjuster, EmptyProblemAndBadOptions) {
   bad.loss_scale_px = 0;
   EXPECT_THROW(bad.Check(), InputError);
   EXPECT_THROW(MakeCeresBundleAdjuster(bad), InputError);
+}
+
+// The backend is one option: the table's names build their adjusters, others are refused.
+TEST(MakeBundleAdjuster, BackendIsSelectedByName) {
+  EXPECT_EQ(BundleAdjusterBackendNames(), (std::vector<std::string>{"ceres", "ceres_iterative"}));
+  const testing::MapperScene scene = Scene();
+  BundleAdjustmentOptions o;
+  o.backend = "ceres_iterative";
+  Reconstruction rec = scene.truth;
+  const BundleAdjustmentSummary s = GlobalBundleAdjust(o, &rec);
+  EXPECT_TRUE(s.success);
+  EXPECT_EQ(s.solver, "ITERATIVE_SCHUR");
+  EXPECT_LT(s.final_rmse_px, 0.75);
+  o.backend = "no_such_backend";
+  EXPECT_THROW(o.Check(), InputError);
+  EXPECT_THROW(MakeBundleAdjuster(o), InputError);
 }
 
 }  // namespace

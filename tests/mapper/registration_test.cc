@@ -8,7 +8,9 @@
 #include <Eigen/Geometry>
 #include <gtest/gtest.h>
 
+#include "core/check.h"
 #include "mapper/initial_pair.h"
+#include "mapper/next_view_policy.h"
 #include "mapper/spread_score.h"
 #include "scene/correspondence_graph.h"
 #include "testing/scene_synthetic.h"
@@ -151,6 +153,20 @@ TEST(RankNextImages, BestFirstAndRetryPolicy) {
   // Images with fewer visible points than the minimum are not candidates.
   options.min_num_visible_to_try = 1000000;
   EXPECT_TRUE(RankNextImages(f.s, options).empty());
+}
+
+// The policy is one option: "visible_count" ranks by visible points alone; unknown names fail Check().
+TEST(RankNextImages, PolicyIsSelectable) {
+  Fixture f;
+  f.SeedWithTruth({3, 4});
+  IncrementalMapperOptions options;
+  options.next_view_policy = "visible_count";
+  const std::vector<image_t> ranked = RankNextImages(f.s, options);
+  ASSERT_GE(ranked.size(), 2u);
+  for (size_t k = 1; k < ranked.size(); ++k) EXPECT_GE(f.Visible(ranked[k - 1]), f.Visible(ranked[k]));
+  EXPECT_EQ(NextViewPolicyNames(), (std::vector<std::string>{"visible_x_spread", "visible_count"}));
+  options.next_view_policy = "no_such_policy";
+  EXPECT_THROW(options.Check(), InputError);
 }
 
 }  // namespace

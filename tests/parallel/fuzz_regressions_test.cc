@@ -49,9 +49,9 @@ TEST(JobSpecFuzzRegression, ImageIdsMustBeValidUnsignedIds) {
 // Loss and solver ids outside their enums were accepted and ran with an undefined loss.
 TEST(JobSpecFuzzRegression, EnumFieldsMustBeKnownValues) {
   EXPECT_NE(ErrorOf(Spec(R"({"ba": {"loss": 3}})")).find("'loss' must be in [0, 2]"), std::string::npos);
-  EXPECT_NE(ErrorOf(Spec(R"({"ba": {"solver": -1}})")).find("'solver' must be in [0, 3]"), std::string::npos);
-  EXPECT_EQ(JobFromJson(Spec(R"({"ba": {"loss": 1, "solver": 3}})")).mapper.ba.solver, BASolver::kDenseSchur);
-  EXPECT_EQ(JobFromJson(Spec(R"({"ba": {"loss": 1, "solver": 3}})")).mapper.ba.loss, LossType::kHuber);
+  EXPECT_NE(ErrorOf(Spec(R"({"ba": {"ceres": {"solver": -1}}})")).find("'solver' must be in [0, 3]"), std::string::npos);
+  EXPECT_EQ(JobFromJson(Spec(R"({"ba": {"loss": 1, "ceres": {"solver": 3}}})")).mapper.ba.ceres.solver, BASolver::kDenseSchur);
+  EXPECT_EQ(JobFromJson(Spec(R"({"ba": {"loss": 1, "ceres": {"solver": 3}}})")).mapper.ba.loss, LossType::kHuber);
 }
 
 }  // namespace

@@ -109,6 +109,25 @@ TEST_F(PipelineTest, OneAndTwoThreadsGiveTheSameModel) {
   EXPECT_LT(distance, 4e-13);  // measured 3.4e-14 to 1.4e-13 m (round-off); asserted within 3x
 }
 
+// The BA seam: a second backend, selected by BundleAdjustmentOptions::backend (here for the
+// mapper's and the merge's BAs), runs the whole pipeline to the same accuracy.
+TEST_F(PipelineTest, SecondBaBackendRunsThePipeline) {
+  PipelineOptions o = Options("iterative", 2);
+  o.mapper.ba.backend = "ceres_iterative";
+  o.merge.ba.backend = "ceres_iterative";
+  Reconstruction model;
+  const PipelineReport r = RunReconstructionPipeline(o, &model);
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_EQ(r.merge.final_ba.solver, "ITERATIVE_SCHUR");
+  const ModelComparison c = Compare(model);
+  ASSERT_TRUE(c.success);
+  std::printf("ceres_iterative backend: %zu/%zu registered, centre RMSE %.4f m (%.2f GSD), %.3f px, %.1f s\n",
+              c.num_registered, c.num_ground_truth_images, c.center_error_rmse_m, c.center_error_rmse_gsd,
+              c.mean_reprojection_error_px, r.metrics.time_s);
+  EXPECT_GE(c.registered_ratio, 0.99);
+  EXPECT_LT(c.center_error_rmse_gsd, kMaxCenterRmseGsd);
+}
+
 TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
   Reconstruction again;
   const PipelineReport r = RunReconstructionPipeline(Options("par2", 2), &again);

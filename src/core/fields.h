@@ -1,0 +1,33 @@
+// One field list per options/stats struct. Next to a struct, PSFM_VISIT_FIELDS(Type) { ... }
+// names every member once, in declaration order:
+//
+//   PSFM_VISIT_FIELDS(BundleAdjustmentOptions) { PSFM_FIELD(loss); PSFM_FIELD(max_iterations); }
+//
+// which defines VisitFields(visit, s...): visit("loss", s.loss...) for one instance or several
+// in lockstep (e.g. to compare two). The job-spec JSON, the job reuse key and the round-trip
+// test are driven by these lists, so a new member is added in one place and cannot be
+// forgotten by one of them (tests/parallel/jobs_json_test.cc counts the members).
+#pragma once
+
+#include <type_traits>
+#include <utility>
+
+namespace psfm {
+
+#define PSFM_VISIT_FIELDS(Type)                                                                     \
+  template <typename Visitor, typename... S>                                                        \
+  inline std::enable_if_t<(sizeof...(S) > 0) && (std::is_same_v<std::remove_const_t<S>, Type> && ...)> \
+  VisitFields(Visitor&& visit, S&... s)
+#define PSFM_FIELD(member) visit(#member, s.member...)
+
+// True for the types with a field list.
+struct NoFieldVisitor {
+  template <typename... F>
+  void operator()(const char*, F&...) const {}
+};
+template <typename T, typename = void>
+struct HasFields : std::false_type {};
+template <typename T>
+struct HasFields<T, std::void_t<decltype(VisitFields(NoFieldVisitor{}, std::declval<T&>()))>> : std::true_type {};
+
+}  // namespace psfm
