@@ -11,6 +11,7 @@
 #include "georef/georeference.h"
 #include "scene/colmap_io.h"
 #include "tools/command.h"
+#include "tools/gcp_inputs.h"
 #include "tools/georef_plot.h"
 #include "tools/output_guard.h"
 
@@ -88,18 +89,10 @@ int RunGeoref(const GeorefCommandOptions& o) {
   o.georef.Check();
   // Every input is read, and the output checked, before the model is loaded.
   RequireInputFolder("--model", o.model_dir);
-  GcpList gcps;
-  std::vector<std::string> control;
-  if (!o.gcp_path.empty()) {
-    RequireInputFile("--gcps", o.gcp_path);
-    gcps = ReadGcpList(o.gcp_path);
-    if (!o.control_path.empty()) {
-      RequireInputFile("--control", o.control_path);
-      control = ReadControlList(o.control_path);
-    }
-  } else {
-    RequireInputFile("--database", o.database_path);
-  }
+  const GcpInputs gcp_inputs = ReadGcpInputs(o.gcp_path, o.control_path);
+  if (o.gcp_path.empty()) RequireInputFile("--database", o.database_path);
+  const GcpList& gcps = gcp_inputs.gcps;
+  const std::vector<std::string>& control = gcp_inputs.control;
   const OutputFolderKind kind{"georef",
                               {"cameras.bin", "images.bin", "points3D.bin", "cameras.txt", "images.txt",
                                "points3D.txt", "offset.txt", "residuals.csv", "accuracy.csv", "report.json", "*.svg"},

@@ -15,6 +15,7 @@
 #include "georef/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
+#include "tools/gcp_inputs.h"
 #include "tools/output_guard.h"
 #include "tools/report_html.h"
 
@@ -114,18 +115,11 @@ int Run(ReconstructCommandOptions& o) {
   if (!p.database_path.empty() && (p.image_dir.empty() || fs::exists(p.database_path)))
     RequireInputFile("--database", p.database_path);
   if (!p.extraction.camera_file.empty()) RequireInputFile("--camera", p.extraction.camera_file);
-  GcpList gcps;
-  std::vector<std::string> control;
-  if (!o.gcp_path.empty()) {
-    RequireInputFile("--gcps", o.gcp_path);
-    gcps = ReadGcpList(o.gcp_path);
-    if (!o.control_path.empty()) {
-      RequireInputFile("--control", o.control_path);
-      control = ReadControlList(o.control_path);
-    } else {
-      for (const auto& point : gcps.points) control.push_back(point.name);
-    }
-  }
+  GcpInputs gcp_inputs = ReadGcpInputs(o.gcp_path, o.control_path);
+  const GcpList& gcps = gcp_inputs.gcps;
+  std::vector<std::string>& control = gcp_inputs.control;
+  if (o.control_path.empty())  // without --control every GCP is a control point
+    for (const auto& point : gcps.points) control.push_back(point.name);
   std::vector<std::string> user_inputs = {p.image_dir, p.extraction.camera_file, o.gcp_path, o.control_path};
   const fs::path own_db = fs::weakly_canonical(fs::absolute(fs::path(p.output_dir) / "database.db"));
   if (!p.database_path.empty() && fs::weakly_canonical(fs::absolute(p.database_path)) != own_db)

@@ -1,5 +1,6 @@
 // Invariant checks: a broken invariant is a programming error, reported with file and line.
-// Bad user input is reported with an exception naming the field or file instead (see STYLE).
+// Bad user input is reported with an exception naming the field or file instead (the style
+// guide ../shared/STYLE.md, beside the repository: "Options, reports, errors").
 #pragma once
 
 #include <sstream>

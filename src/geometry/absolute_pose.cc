@@ -10,6 +10,7 @@
 
 #include "core/check.h"
 #include "geometry/opengv_adapter.h"
+#include "geometry/pose_refinement.h"
 
 namespace psfm {
 namespace {
@@ -101,18 +102,8 @@ Rigid3d RefineAbsolutePose(const Rigid3d& initial, const std::vector<Eigen::Vect
     problem.AddResidualBlock(BearingChordCost::Create(bearings[i], points_world[i]), new ceres::CauchyLoss(loss_scale),
                              q.coeffs().data(), t.data());
   problem.SetManifold(q.coeffs().data(), new ceres::EigenQuaternionManifold);
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = 50;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  if (!q.coeffs().allFinite() || !t.allFinite() || !summary.IsSolutionUsable()) return initial;
-  Rigid3d refined;
-  refined.rotation = q.normalized();
-  refined.translation = t;
-  return refined;
+  if (!SolveSmallPoseProblem(&problem)) return initial;
+  return RefinedOrInitial(q, t, /*unit_translation=*/false, initial);
 }
 
 AbsolutePoseReport EstimateAbsolutePose(const std::vector<Eigen::Vector3d>& bearings,

@@ -7,6 +7,7 @@
 #include "core/check.h"
 #include "geometry/essential.h"
 #include "geometry/opengv_adapter.h"
+#include "geometry/pose_refinement.h"
 
 namespace psfm {
 namespace {
@@ -89,18 +90,8 @@ Rigid3d RefineRelativePose(const Rigid3d& initial, const std::vector<Eigen::Vect
   if (problem.NumResidualBlocks() == 0) return initial;
   problem.SetManifold(q.coeffs().data(), new ceres::EigenQuaternionManifold);
   problem.SetManifold(t.data(), new ceres::SphereManifold<3>);
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = 50;
-  solver_options.num_threads = 1;
-  solver_options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(solver_options, &problem, &summary);
-  if (!q.coeffs().allFinite() || !t.allFinite()) return initial;
-  Rigid3d refined;
-  refined.rotation = q.normalized();
-  refined.translation = t.normalized();
-  return refined;
+  SolveSmallPoseProblem(&problem);  // a non-usable solution is caught by the inlier recount
+  return RefinedOrInitial(q, t, /*unit_translation=*/true, initial);
 }
 
 }  // namespace

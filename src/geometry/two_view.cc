@@ -3,6 +3,7 @@
 #include "core/check.h"
 #include "geometry/essential.h"
 #include "geometry/opencv_adapter.h"
+#include "geometry/pixel_threshold.h"
 #include "geometry/relative_pose.h"
 
 namespace psfm {
@@ -76,7 +77,7 @@ TwoViewGeometry VerifyTwoView(const Camera& camera1, const Camera& camera2,
       b2.push_back(ImageToBearing(camera2, points2[i]));
     }
     RansacOptions ransac;
-    ransac.max_error = options.max_error_px / (0.5 * (camera1.MeanFocal() + camera2.MeanFocal()));
+    ransac.max_error = PixelsToNormalized(options.max_error_px, camera1, camera2);
     ransac.confidence = options.confidence;
     ransac.max_iterations = options.max_iterations;
     ransac.min_iterations = std::min(ransac.min_iterations, options.max_iterations);

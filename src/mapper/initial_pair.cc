@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/random.h"
+#include "geometry/pixel_threshold.h"
 #include "geometry/relative_pose.h"
 #include "geometry/triangulation.h"
 #include "mapper/spread_score.h"
@@ -65,7 +66,7 @@ bool TryInitialPair(image_t a, image_t b, const IncrementalMapperOptions& option
   const Camera& ca = s->rec.cameras.at(s->rec.images.at(a).camera_id);
   const Camera& cb = s->rec.cameras.at(s->rec.images.at(b).camera_id);
   RansacOptions ransac;
-  ransac.max_error = options.init_max_error_px / (0.5 * (ca.MeanFocal() + cb.MeanFocal()));
+  ransac.max_error = PixelsToNormalized(options.init_max_error_px, ca, cb);
   ransac.seed = DeriveSeed(options.seed, PairId(a, b));
   const RelativePoseReport rel = EstimateRelativePose(bearings1, bearings2, ransac);
   if (!rel.success || static_cast<int>(rel.num_inliers) < options.init_min_num_inliers) return false;

@@ -89,12 +89,6 @@ double ReprojectionErrorPx(const MapperState& s, image_t image_id, point2D_t idx
   return (uv - image.points2D[idx].xy).norm();
 }
 
-bool ImageObservesPoint(const MapperState& s, image_t image_id, point3D_t point3D_id) {
-  for (const TrackElement& el : s.rec.points3D.at(point3D_id).track)
-    if (el.image_id == image_id) return true;
-  return false;
-}
-
 void RegisterImagePose(MapperState* s, image_t image_id, const Rigid3d& cam_from_world) {
   Image& image = s->rec.images.at(image_id);
   PSFM_CHECK(!image.registered);

@@ -53,8 +53,6 @@ void UpdateNormalizedFeatures(const std::set<camera_t>& cameras, int num_threads
 const Eigen::Vector2d& Normalized(const MapperState& s, image_t image_id, point2D_t idx);
 // Pixel reprojection error of a world point in an image (infinity when behind the camera).
 double ReprojectionErrorPx(const MapperState& s, image_t image_id, point2D_t idx, const Eigen::Vector3d& xyz);
-// True if the image observes the point with some feature.
-bool ImageObservesPoint(const MapperState& s, image_t image_id, point3D_t point3D_id);
 
 void RegisterImagePose(MapperState* s, image_t image_id, const Rigid3d& cam_from_world);
 // Deletes the image's observations and marks it unregistered.

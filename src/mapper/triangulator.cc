@@ -17,7 +17,7 @@ bool ContinueTrack(image_t image_id, point2D_t idx, const IncrementalMapperOptio
     const Image& other = s->rec.images.at(c.image_id);
     if (!other.registered) continue;
     const point3D_t pid = other.points2D[c.point2D_idx].point3D_id;
-    if (pid == kInvalidPoint3DId || pid == best || ImageObservesPoint(*s, image_id, pid)) continue;
+    if (pid == kInvalidPoint3DId || pid == best || TrackHasImage(s->rec.points3D.at(pid), image_id)) continue;
     const double e = ReprojectionErrorPx(*s, image_id, idx, s->rec.points3D.at(pid).xyz);
     if (e < best_error) {
       best_error = e;
@@ -128,7 +128,7 @@ TriangulationReport CompleteAndMergeTracks(const std::set<point3D_t>& point_ids,
         const point3D_t other_pid = other.points2D[c.point2D_idx].point3D_id;
         if (other_pid == pid) continue;
         if (other_pid == kInvalidPoint3DId) {
-          if (ImageObservesPoint(*s, c.image_id, pid)) continue;
+          if (TrackHasImage(s->rec.points3D.at(pid), c.image_id)) continue;
           if (ReprojectionErrorPx(*s, c.image_id, c.point2D_idx, s->rec.points3D.at(pid).xyz) >
               options.tri_max_error_px)
             continue;

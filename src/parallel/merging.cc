@@ -141,20 +141,6 @@ AlignmentReport AlignModels(const Reconstruction& source, const Reconstruction& 
 
 namespace {
 
-std::vector<point3D_t> SortedPointIds(const Reconstruction& rec) {
-  std::vector<point3D_t> ids;
-  ids.reserve(rec.points3D.size());
-  for (const auto& kv : rec.points3D) ids.push_back(kv.first);
-  std::sort(ids.begin(), ids.end());
-  return ids;
-}
-
-bool TrackHasImage(const Point3D& point, image_t image_id) {
-  for (const TrackElement& el : point.track)
-    if (el.image_id == image_id) return true;
-  return false;
-}
-
 // Adds the source's registered images that the reference does not have registered yet.
 size_t AddNewImages(const Reconstruction& source, const Sim3d& ref_from_source, Reconstruction* reference) {
   for (const auto& [camera_id, camera] : source.cameras) reference->cameras.emplace(camera_id, camera);

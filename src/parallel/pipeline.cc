@@ -245,6 +245,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
   MergeOptions merge_options = o.merge;
   merge_options.ba.num_threads = o.num_threads;
   merge_options.self_calibration = o.mapper.self_calibration;
+  merge_options.register_remaining.mapper = o.mapper;  // one set of registration thresholds
   merge_options.self_calibration.fixed_camera_ids.clear();
   for (const Camera& camera : db.ReadAllCameras()) merge_options.camera_priors[camera.camera_id] = camera;
   const DatabaseMatchSource source(&db, o.mapper.min_num_matches);

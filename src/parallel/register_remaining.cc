@@ -8,6 +8,7 @@
 #include "core/check.h"
 #include "core/random.h"
 #include "geometry/absolute_pose.h"
+#include "geometry/pixel_threshold.h"
 #include "geometry/triangulation.h"
 
 namespace psfm {
@@ -65,21 +66,16 @@ bool EnsureImage(const MatchSource& source, image_t image_id, Reconstruction* re
   return true;
 }
 
-bool ObservesPoint(const Reconstruction& rec, point3D_t point_id, image_t image_id) {
-  for (const TrackElement& el : rec.points3D.at(point_id).track)
-    if (el.image_id == image_id) return true;
-  return false;
-}
-
 // Resection of one image; on success the image is registered with its inlier observations.
 bool Resect(const RegisterRemainingOptions& options, image_t image_id, const PairMatches& matches,
             Reconstruction* rec, size_t* num_observations, std::string* why) {
   Image& image = rec->images.at(image_id);
   const Camera& camera = rec->cameras.at(image.camera_id);
   const std::map<point2D_t, point3D_t> corr = FindCorrespondences(*rec, image_id, matches);
-  if (static_cast<int>(corr.size()) < options.min_num_inliers) {
+  const int min_num_inliers = options.mapper.abs_pose_min_num_inliers;
+  if (static_cast<int>(corr.size()) < min_num_inliers) {
     std::ostringstream s;
-    s << "resection: " << corr.size() << " 2D-3D correspondences < " << options.min_num_inliers;
+    s << "resection: " << corr.size() << " 2D-3D correspondences < " << min_num_inliers;
     *why = s.str();
     return false;
   }
@@ -90,19 +86,19 @@ bool Resect(const RegisterRemainingOptions& options, image_t image_id, const Pai
     points.push_back(rec->points3D.at(pid).xyz);
   }
   RansacOptions ransac;
-  ransac.max_error = options.max_error_px / camera.MeanFocal();
+  ransac.max_error = PixelsToNormalized(options.mapper.abs_pose_max_error_px, camera);
   ransac.seed = DeriveSeed(options.seed, image_id);
   const AbsolutePoseReport pose = EstimateAbsolutePose(bearings, points, ransac);
-  if (!pose.success || static_cast<int>(pose.num_inliers) < options.min_num_inliers) {
+  if (!pose.success || static_cast<int>(pose.num_inliers) < min_num_inliers) {
     std::ostringstream s;
-    s << "resection: " << pose.num_inliers << " inliers of " << items.size() << " < " << options.min_num_inliers;
+    s << "resection: " << pose.num_inliers << " inliers of " << items.size() << " < " << min_num_inliers;
     *why = s.str();
     return false;
   }
   image.cam_from_world = pose.cam_from_world;
   image.registered = true;
   for (size_t k = 0; k < items.size(); ++k) {
-    if (!pose.inlier_mask[k] || ObservesPoint(*rec, items[k].second, image_id)) continue;
+    if (!pose.inlier_mask[k] || TrackHasImage(rec->points3D.at(items[k].second), image_id)) continue;
     AddObservation(rec, items[k].second, {image_id, items[k].first});
     ++*num_observations;
   }
@@ -113,7 +109,7 @@ bool Resect(const RegisterRemainingOptions& options, image_t image_id, const Pai
 size_t TriangulateFree(const RegisterRemainingOptions& options, image_t image_id, const PairMatches& matches,
                        Reconstruction* rec) {
   TriangulationOptions tri;
-  tri.min_angle_deg = options.tri_min_angle_deg;
+  tri.min_angle_deg = options.mapper.filter_min_tri_angle_deg;
   size_t added = 0;
   for (const auto& [pair_id, pair_matches] : matches) {
     const auto [id1, id2] = PairIdToImages(pair_id);
@@ -124,7 +120,7 @@ size_t TriangulateFree(const RegisterRemainingOptions& options, image_t image_id
     const Image& b = rec->images.at(id2);
     const Camera& ca = rec->cameras.at(a.camera_id);
     const Camera& cb = rec->cameras.at(b.camera_id);
-    tri.max_error_normalized = options.tri_max_error_px / std::min(ca.MeanFocal(), cb.MeanFocal());
+    tri.max_error_normalized = PixelsToNormalized(options.mapper.tri_max_error_px, ca, cb);
     for (const FeatureMatch& m : pair_matches) {
       if (m.idx1 >= a.points2D.size() || m.idx2 >= b.points2D.size()) continue;
       if (a.points2D[m.idx1].HasPoint3D() || b.points2D[m.idx2].HasPoint3D()) continue;
@@ -143,10 +139,7 @@ size_t TriangulateFree(const RegisterRemainingOptions& options, image_t image_id
 }  // namespace
 
 void RegisterRemainingOptions::Check() const {
-  if (min_num_inliers < 3) throw InputError("register_remaining.min_num_inliers must be >= 3");
-  if (!(max_error_px > 0)) throw InputError("register_remaining.max_error_px must be > 0");
-  if (!(tri_max_error_px > 0)) throw InputError("register_remaining.tri_max_error_px must be > 0");
-  if (!(tri_min_angle_deg >= 0)) throw InputError("register_remaining.tri_min_angle_deg must be >= 0");
+  mapper.Check();
   if (max_passes < 1) throw InputError("register_remaining.max_passes must be >= 1");
 }
 

@@ -1,23 +1,27 @@
 // Second chance for images that are not in the merged model (a cluster that failed or had too
 // few common points): resection into the merged model on 2D-3D correspondences found through
 // the feature matches with its registered images, then two-view triangulation of the new
-// image's still-free matches. Repeated while images keep registering.
+// image's still-free matches. Repeated while images keep registering. The same two steps as
+// the mapper's (mapper/registration.cc, mapper/triangulator.cc) with the same thresholds
+// (RegisterRemainingOptions::mapper), here on a Reconstruction and a MatchSource instead of
+// the mapper's incremental state.
 #pragma once
 
 #include <map>
 #include <string>
 #include <vector>
 
+#include "mapper/mapper_options.h"
 #include "parallel/match_source.h"
 #include "scene/scene.h"
 
 namespace psfm {
 
 struct RegisterRemainingOptions {
-  int min_num_inliers = 30;         // resection: minimum 2D-3D inliers
-  double max_error_px = 8;          // resection RANSAC threshold, pixels
-  double tri_max_error_px = 4;      // triangulation: maximum reprojection error, pixels
-  double tri_min_angle_deg = 1.5;   // triangulation: minimum ray angle, degrees
+  // The incremental mapper's thresholds, one set for both ways of registering an image:
+  // abs_pose_min_num_inliers and abs_pose_max_error_px (resection), tri_max_error_px and
+  // filter_min_tri_angle_deg (two-view triangulation). The pipeline passes its mapper options.
+  IncrementalMapperOptions mapper;
   int max_passes = 3;               // passes over the remaining images
   uint64_t seed = 0;                // resection RANSAC streams derive from (seed, image id)
   void Check() const;               // throws InputError naming the bad field

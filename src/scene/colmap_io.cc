@@ -25,14 +25,6 @@ int ColmapNumParamsById(int model_id) {
   return (model_id >= 0 && model_id < 11) ? kNum[model_id] : -1;
 }
 
-std::vector<point3D_t> SortedPointIds(const Reconstruction& rec) {
-  std::vector<point3D_t> ids;
-  ids.reserve(rec.points3D.size());
-  for (const auto& kv : rec.points3D) ids.push_back(kv.first);
-  std::sort(ids.begin(), ids.end());
-  return ids;
-}
-
 // Track of a point restricted to registered images (what is written).
 std::vector<TrackElement> WrittenTrack(const Reconstruction& rec, const Point3D& p) {
   std::vector<TrackElement> t;

@@ -130,4 +130,18 @@ void TransformReconstruction(const Sim3d& new_from_old, Reconstruction* rec) {
   for (auto& kv : rec->points3D) kv.second.xyz = new_from_old * kv.second.xyz;
 }
 
+bool TrackHasImage(const Point3D& point, image_t image_id) {
+  for (const TrackElement& el : point.track)
+    if (el.image_id == image_id) return true;
+  return false;
+}
+
+std::vector<point3D_t> SortedPointIds(const Reconstruction& rec) {
+  std::vector<point3D_t> ids;
+  ids.reserve(rec.points3D.size());
+  for (const auto& kv : rec.points3D) ids.push_back(kv.first);
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
 }  // namespace psfm

@@ -80,6 +80,10 @@ size_t NumObservations(const Reconstruction& rec);
 
 // Reprojection error in pixels of one observation (infinity if behind the camera).
 double ReprojectionError(const Reconstruction& rec, const Point3D& point, const TrackElement& el);
+// True if an observation of the point's track is in the image.
+bool TrackHasImage(const Point3D& point, image_t image_id);
+// The ids of rec.points3D in increasing order (the hash map's order is not deterministic).
+std::vector<point3D_t> SortedPointIds(const Reconstruction& rec);
 // Recomputes Point3D::error for every point and returns the mean over all observations.
 double UpdateReprojectionErrors(Reconstruction* rec);
 // Mean track length (observations per 3D point), 0 if no points.

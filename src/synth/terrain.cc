@@ -54,9 +54,11 @@ double Stretch(double v, double gain) { return std::clamp(0.5 + (v - 0.5) * gain
 
 Eigen::Vector3d Mix(const Eigen::Vector3d& a, const Eigen::Vector3d& b, double t) { return a + (b - a) * t; }
 
-// Ray-box slab test; returns the entry parameter in (t_min, t_max) or nullopt.
-std::optional<double> RayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
-                             const Eigen::Vector3d& hi, double t_min, double t_max) {
+// Ray-box slab test: the parameter interval [entry, exit] of o + t d inside the box [lo, hi],
+// clipped to [t_min, t_max], or nullopt when it is empty.
+std::optional<std::pair<double, double>> RayBoxInterval(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
+                                                        const Eigen::Vector3d& lo, const Eigen::Vector3d& hi,
+                                                        double t_min, double t_max) {
   double t0 = t_min, t1 = t_max;
   for (int k = 0; k < 3; ++k) {
     if (d[k] == 0) {
@@ -67,9 +69,17 @@ std::optional<double> RayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
     if (a > b) std::swap(a, b);
     t0 = std::max(t0, a);
     t1 = std::min(t1, b);
-    if (t0 > t1) return std::nullopt;
+    if (!(t0 <= t1)) return std::nullopt;
   }
-  return t0;
+  return std::make_pair(t0, t1);
+}
+
+// The entry parameter of the ray into the box within (t_min, t_max), or nullopt.
+std::optional<double> RayBox(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& lo,
+                             const Eigen::Vector3d& hi, double t_min, double t_max) {
+  const auto interval = RayBoxInterval(o, d, lo, hi, t_min, t_max);
+  if (!interval) return std::nullopt;
+  return interval->first;
 }
 
 std::vector<ReliefWave> MakeWaves(const TerrainOptions& o) {
@@ -257,18 +267,9 @@ std::optional<double> IntersectBuildings(const Terrain& t, const Eigen::Vector3d
   // Clip to the z-slab [min_base_z, max_top_z] and to the grid rectangle.
   const Eigen::Vector3d lo(t.grid_origin.x(), t.grid_origin.y(), t.min_base_z);
   const Eigen::Vector3d hi(t.grid_origin.x() + t.grid_nx * c, t.grid_origin.y() + t.grid_ny * c, t.max_top_z);
-  double t0 = t_begin, t1 = t_end;
-  for (int k = 0; k < 3; ++k) {
-    if (d[k] == 0) {
-      if (o[k] < lo[k] || o[k] > hi[k]) return std::nullopt;
-      continue;
-    }
-    double a = (lo[k] - o[k]) / d[k], b = (hi[k] - o[k]) / d[k];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-  }
-  if (!(t0 <= t1)) return std::nullopt;
+  const auto slab = RayBoxInterval(o, d, lo, hi, t_begin, t_end);
+  if (!slab) return std::nullopt;
+  const auto [t0, t1] = *slab;
   const Eigen::Vector3d p0 = o + t0 * d;
   int ix = std::clamp(static_cast<int>(std::floor((p0.x() - lo.x()) / c)), 0, t.grid_nx - 1);
   int iy = std::clamp(static_cast<int>(std::floor((p0.y() - lo.y()) / c)), 0, t.grid_ny - 1);

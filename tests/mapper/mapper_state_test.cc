@@ -67,11 +67,11 @@ TEST(MapperState, CountersFollowObservations) {
   AddPointObservation(&h.s, p, TrackElement{3, 1});
   EXPECT_EQ(h.s.rec.points3D.at(p).track.size(), 3u);
   EXPECT_EQ(h.TriCorrs(2, 0), 2);  // (1,0) and (3,1) both have the point now
-  EXPECT_TRUE(ImageObservesPoint(h.s, 3, p));
+  EXPECT_TRUE(TrackHasImage(h.s.rec.points3D.at(p), 3));
 
   // Removing one of three observations keeps the point; removing another deletes it.
   DeletePointObservation(&h.s, 3, 1);
-  EXPECT_FALSE(ImageObservesPoint(h.s, 3, p));
+  EXPECT_FALSE(TrackHasImage(h.s.rec.points3D.at(p), 3));
   EXPECT_EQ(h.TriCorrs(2, 0), 1);
   DeletePointObservation(&h.s, 1, 0);
   EXPECT_TRUE(h.s.rec.points3D.empty());

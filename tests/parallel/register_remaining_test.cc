@@ -82,7 +82,7 @@ TEST(RegisterRemainingImages, TooFewCorrespondencesIsReported) {
   Reconstruction rec = SubModel(scene.ground_truth, {1, 2, 5, 6, 9, 10});
   const InMemoryMatchSource matches(scene.input);
   RegisterRemainingOptions options;
-  options.min_num_inliers = 100000;
+  options.mapper.abs_pose_min_num_inliers = 100000;
   const RegisterRemainingReport report = RegisterRemainingImages(matches, {3}, options, &rec);
   EXPECT_TRUE(report.registered.empty());
   ASSERT_EQ(report.failed.count(3), 1u);
@@ -93,10 +93,10 @@ TEST(RegisterRemainingImages, TooFewCorrespondencesIsReported) {
 TEST(RegisterRemainingOptions, CheckNamesTheField) {
   EXPECT_NO_THROW(RegisterRemainingOptions{}.Check());
   const std::pair<const char*, void (*)(RegisterRemainingOptions*)> bad[] = {
-      {"min_num_inliers", [](RegisterRemainingOptions* o) { o->min_num_inliers = 2; }},
-      {"max_error_px", [](RegisterRemainingOptions* o) { o->max_error_px = 0; }},
-      {"tri_max_error_px", [](RegisterRemainingOptions* o) { o->tri_max_error_px = -1; }},
-      {"tri_min_angle_deg", [](RegisterRemainingOptions* o) { o->tri_min_angle_deg = -1; }},
+      {"abs_pose_min_num_inliers", [](RegisterRemainingOptions* o) { o->mapper.abs_pose_min_num_inliers = 2; }},
+      {"abs_pose_max_error_px", [](RegisterRemainingOptions* o) { o->mapper.abs_pose_max_error_px = 0; }},
+      {"tri_max_error_px", [](RegisterRemainingOptions* o) { o->mapper.tri_max_error_px = -1; }},
+      {"filter_min_tri_angle_deg", [](RegisterRemainingOptions* o) { o->mapper.filter_min_tri_angle_deg = -1; }},
       {"max_passes", [](RegisterRemainingOptions* o) { o->max_passes = 0; }}};
   for (const auto& [field, set] : bad) {
     RegisterRemainingOptions o;
