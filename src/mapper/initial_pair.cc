@@ -4,28 +4,12 @@
 #include <cmath>
 
 #include "core/random.h"
+#include "geometry/pixel_threshold.h"
 #include "geometry/relative_pose.h"
 #include "geometry/triangulation.h"
+#include "mapper/spread_score.h"
 
 namespace psfm {
-
-double SpreadScore(const Camera& camera, const std::vector<Eigen::Vector2d>& pixels, int num_levels) {
-  double score = 0, weight_sum = 0;
-  for (int level = 1; level <= num_levels; ++level) {
-    const int n = 1 << level;
-    std::vector<char> cells(static_cast<size_t>(n) * n, 0);
-    for (const Eigen::Vector2d& p : pixels) {
-      const int cx = std::clamp(static_cast<int>(p.x() / camera.width * n), 0, n - 1);
-      const int cy = std::clamp(static_cast<int>(p.y() / camera.height * n), 0, n - 1);
-      cells[static_cast<size_t>(cy) * n + cx] = 1;
-    }
-    double occupied = 0;
-    for (char c : cells) occupied += c;
-    score += (1 << level) * occupied / cells.size();
-    weight_sum += 1 << level;
-  }
-  return weight_sum > 0 ? score / weight_sum : 0;
-}
 
 std::vector<std::pair<image_t, image_t>> RankInitialPairs(const MapperState& s, const IncrementalMapperOptions& options,
                                                           const std::set<std::pair<image_t, image_t>>& tried) {
@@ -82,7 +66,7 @@ bool TryInitialPair(image_t a, image_t b, const IncrementalMapperOptions& option
   const Camera& ca = s->rec.cameras.at(s->rec.images.at(a).camera_id);
   const Camera& cb = s->rec.cameras.at(s->rec.images.at(b).camera_id);
   RansacOptions ransac;
-  ransac.max_error = options.init_max_error_px / (0.5 * (ca.MeanFocal() + cb.MeanFocal()));
+  ransac.max_error = PixelsToNormalized(options.init_max_error_px, ca, cb);
   ransac.seed = DeriveSeed(options.seed, PairId(a, b));
   const RelativePoseReport rel = EstimateRelativePose(bearings1, bearings2, ransac);
   if (!rel.success || static_cast<int>(rel.num_inliers) < options.init_min_num_inliers) return false;
