@@ -94,7 +94,17 @@ psfm_library(psfm_synth synth PUBLIC psfm_mapper psfm_features
 # The psfm command-line program: tools/psfm_main.cc + one tools/cmd_*.cc per subcommand
 # ---------------------------------------------------------------------------
 file(GLOB PSFM_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tools/*.cc)
-list(REMOVE_ITEM PSFM_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
+list(REMOVE_ITEM PSFM_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc
+     ${CMAKE_CURRENT_SOURCE_DIR}/tools/executor_mpi.cc ${CMAKE_CURRENT_SOURCE_DIR}/tools/executor_mpi_stub.cc)
+# `psfm reconstruct --executor mpi` (tools/executor_mpi.cc): on when MPI (Debian: libopenmpi-dev) is found.
+find_package(MPI COMPONENTS CXX QUIET)
+option(PSFM_WITH_MPI "Build the MPI executor of psfm reconstruct" ${MPI_CXX_FOUND})
+if(PSFM_WITH_MPI)
+  find_package(MPI COMPONENTS CXX REQUIRED)
+  list(APPEND PSFM_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools/executor_mpi.cc)
+else()
+  list(APPEND PSFM_CLI_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/tools/executor_mpi_stub.cc)
+endif()
 # An object library, so that the static command registrations are never dropped by the linker
 # and tests/tools can link the same code.
 add_library(psfm_cli OBJECT ${PSFM_CLI_SOURCES})
@@ -102,6 +112,9 @@ target_include_directories(psfm_cli PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(psfm_cli PUBLIC psfm_parallel psfm_synth CLI11::CLI11 nlohmann_json::nlohmann_json
                       PkgConfig::PROJ TBB::tbb opencv_imgcodecs opencv_imgproc)
 target_compile_definitions(psfm_cli PRIVATE PSFM_VERSION="${PROJECT_VERSION}")
+if(PSFM_WITH_MPI)
+  target_link_libraries(psfm_cli PUBLIC MPI::MPI_CXX)
+endif()
 add_executable(psfm ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
 target_link_libraries(psfm PRIVATE psfm_cli)
 
@@ -177,7 +190,8 @@ if(PSFM_BUILD_TESTS)
   foreach(test_sh ${PSFM_SHELL_TESTS})
     get_filename_component(test_name ${test_sh} NAME_WE)
     add_test(NAME tools_${test_name} COMMAND bash ${test_sh} $<TARGET_FILE:psfm>)
-    set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600)
+    # Exit 77: skipped (e.g. slurm_test.sh when Slurm cannot be started on this machine).
+    set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600 SKIP_RETURN_CODE 77)
   endforeach()
   # tests/tools/cli_test.cc runs the psfm binary itself.
   if(TARGET tools_cli_test)

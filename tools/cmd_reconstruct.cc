@@ -11,10 +11,12 @@
 #include <nlohmann/json.hpp>
 
 #include "core/check.h"
+#include "core/thread_pool.h"
 #include "mapper/gcp.h"
 #include "mapper/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
+#include "tools/executor.h"
 #include "tools/output_guard.h"
 #include "tools/report_html.h"
 
@@ -32,12 +34,17 @@ struct ReconstructCommandOptions {
   std::string job_spec_path;
   std::string intrinsics = "auto";
   bool refine_intrinsics = false;  // deprecated alias of --intrinsics refine
+  std::string executor = "threads";  // threads, slurm or mpi (tools/executor.h)
+  SlurmOptions slurm;
+  std::string resume_dir;            // --resume: resubmit an earlier Slurm run's missing elements
+  bool merge_only = false;           // the jobs are finished elsewhere: merge them (Slurm merge job)
 };
 
 const OutputFolderKind kReconstructOutput{
     "reconstruct",
     {"database.db", "database.db-wal", "database.db-shm", "database.db-journal", "sparse", "model.ply",
-     "match_graph.json", "wcds.json", "clusters.json", "report.json", "report.html", "jobs", "georef", "*.tmp"},
+     "match_graph.json", "wcds.json", "clusters.json", "report.json", "report.html", "jobs", "georef", "slurm",
+     "*.tmp"},
     {"report.json", "match_graph.json", "sparse"}};
 
 int RunJobSpec(const std::string& path) {
@@ -96,8 +103,34 @@ int Georeference(const ReconstructCommandOptions& o, const GcpList& gcps, const 
   return 0;
 }
 
-int Run(ReconstructCommandOptions& o) {
+// --executor slurm: what the submission needs after the planning run (see executor.h).
+SlurmPlan MakeSlurmPlan(const ReconstructCommandOptions& o, const PipelineReport& report, const CLI::App& app) {
+  const PipelineOptions& p = o.pipeline;
+  SlurmPlan plan;
+  plan.output_dir = p.output_dir;
+  plan.database_path = p.database_path.empty() ? (fs::path(p.output_dir) / "database.db").string() : p.database_path;
+  plan.jobs = report.planned_jobs;
+  plan.wcds_job_first = report.wcds_job_first;
+  plan.merge_threads = ResolveThreads(p.num_threads);
+  plan.merge_arguments = ParsedArguments(app, {"--executor", "--wait", "--resume", "--images", "--database",
+                                               "--threads", "--merge-only", "--slurm-partition", "--slurm-account",
+                                               "--slurm-time", "--slurm-options", "--slurm-max-running",
+                                               "--slurm-mem", "--slurm-merge-mem", "--slurm-poll"});
+  for (const std::string& a : {std::string("--database"), plan.database_path, std::string("--threads"),
+                               std::to_string(plan.merge_threads), std::string("--merge-only")})
+    plan.merge_arguments.push_back(a);
+  return plan;
+}
+
+int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::RunJobs& run_jobs = {}) {
   if (!o.job_spec_path.empty()) return RunJobSpec(o.job_spec_path);
+  if (o.merge_only) {  // the database is only read: no extraction or matching
+    o.pipeline.image_dir.clear();
+    if (o.pipeline.database_path.empty())
+      o.pipeline.database_path = (fs::path(o.pipeline.output_dir) / "database.db").string();
+  }
+  if (o.executor != "threads" && o.mode != "parallel")
+    throw InputError("--executor " + o.executor + " needs --mode parallel");
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
@@ -133,7 +166,11 @@ int Run(ReconstructCommandOptions& o) {
   CheckOutputFolder("--output", p.output_dir, kReconstructOutput, user_inputs);
   MarkOutputFolder(p.output_dir, kReconstructOutput);
   Reconstruction model;
-  const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress());
+  JobExecutor executor;
+  executor.run_jobs = o.merge_only ? FinishedJobsOnly() : run_jobs;
+  executor.plan_only = o.executor == "slurm" && !o.merge_only;
+  const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress(), executor);
+  if (executor.plan_only) return SubmitToSlurm(MakeSlurmPlan(o, report, app), o.slurm);
   PrintSummary(report);
   if (!report.success) {
     std::fprintf(stderr, "psfm reconstruct: no model could be reconstructed\n");
@@ -143,6 +180,34 @@ int Run(ReconstructCommandOptions& o) {
   report::ReportInputs inputs = report::LoadReportInputs(o.pipeline.output_dir);
   Info("report: " + report::WriteReportHtml(o.pipeline.output_dir, inputs));
   return rc;
+}
+
+void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
+  SlurmOptions& s = o->slurm;
+  app.add_option("--executor", o->executor,
+                 "Where the reconstruction jobs run: threads (this process), slurm (one job array + a merge job "
+                 "with afterok, on a shared file system; the stages before the jobs run here), mpi (under "
+                 "mpirun: rank 0 plans and merges, the other ranks run the jobs)")
+      ->check(CLI::IsMember({"threads", "slurm", "mpi"}));
+  app.add_flag("--wait", s.wait,
+               "slurm: block until the merge job ends, printing done/running/failed elements; without it psfm "
+               "prints the Slurm job ids and returns");
+  app.add_option("--resume", o->resume_dir,
+                 "slurm: resubmit the elements of the earlier run in this output folder that have no finished "
+                 "job, and the merge (or only --wait if it is still under way)");
+  app.add_flag("--merge-only", o->merge_only,
+               "Only merge finished jobs (jobs/<name>/job.json of the planned specs; any missing one: exit "
+               "without merging); the Slurm merge job runs this, with the database read only");
+  app.add_option("--slurm-partition", s.partition, "slurm: sbatch --partition of every job; none: the default");
+  app.add_option("--slurm-account", s.account, "slurm: sbatch --account of every job; none: the default");
+  app.add_option("--slurm-time", s.time_limit, "slurm: sbatch --time of every job, e.g. 4:00:00; none: the default");
+  app.add_option("--slurm-options", s.extra, "slurm: more sbatch options for every job, e.g. --qos=long");
+  app.add_option("--slurm-max-running", s.max_running, "slurm: array elements at once (--array=...%K); 0: no limit");
+  app.add_option("--slurm-mem", s.mem_per_job_mb,
+                 "slurm: --mem of an array element in MiB; 0: estimated from the largest job's keypoints");
+  app.add_option("--slurm-merge-mem", s.merge_mem_mb,
+                 "slurm: --mem of the merge job in MiB; 0: estimated from all keypoints");
+  app.add_option("--slurm-poll", s.poll_s, "slurm: seconds between two looks at the markers and the queue (--wait)");
 }
 
 std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
@@ -207,9 +272,18 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                  "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
       ->capture_default_str();
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit, for batch/MPI runners; none: the whole pipeline");
-  return [o]() {
+  AddExecutorOptions(app, o.get());
+  return [o, &app]() {
+    if (!o->resume_dir.empty()) {
+      if (o->executor != "slurm") throw InputError("--resume needs --executor slurm");
+      RequireInputFolder("--resume", o->resume_dir);
+      return ResumeSlurm(o->resume_dir, o->slurm);
+    }
     if (o->job_spec_path.empty() && o->pipeline.output_dir.empty()) throw InputError("--output is required");
-    return Run(*o);
+    if (o->executor == "mpi" && o->job_spec_path.empty())
+      return RunWithMpi(o->pipeline.num_threads,
+                        [&](const JobExecutor::RunJobs& run_jobs) { return Run(*o, app, run_jobs); });
+    return Run(*o, app);
   };
 }, ReconstructFlags()});
 

@@ -12,6 +12,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcli11-dev nlohmann-json3-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev ccache
   clang libclang-rt-14-dev libfuzzer-14-dev
+  slurmctld slurmd slurm-client munge openmpi-bin libopenmpi-dev bc
 )
 if [[ "${1:-}" == "--bench" ]]; then
   packages+=(colmap chromium time)

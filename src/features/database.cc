@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <map>
@@ -60,6 +61,21 @@ const std::map<std::string, std::vector<std::string>>& RequiredColumns() {
   return columns;
 }
 
+// file:PATH?immutable=1 with the URI's reserved characters of PATH percent-encoded.
+std::string ImmutableUri(const std::string& path) {
+  std::string uri = "file:";
+  for (const char c : path) {
+    if (c == '%' || c == '?' || c == '#') {
+      char hex[4];
+      std::snprintf(hex, sizeof(hex), "%%%02X", static_cast<unsigned char>(c));
+      uri += hex;
+    } else {
+      uri += c;
+    }
+  }
+  return uri + "?immutable=1";
+}
+
 bool HasSqliteHeader(const std::string& path, bool* exists_nonempty) {
   std::ifstream file(path, std::ios::binary);
   *exists_nonempty = false;
@@ -94,10 +110,13 @@ Database::Database(const std::string& path, DatabaseMode mode)
     throw InputError("database " + path + ": not an SQLite database (bad file header)");
   if (mode != DatabaseMode::kCreate && !exists_nonempty)
     throw InputError("database " + path + ": file does not exist or is empty");
-  const int flags = mode == DatabaseMode::kReadOnly   ? SQLITE_OPEN_READONLY
+  const bool read_only = mode == DatabaseMode::kReadOnly || mode == DatabaseMode::kImmutable;
+  const int flags = read_only                          ? SQLITE_OPEN_READONLY
                     : mode == DatabaseMode::kReadWrite ? SQLITE_OPEN_READWRITE
                                                        : SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE;
-  if (sqlite3_open_v2(path.c_str(), &db_, flags, nullptr) != SQLITE_OK) {
+  const std::string target = mode == DatabaseMode::kImmutable ? ImmutableUri(path) : path;
+  if (sqlite3_open_v2(target.c_str(), &db_, flags | (mode == DatabaseMode::kImmutable ? SQLITE_OPEN_URI : 0),
+                      nullptr) != SQLITE_OK) {
     const std::string msg = db_ != nullptr ? sqlite3_errmsg(db_) : "out of memory";
     sqlite3_close(db_);
     db_ = nullptr;
@@ -108,7 +127,7 @@ Database::Database(const std::string& path, DatabaseMode mode)
     CheckSchema();
     // Per-connection settings only; journal_mode=WAL is stored in the file, so read-write only.
     Exec("PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;");
-    if (mode != DatabaseMode::kReadOnly) {
+    if (!read_only) {
       Exec("PRAGMA journal_mode=WAL; PRAGMA synchronous=NORMAL;");
       Exec(kSchemaSql);
     }
@@ -196,6 +215,12 @@ void Database::CheckSchema() const {
         throw InputError("database " + path_ + ": has no table " + table +
                          " (not a complete COLMAP/psfm workspace database; it was opened read-only and "
                          "not changed)");
+}
+
+void Database::Checkpoint() {
+  PSFM_CHECK(!read_only());
+  PSFM_CHECK(transaction_depth_ == 0);
+  Exec("PRAGMA wal_checkpoint(TRUNCATE);");
 }
 
 void Database::QuickCheck() const {

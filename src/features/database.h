@@ -79,6 +79,9 @@ enum class DatabaseMode {
   kReadWrite,  // read-write; the file must exist (match); missing COLMAP tables are created
   kReadOnly,   // SQLITE_OPEN_READONLY; the file must exist with all six COLMAP tables; schema,
                // journal mode and content are never changed (database --info, pairs, graph, map)
+  kImmutable,  // read only through SQLite's `immutable=1` URI: no locks, no -wal/-shm files, so it
+               // works on network file systems (cluster jobs). The file must not change while
+               // open, and content still in a -wal file is not seen (the writer checkpoints first)
 };
 
 class Database {
@@ -95,7 +98,11 @@ class Database {
   Database& operator=(const Database&) = delete;
 
   const std::string& path() const { return path_; }
-  bool read_only() const { return mode_ == DatabaseMode::kReadOnly; }
+  bool read_only() const { return mode_ == DatabaseMode::kReadOnly || mode_ == DatabaseMode::kImmutable; }
+  // Moves every committed transaction from the -wal file into the database file and empties the
+  // -wal file (PRAGMA wal_checkpoint(TRUNCATE)), so that kImmutable readers see all of it.
+  // Read-write connections only.
+  void Checkpoint();
 
   // Runs `PRAGMA quick_check` (reads every page once: seconds per GB); throws InputError naming
   // the file and the first problem when the database is corrupt. For the start of long runs.

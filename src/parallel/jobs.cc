@@ -85,8 +85,53 @@ std::optional<JobResult> LoadJobResult(const ReconstructionJob& job) {
   return result;
 }
 
-JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallback& progress) {
-  job.Check();
+std::map<camera_t, Camera> CalibratedCameras(const Reconstruction& model, const Database& database) {
+  std::map<camera_t, Camera> calibrated;
+  for (const auto& [id, camera] : model.cameras) {
+    const std::optional<Camera> prior = database.ReadCamera(id);
+    if (prior && prior->params != camera.params) calibrated[id] = camera;
+  }
+  return calibrated;
+}
+
+void UseCalibratedCameras(const std::map<camera_t, Camera>& cameras, ReconstructionJob* job) {
+  job->cameras = cameras;
+  for (const auto& [id, camera] : cameras) job->mapper.self_calibration.fixed_camera_ids.insert(id);
+}
+
+ReconstructionJob ResolveCalibrationJob(const ReconstructionJob& job) {
+  if (job.calibration_job.empty()) return job;
+  const fs::path marker = fs::path(job.calibration_job) / kDoneMarker;
+  nlohmann::json j;
+  try {
+    std::ifstream in(marker);
+    if (!in) throw InputError("no file");
+    in >> j;
+  } catch (const std::exception& e) {
+    throw InputError("job " + job.name + ": its calibration job " + job.calibration_job +
+                     " has not finished (" + marker.string() + ": " + e.what() + ")");
+  }
+  ReconstructionJob wcds = JobFromJson(j.at("spec"));
+  wcds.output_dir = job.calibration_job;
+  const std::optional<JobResult> result = LoadJobResult(wcds);
+  if (!result) throw InputError("job " + job.name + ": cannot load its calibration job " + job.calibration_job);
+  ReconstructionJob resolved = job;
+  resolved.calibration_job.clear();
+  if (result->models.empty()) return resolved;  // no WCDS model: the job calibrates on its own
+  const Database database(job.database_path, DatabaseModeForJobs(job.database_path));
+  UseCalibratedCameras(CalibratedCameras(result->models[0], database), &resolved);
+  return resolved;
+}
+
+DatabaseMode DatabaseModeForJobs(const std::string& database_path) {
+  std::error_code ec;
+  const auto wal_size = fs::file_size(database_path + "-wal", ec);
+  return !ec && wal_size > 0 ? DatabaseMode::kReadOnly : DatabaseMode::kImmutable;
+}
+
+JobResult RunReconstructionJob(const ReconstructionJob& spec, const ProgressCallback& progress) {
+  spec.Check();
+  const ReconstructionJob job = ResolveCalibrationJob(spec);
   if (std::optional<JobResult> done = LoadJobResult(job)) return *done;
   Timer timer;
   JobResult result;
@@ -94,7 +139,7 @@ JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallb
   result.num_images = job.image_ids.size();
   MapperResult mapped;
   {
-    const Database database(job.database_path, DatabaseMode::kReadOnly);
+    const Database database(job.database_path, DatabaseModeForJobs(job.database_path));
     MapperInput input = LoadMapperInput(database, job.image_ids, job.mapper.min_num_matches);
     for (const auto& [id, camera] : job.cameras)
       if (input.cameras.count(id)) input.cameras[id] = camera;

@@ -22,6 +22,7 @@
 #include <nlohmann/json.hpp>
 
 #include "core/progress.h"
+#include "features/database.h"
 #include "mapper/incremental_mapper.h"
 
 namespace psfm {
@@ -34,6 +35,10 @@ struct ReconstructionJob {
   // Cameras that replace the database's for this job (e.g. the intrinsics self-calibrated on
   // the WCDS model, given to every cluster job with mapper.self_calibration.fixed_camera_ids).
   std::map<camera_t, Camera> cameras;
+  // A job folder (the WCDS job's) whose self-calibrated cameras this job takes, fixed, when it
+  // starts (ResolveCalibrationJob): for runners that start every job before the WCDS model exists
+  // (a Slurm array). Empty: `cameras` is final.
+  std::string calibration_job;
   std::string output_dir;          // the job's folder (created)
   void Check() const;              // throws InputError naming the bad field
 };
@@ -64,7 +69,22 @@ IncrementalMapperOptions MapperOptionsFromJson(const nlohmann::json& json);
 nlohmann::json JobResultToJson(const JobResult& result);  // summary, without the models
 JobResult JobResultFromJson(const nlohmann::json& json);  // the summary back (models empty)
 
-// Runs one job (or reuses its finished folder). Never throws for an expected failure (no
+// The cameras of `model` (the WCDS job's largest model) whose parameters differ from the
+// database's: the intrinsics self-calibrated on it.
+std::map<camera_t, Camera> CalibratedCameras(const Reconstruction& model, const Database& database);
+// Gives `job` those cameras, fixed (mapper.self_calibration.fixed_camera_ids).
+void UseCalibratedCameras(const std::map<camera_t, Camera>& cameras, ReconstructionJob* job);
+// `job` with its calibration_job replaced by that job's calibrated cameras (UseCalibratedCameras):
+// the spec the threaded pipeline writes for it. Throws InputError if that job is not finished.
+ReconstructionJob ResolveCalibrationJob(const ReconstructionJob& job);
+
+// How a job opens its database: kImmutable, or kReadOnly while a -wal file beside it holds
+// content (a writer that has not checkpointed; immutable readers would not see that content).
+DatabaseMode DatabaseModeForJobs(const std::string& database_path);
+
+// Runs one job (or reuses its finished folder). A job never writes its database: it opens it
+// with DatabaseMode::kImmutable (network file systems), or kReadOnly while a -wal file holds
+// content. Its calibration_job, if any, is resolved first. Never throws for an expected failure (no
 // initial pair, too few matches): the result says why. Bad input (missing database) throws.
 JobResult RunReconstructionJob(const ReconstructionJob& job, const ProgressCallback& progress = {});
 

@@ -173,6 +173,7 @@ nlohmann::json JobToJson(const ReconstructionJob& job) {
     j["cameras"] = nlohmann::json::array();
     for (const auto& [id, camera] : job.cameras) j["cameras"].push_back(CameraToJson(camera));
   }
+  if (!job.calibration_job.empty()) j["calibration_job"] = job.calibration_job;
   return j;
 }
 
@@ -193,6 +194,7 @@ ReconstructionJob JobFromJson(const nlohmann::json& j) {
         const Camera camera = CameraFromJson(c);
         job.cameras[camera.camera_id] = camera;
       }
+    if (j.contains("calibration_job")) job.calibration_job = j.at("calibration_job").get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     throw InputError(std::string("job spec: ") + e.what());
   }

@@ -161,25 +161,32 @@ void CollectModels(std::vector<JobResult>* jobs, Reconstruction* global, std::ve
 // clusters share one camera and agree at the merge threshold. A camera the WCDS model could not
 // calibrate (too few images or observations, or it left its bounds) keeps its database values
 // and is self-calibrated by the cluster jobs themselves.
-void CalibrateOnWcds(const PipelineOptions& o, const Database& db, std::vector<ReconstructionJob>* jobs,
-                     PipelineReport* report, const ProgressCallback& progress) {
+void CalibrateOnWcds(const PipelineOptions& o, const Database& db, const JobExecutor::RunJobs& run_jobs,
+                     std::vector<ReconstructionJob>* jobs, PipelineReport* report, const ProgressCallback& progress) {
   ReconstructionJob& wcds = (*jobs)[0];
   wcds.mapper.num_threads = wcds.mapper.ba.num_threads = ResolveThreads(o.num_threads);
   WriteTextFileAtomic(wcds.output_dir + ".spec.json", JobToJson(wcds).dump(2));
-  std::vector<JobResult> first = RunReconstructionJobs({wcds}, 1, progress);
+  std::vector<JobResult> first = run_jobs({wcds}, progress);
   report->jobs.push_back(std::move(first[0]));
   const JobResult& result = report->jobs.back();
   if (result.models.empty()) return;  // the clusters then calibrate on their own
-  std::map<camera_t, Camera> calibrated;
-  for (const auto& [id, camera] : result.models[0].cameras) {
-    const std::optional<Camera> prior = db.ReadCamera(id);
-    if (prior && prior->params != camera.params) calibrated[id] = camera;
+  const std::map<camera_t, Camera> calibrated = CalibratedCameras(result.models[0], db);
+  for (size_t j = 1; j < jobs->size(); ++j) UseCalibratedCameras(calibrated, &(*jobs)[j]);
+}
+
+// JobExecutor::plan_only: every spec written, the cluster specs resolving the WCDS job's
+// calibration when they start (the same specs CalibrateOnWcds gives them, see
+// ResolveCalibrationJob).
+void PlanOnly(const PipelineOptions& o, std::vector<ReconstructionJob> jobs, PipelineReport* report) {
+  report->wcds_job_first = o.mapper.self_calibration.enabled && !jobs.empty();
+  if (report->wcds_job_first) {
+    jobs[0].mapper.num_threads = jobs[0].mapper.ba.num_threads = ResolveThreads(o.num_threads);
+    for (size_t j = 1; j < jobs.size(); ++j) jobs[j].calibration_job = jobs[0].output_dir;
   }
-  for (size_t j = 1; j < jobs->size(); ++j) {
-    ReconstructionJob& job = (*jobs)[j];
-    job.cameras = calibrated;
-    for (const auto& [id, camera] : calibrated) job.mapper.self_calibration.fixed_camera_ids.insert(id);
-  }
+  for (const ReconstructionJob& job : jobs) WriteTextFileAtomic(job.output_dir + ".spec.json", JobToJson(job).dump(2));
+  report->planned_jobs = std::move(jobs);
+  report->success = true;
+  report->message = std::to_string(report->planned_jobs.size()) + " job specs written";
 }
 
 // A camera the WCDS model was too small to calibrate but the clusters calibrated: the global
@@ -208,16 +215,21 @@ void AdoptClusterCalibration(const Database& db, const PipelineOptions& o, const
 }
 
 void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
-                     std::vector<ReconstructionJob> jobs, Reconstruction* model, PipelineReport* report,
-                     const ProgressCallback& progress) {
+                     std::vector<ReconstructionJob> jobs, const JobExecutor& executor, Reconstruction* model,
+                     PipelineReport* report, const ProgressCallback& progress) {
   Stage run("jobs", report);
+  const JobExecutor::RunJobs run_jobs =
+      executor.run_jobs ? executor.run_jobs
+                        : [&o](const std::vector<ReconstructionJob>& batch, const ProgressCallback& p) {
+                            return RunReconstructionJobs(batch, o.num_threads, p);
+                          };
   const bool calibrate_first = o.mapper.self_calibration.enabled && !jobs.empty();
-  if (calibrate_first) CalibrateOnWcds(o, db, &jobs, report, progress);
+  if (calibrate_first) CalibrateOnWcds(o, db, run_jobs, &jobs, report, progress);
   const size_t first_job = calibrate_first ? 1 : 0;
   for (size_t j = first_job; j < jobs.size(); ++j)
     WriteTextFileAtomic(jobs[j].output_dir + ".spec.json", JobToJson(jobs[j]).dump(2));
-  std::vector<JobResult> results = RunReconstructionJobs(
-      std::vector<ReconstructionJob>(jobs.begin() + first_job, jobs.end()), o.num_threads, progress);
+  std::vector<JobResult> results =
+      run_jobs(std::vector<ReconstructionJob>(jobs.begin() + first_job, jobs.end()), progress);
   for (JobResult& r : results) report->jobs.push_back(std::move(r));
   size_t ok = 0;
   for (const JobResult& j : report->jobs) {
@@ -318,7 +330,7 @@ void PipelineOptions::Check() const {
 }
 
 PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstruction* model,
-                                         const ProgressCallback& progress) {
+                                         const ProgressCallback& progress, const JobExecutor& executor) {
   o.Check();
   PSFM_CHECK(model != nullptr);
   Timer total;
@@ -335,11 +347,17 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
   WriteTextFileAtomic((fs::path(o.output_dir) / "match_graph.json").string(), MatchGraphToJson(graph).dump(1));
   graph_stage.Finish(std::to_string(graph.NumVertices()) + " images, " + std::to_string(graph.edges.size()) + " edges");
   report.num_images = graph.NumVertices();
+  // Jobs open the database immutable (jobs.h), which does not see what is still in the -wal file.
+  if (!db.read_only()) db.Checkpoint();
   *model = Reconstruction();
   if (o.mode == ReconstructMode::kIncremental) {
+    PSFM_CHECK_MSG(!executor.plan_only, "JobExecutor::plan_only needs the parallel mode");
     RunIncremental(o, graph, model, &report, progress);
+  } else if (executor.plan_only) {
+    PlanOnly(o, PlanParallelJobs(o, graph, &report), &report);
+    return report;
   } else {
-    RunJobsAndMerge(o, db, graph, PlanParallelJobs(o, graph, &report), model, &report, progress);
+    RunJobsAndMerge(o, db, graph, PlanParallelJobs(o, graph, &report), executor, model, &report, progress);
   }
   if (o.gps.enabled) {
     Stage gps("gps_align", &report);

@@ -8,6 +8,7 @@
 // before the graph are skipped when no image folder is given.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,10 @@ struct PipelineReport {
   std::vector<std::string> warnings;           // e.g. cameras with the default focal length
   bool self_calibration = false;               // intrinsics refined (else fixed, the paper's)
   std::vector<CameraCalibration> intrinsics;   // per camera of the final model: prior -> final
+  // JobExecutor::plan_only: the job specs as written (job 0 = the WCDS model), and whether the
+  // WCDS job must finish before the others start (their specs name it as calibration_job).
+  std::vector<ReconstructionJob> planned_jobs;
+  bool wcds_job_first = false;
   // Peak memory of the whole run: the largest stage peak. Each stage resets the kernel's
   // high-water mark, which also lowers what getrusage (and /usr/bin/time) report for the
   // process, so this, not an outside measurement, is the run's peak.
@@ -78,8 +83,23 @@ struct PipelineReport {
   nlohmann::json ToJson() const;       // the content of report.json
 };
 
+// Where the reconstruction jobs of the parallel mode run. The default runs them on
+// options.num_threads threads of this process (RunReconstructionJobs). A cluster runner sends
+// the same specs elsewhere (MPI ranks) and returns their results, or (a batch system) stops the
+// pipeline once the specs are written and merges in a later run.
+struct JobExecutor {
+  using RunJobs =
+      std::function<std::vector<JobResult>(const std::vector<ReconstructionJob>&, const ProgressCallback&)>;
+  RunJobs run_jobs;        // independent jobs to completion, results in job order; empty: threads
+  // Stop after the stage wcds_clusters with every spec written (jobs/<name>.spec.json; with
+  // self-calibration the cluster specs name the WCDS job as their calibration_job, so that all
+  // can be submitted at once). The report then holds planned_jobs and no model; nothing else is
+  // written.
+  bool plan_only = false;
+};
+
 // Runs the pipeline; *model receives the final model. Bad input throws InputError.
 PipelineReport RunReconstructionPipeline(const PipelineOptions& options, Reconstruction* model,
-                                         const ProgressCallback& progress = {});
+                                         const ProgressCallback& progress = {}, const JobExecutor& executor = {});
 
 }  // namespace psfm

@@ -1,0 +1,76 @@
+// Where `psfm reconstruct` runs its reconstruction jobs (--executor): on threads of this process
+// (the default, parallel/pipeline.h), as one Slurm job array (executor_slurm.cc), or on the ranks
+// of an MPI run (executor_mpi.cc). The jobs are the same specs (jobs/<name>.spec.json) in every
+// case, with seeds derived from the job, so every executor gives the same model.
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+#include "parallel/pipeline.h"
+
+namespace psfm::cli {
+
+// ---- Slurm -----------------------------------------------------------------------------------
+// On a shared file system: the stages up to the job plan (extract, pairs, match, graph, WCDS and
+// clusters) run where psfm is called; the WCDS job and the cluster jobs are one job array
+// (slurm/jobs.sbatch, element i = line i+1 of slurm/jobs.list); merging, final BA, GPS alignment,
+// geo-referencing and the report are one job (slurm/merge.sbatch) with an afterok dependency on
+// the array. With self-calibration the WCDS element is submitted first and the cluster elements
+// depend on it (they take its intrinsics). Job state is read from psfm's own files, never from
+// Slurm's accounting: jobs/<name>/job.json (done), slurm/state/<name>.{running,failed}.
+struct SlurmOptions {
+  std::string partition;    // sbatch --partition of every job; empty: the cluster's default
+  std::string account;      // sbatch --account; empty: the user's default
+  std::string time_limit;   // sbatch --time of every job (Slurm's format, e.g. 4:00:00); empty: default
+  std::string extra;        // more sbatch options for every job, separated by spaces
+  int max_running = 0;      // array elements at once (--array=...%K); 0: no limit
+  int mem_per_job_mb = 0;   // --mem of an array element, MiB; 0: estimated from the largest job
+  int merge_mem_mb = 0;     // --mem of the merge job, MiB; 0: estimated from all jobs
+  bool wait = false;        // block until the merge job ends, printing progress from the markers
+  double poll_s = 2;        // seconds between two looks at the markers and the queue (--wait)
+};
+
+// What the submitting run planned (RunReconstructionPipeline with JobExecutor::plan_only).
+struct SlurmPlan {
+  std::string output_dir;
+  std::string database_path;                   // the workspace database (for the estimates)
+  std::vector<ReconstructionJob> jobs;         // job 0 = the WCDS model
+  bool wcds_job_first = false;                 // the cluster elements depend on the WCDS element
+  std::vector<std::string> merge_arguments;    // `psfm reconstruct` arguments of the merge job
+  int merge_threads = 1;                       // --cpus-per-task of the merge job
+};
+
+// Writes slurm/{plan.json,jobs.list,jobs.sbatch,merge.sbatch}, submits the elements whose job is
+// not finished and the merge, and returns 0 (or, with options.wait, the merge's outcome: 0 when
+// the model is written, 1 when an element or the merge failed).
+int SubmitToSlurm(const SlurmPlan& plan, const SlurmOptions& options);
+
+// `--resume OUT`: resubmits the unfinished elements of an earlier submission and the merge
+// (cancelling the old merge job, which waits forever on a failed element); or only waits
+// (options.wait) when the earlier submission is still under way; 0 when nothing is left to do.
+int ResumeSlurm(const std::string& output_dir, const SlurmOptions& options);
+
+// The merge job's runner: loads each finished job folder; a job without one throws InputError
+// (so nothing is merged from partial results).
+JobExecutor::RunJobs FinishedJobsOnly();
+
+// The command-line arguments of `app` as parsed (option name, then its values), without the
+// options in `skip` (long names, e.g. "--executor").
+std::vector<std::string> ParsedArguments(const CLI::App& app, const std::vector<std::string>& skip);
+
+// ---- MPI -------------------------------------------------------------------------------------
+// True if psfm was built with MPI (CMake option PSFM_WITH_MPI).
+bool MpiAvailable();
+
+// Runs `rank0(run_jobs)` on rank 0 of MPI_COMM_WORLD, where run_jobs sends every job to the
+// other ranks, largest first, one at a time per rank, and returns the results in job order (each
+// loaded from the job's folder, as a resumed run would); the other ranks run jobs until rank 0
+// is done. With one rank, rank 0 runs them on threads. Returns rank 0's exit code on rank 0 and 0
+// on the others. MPI_Init/MPI_Finalize are called here.
+int RunWithMpi(int num_threads, const std::function<int(const JobExecutor::RunJobs&)>& rank0);
+
+}  // namespace psfm::cli
