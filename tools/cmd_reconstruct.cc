@@ -131,6 +131,7 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   }
   if (o.executor != "threads" && o.mode != "parallel")
     throw InputError("--executor " + o.executor + " needs --mode parallel");
+  if (o.executor == "slurm" && !o.merge_only) RequireSlurmCommands();
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
@@ -277,6 +278,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
     if (!o->resume_dir.empty()) {
       if (o->executor != "slurm") throw InputError("--resume needs --executor slurm");
       RequireInputFolder("--resume", o->resume_dir);
+      RequireSlurmCommands();
       return ResumeSlurm(o->resume_dir, o->slurm);
     }
     if (o->job_spec_path.empty() && o->pipeline.output_dir.empty()) throw InputError("--output is required");

@@ -44,6 +44,9 @@ struct SlurmPlan {
   int merge_threads = 1;                       // --cpus-per-task of the merge job
 };
 
+// Throws InputError unless sbatch, squeue and scancel are on the PATH (checked before planning).
+void RequireSlurmCommands();
+
 // Writes slurm/{plan.json,jobs.list,jobs.sbatch,merge.sbatch}, submits the elements whose job is
 // not finished and the merge, and returns 0 (or, with options.wait, the merge's outcome: 0 when
 // the model is written, 1 when an element or the merge failed).

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
 #include <ctime>
 #include <filesystem>
 #include <fstream>
@@ -474,6 +475,16 @@ int SubmitOrWait(const SlurmFolder& f, const StoredPlan& plan, const SlurmOption
 }
 
 }  // namespace
+
+void RequireSlurmCommands() {
+  const char* path = std::getenv("PATH");
+  for (const char* tool : {"sbatch", "squeue", "scancel"}) {
+    bool found = false;
+    std::istringstream dirs(path != nullptr ? path : "");
+    for (std::string d; !found && std::getline(dirs, d, ':');) found = !d.empty() && access((d + "/" + tool).c_str(), X_OK) == 0;
+    if (!found) throw InputError(std::string("--executor slurm: no ") + tool + " on the PATH (Slurm's client commands)");
+  }
+}
 
 int SubmitToSlurm(const SlurmPlan& plan, const SlurmOptions& o) {
   const SlurmFolder f(plan.output_dir);

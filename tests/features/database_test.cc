@@ -386,6 +386,40 @@ TEST(Database, ReadOnlyNeverChangesSchemaOrJournalMode) {
   EXPECT_THROW(Database db(dir.File("missing.db"), DatabaseMode::kReadOnly), InputError);
 }
 
+// Cluster jobs open the database immutable (no locks, no -wal/-shm files: network file
+// systems). Such a reader does not see what a writer left in the -wal file until the writer
+// checkpoints; a path with URI characters ('?', '%', '#') still names the file.
+TEST(Database, ImmutableSeesCheckpointedWritesOnlyAndCreatesNoFiles) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("odd?name%20#1.db");
+  {
+    Database writer(path);
+    writer.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+    writer.Checkpoint();
+    writer.WriteCamera(Camera::Pinhole(kInvalidCameraId, 20, 20, 10, 10, 5, 5));  // in the -wal file only
+    {
+      Database reader(path, DatabaseMode::kImmutable);
+      EXPECT_TRUE(reader.read_only());
+      EXPECT_EQ(reader.NumCameras(), 1u);
+    }
+    writer.Checkpoint();
+    EXPECT_EQ(std::filesystem::file_size(path + "-wal"), 0u);
+    Database reader(path, DatabaseMode::kImmutable);
+    EXPECT_EQ(reader.NumCameras(), 2u);
+  }
+  // No writer: the reader leaves no file beside the database and cannot write.
+  EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
+  const std::string before = FileBytes(path);
+  {
+    Database reader(path, DatabaseMode::kImmutable);
+    EXPECT_EQ(reader.NumCameras(), 2u);
+    EXPECT_THROW(reader.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5)), InputError);
+    EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
+    EXPECT_FALSE(std::filesystem::exists(path + "-shm"));
+  }
+  EXPECT_EQ(FileBytes(path), before);
+}
+
 TEST(Database, MustExist) {
   FeaturesTempDir dir;
   EXPECT_THROW(Database db(dir.File("missing.db"), true), InputError);

@@ -233,6 +233,11 @@ TEST(JobJson, EverySpecFieldIsPartOfTheReuseKey) {
   ReconstructionJob other_images = job;
   other_images.image_ids = {1, 2};
   EXPECT_FALSE(LoadJobResult(other_images).has_value());
+  ReconstructionJob other_calibration = job;
+  other_calibration.calibration_job = (dir / "wcds").string();
+  EXPECT_FALSE(LoadJobResult(other_calibration).has_value());
+  EXPECT_EQ(JobFromJson(JobToJson(other_calibration)).calibration_job, other_calibration.calibration_job);
+  EXPECT_FALSE(JobToJson(job).contains("calibration_job"));  // older specs stay as they were
   ReconstructionJob other_db = job;
   other_db.database_path = "other.sqlite";
   EXPECT_FALSE(LoadJobResult(other_db).has_value());

@@ -4,8 +4,8 @@
 #   1. a 150-image synthetic block through --executor slurm --wait gives the threaded run's model
 #      (same registered images, camera centres within 1e-6 m; same seed), and the jobs leave the
 #      shared database unchanged;
-#   2. fault: one array element is cancelled (scancel) -> the merge job never runs (no model);
-#      --resume resubmits only that element and the merge, and the result equals (1).
+#   2. fault: one array element is cancelled (scancel) -> --wait fails naming it, the merge job
+#      never runs (no model); --resume resubmits only that element and the merge, and the result equals (1).
 #   usage: slurm_test.sh PATH/TO/psfm
 # Exit 77 (ctest: skipped) only when Slurm cannot be started on this machine (no packages, not
 # root); in CI tools/install-deps.sh installs it and this script starts it.
@@ -54,11 +54,21 @@ num_jobs=$(wc -l <slurm/slurm/jobs.list)
 printf "threads %.1f s, slurm %.1f s (%d array elements + merge)\n" "$threads_s" "$slurm_s" "$num_jobs"
 
 # ---- 2. a cancelled element: no merge; --resume resubmits only it --------------------------
-"$PSFM" "${REC[@]}" --output fault "${SLURM[@]}" --slurm-max-running 1 >fault.log 2>&1 || fail "fault submission"
+# --wait on it must end with the failure (and not merge).
+"$PSFM" "${REC[@]}" --output fault "${SLURM[@]}" --slurm-max-running 1 --wait >fault.log 2>&1 &
+waiter=$!
+for ((i = 0; i < 600; ++i)); do [ -f fault/slurm/submissions.json ] && break; sleep 0.2; done
 last=$((num_jobs - 1))
 array=$(grep -o '"[0-9]*_'"$last"'"' fault/slurm/submissions.json | tr -d '"')
 [ -n "$array" ] || fail "element $last not in fault/slurm/submissions.json"
 scancel "$array"
+set +e
+wait $waiter
+rc=$?
+set -e
+name=$(basename "$(sed -n "$((last + 1))p" fault/slurm/jobs.list)" .spec.json)
+[ $rc -eq 1 ] || fail "--wait returned $rc after an element was cancelled (expected 1)"
+grep -q "element(s) failed: $name; the merge does not run" fault.log || fail "--wait did not name the failed element"
 merge=$(grep -o '"merge_job": "[0-9]*"' fault/slurm/submissions.json | grep -o '[0-9]*')
 for ((i = 0; i < 600; ++i)); do  # until every element has left the queue
   [ "$(squeue -h -r -o %i | grep -c _)" -eq 0 ] && break
@@ -69,7 +79,6 @@ sleep 2  # the scheduler marks the merge's dependency as failed
 reason=$(squeue -h -j "$merge" -o %r)
 [ "$reason" = DependencyNeverSatisfied ] || fail "merge job $merge: reason '$reason', expected DependencyNeverSatisfied"
 [ ! -e fault/sparse ] && [ ! -e fault/slurm/state/merge.done ] || fail "the merge ran on partial results"
-name=$(basename "$(sed -n "$((last + 1))p" fault/slurm/jobs.list)" .spec.json)
 [ ! -e "fault/jobs/$name/job.json" ] || fail "the cancelled element $array finished anyway"
 finished=$(ls fault/jobs/*/job.json | wc -l)
 [ "$finished" -eq "$last" ] || fail "$finished of $last other elements finished"
