@@ -577,7 +577,7 @@ std::vector<std::string> ParsedArguments(const CLI::App& app, const std::vector<
     if (opt->count() == 0 || opt->get_lnames().empty()) continue;
     const std::string name = "--" + opt->get_lnames()[0];
     if (std::find(skip.begin(), skip.end(), name) != skip.end()) continue;
-    if (opt->get_type_size() == 0) {  // a flag
+    if (opt->get_expected_max() == 0) {  // a flag
       args.push_back(name);
       continue;
     }

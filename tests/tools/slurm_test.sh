@@ -36,7 +36,7 @@ cat start.log
 
 synth_block block || fail "synth-block"
 db_sum=$(md5sum <block/database.db)
-REC=(reconstruct --database block/database.db --threads 2 --seed 7 --cluster-size 40)
+REC=(reconstruct --database block/database.db --threads 2 --seed 7 --cluster-size 40 --no-gps)  # a flag too: passed to the merge job
 SLURM=(--executor slurm --slurm-poll 0.3)
 
 # ---- 1. threads vs slurm ------------------------------------------------------------------
