@@ -195,14 +195,14 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
                "prints the Slurm job ids and returns");
   app.add_option("--resume", o->resume_dir,
                  "slurm: resubmit the elements of the earlier run in this output folder that have no finished "
-                 "job, and the merge (or only --wait if it is still under way)");
+                 "job, and the merge (or only --wait if it is still under way); none: plan and submit a new run");
   app.add_flag("--merge-only", o->merge_only,
                "Only merge finished jobs (jobs/<name>/job.json of the planned specs; any missing one: exit "
                "without merging); the Slurm merge job runs this, with the database read only");
   app.add_option("--slurm-partition", s.partition, "slurm: sbatch --partition of every job; none: the default");
   app.add_option("--slurm-account", s.account, "slurm: sbatch --account of every job; none: the default");
   app.add_option("--slurm-time", s.time_limit, "slurm: sbatch --time of every job, e.g. 4:00:00; none: the default");
-  app.add_option("--slurm-options", s.extra, "slurm: more sbatch options for every job, e.g. --qos=long");
+  app.add_option("--slurm-options", s.extra, "slurm: more sbatch options for every job, e.g. --qos=long; none: only psfm's own");
   app.add_option("--slurm-max-running", s.max_running, "slurm: array elements at once (--array=...%K); 0: no limit");
   app.add_option("--slurm-mem", s.mem_per_job_mb,
                  "slurm: --mem of an array element in MiB; 0: estimated from the largest job's keypoints");
