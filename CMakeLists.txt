@@ -193,6 +193,11 @@ if(PSFM_BUILD_TESTS)
     # Exit 77: skipped (e.g. slurm_test.sh when Slurm cannot be started on this machine).
     set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600 SKIP_RETURN_CODE 77)
   endforeach()
+  # The Slurm test runs four reconstructions of a 150-image block through a local Slurm (about
+  # 3.5 min on 2 busy cores).
+  if(TEST tools_slurm_test)
+    set_tests_properties(tools_slurm_test PROPERTIES TIMEOUT 900)
+  endif()
   # tests/tools/cli_test.cc runs the psfm binary itself.
   if(TARGET tools_cli_test)
     add_dependencies(tools_cli_test psfm)
