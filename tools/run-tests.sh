@@ -2,10 +2,10 @@
 # The test command of the README (= .ci/run): installs what is missing, then
 #   1. builds (Release) and runs the whole ctest suite          -> the test results come first
 #   2. the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s (tools/run-fuzz.sh)
-#   3. with PSFM_LANES=1 only: the ASan + UBSan lane (tools/run-sanitizers.sh asan) -> build-asan;
-#      not yet part of .ci/run (not yet run on the merged tree within the CI time budget)
+#   3. the ASan + UBSan lane (tools/run-sanitizers.sh asan: the geometry, features, mapper and
+#      tools suites and one small pipeline test) -> build-asan
 # Every part runs even if an earlier one failed; the exit status is non-zero if any failed.
-# PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check).
+# PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check); PSFM_ASAN=0 skips part 3.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 tools/install-deps.sh || exit 1
@@ -26,7 +26,7 @@ part "release build + tests" release_tests
 if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
   part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
 fi
-if [[ -n ${PSFM_LANES:-} ]]; then
+if [[ -z ${PSFM_TESTS_ONLY:-} && ${PSFM_ASAN:-1} != 0 ]]; then
   part "ASan+UBSan lane" env -u BUILD_DIR tools/run-sanitizers.sh asan
 fi
 if [[ ${#failed[@]} -gt 0 ]]; then
