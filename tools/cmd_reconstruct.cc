@@ -112,6 +112,7 @@ SlurmPlan MakeSlurmPlan(const ReconstructCommandOptions& o, const PipelineReport
   plan.jobs = report.planned_jobs;
   plan.wcds_job_first = report.wcds_job_first;
   plan.merge_threads = ResolveThreads(p.num_threads);
+  plan.planning_stages = report.stages;
   plan.merge_arguments = ParsedArguments(app, {"--executor", "--wait", "--resume", "--images", "--database",
                                                "--threads", "--merge-only", "--slurm-partition", "--slurm-account",
                                                "--slurm-time", "--slurm-options", "--slurm-max-running",
@@ -176,6 +177,11 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   if (!report.success) {
     std::fprintf(stderr, "psfm reconstruct: no model could be reconstructed\n");
     return 1;
+  }
+  if (o.merge_only) {  // the stages that ran before the jobs, where psfm was called
+    nlohmann::json json = report.ToJson();
+    AddPlanningStages(p.output_dir, &json);
+    WriteTextFileAtomic((fs::path(p.output_dir) / "report.json").string(), json.dump(2));
   }
   const int rc = o.gcp_path.empty() ? 0 : Georeference(o, gcps, control, model);
   report::ReportInputs inputs = report::LoadReportInputs(o.pipeline.output_dir);

@@ -42,7 +42,13 @@ struct SlurmPlan {
   bool wcds_job_first = false;                 // the cluster elements depend on the WCDS element
   std::vector<std::string> merge_arguments;    // `psfm reconstruct` arguments of the merge job
   int merge_threads = 1;                       // --cpus-per-task of the merge job
+  std::vector<StageRecord> planning_stages;    // extract .. wcds_clusters, as run where psfm was called
 };
+
+// The merge job's report.json: its stages extract, pairs and match (skipped: it only reads the
+// database) replaced by the planning run's (slurm/planning_stages.json), so the report shows
+// where the time went. No-op without that file.
+void AddPlanningStages(const std::string& output_dir, nlohmann::json* report_json);
 
 // Throws InputError unless sbatch, squeue and scancel are on the PATH (checked before planning).
 void RequireSlurmCommands();

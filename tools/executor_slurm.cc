@@ -212,11 +212,18 @@ void AppendSubmission(const SlurmFolder& f, const Submission& s) {
 }
 
 // What squeue says about the given jobs (one line per array element): id -> (state, reason).
-// Jobs that left the queue are absent. Never uses Slurm's accounting.
+// Jobs that left the queue are absent. Never uses Slurm's accounting. Throws SqueueError when
+// squeue fails for another reason than "none of these jobs is known any more" (e.g. the
+// controller does not answer): then nothing can be concluded about the elements.
+struct SqueueError : InputError {
+  using InputError::InputError;
+};
 std::map<std::string, std::pair<std::string, std::string>> QueueState(const std::vector<std::string>& job_ids) {
   std::map<std::string, std::pair<std::string, std::string>> state;
   if (job_ids.empty()) return state;
   const CommandOutput out = RunCommand({"squeue", "-h", "-r", "-j", Join(job_ids, ","), "-o", "%i|%t|%r"});
+  if (out.status != 0 && out.output.find("Invalid job id") == std::string::npos)
+    throw SqueueError("squeue failed: " + out.output);
   std::istringstream lines(out.output);
   for (std::string line; std::getline(lines, line);) {
     const size_t a = line.find('|'), b = line.rfind('|');
@@ -324,7 +331,8 @@ void WriteScripts(const SlurmPlan& plan, const StoredPlan& stored, const SlurmOp
 // Counts of the elements of one submission, from the markers and the queue.
 struct Progress {
   size_t done = 0, running = 0, queued = 0;
-  std::vector<std::string> failed;  // failed marker, or left the queue without a result
+  std::vector<std::string> failed;  // failed marker, left the queue without a result, or blocked
+  std::vector<std::string> blocked; // Slurm ids of elements waiting on a failed one (never run)
   std::string merge;                // queued, running, done, failed, never (dependency), gone
   std::string Line(size_t num_jobs) const {
     std::ostringstream s;
@@ -348,6 +356,7 @@ Progress Look(const SlurmFolder& f, const StoredPlan& plan, const Submission& su
     auto e = sub.element_ids.find(i);
     auto q = e == sub.element_ids.end() ? queue.end() : queue.find(e->second);
     if (fs::exists(f.state / (job.name + ".failed")) || q == queue.end()) p.failed.push_back(job.name);
+    else if (q->second.second == "DependencyNeverSatisfied") p.failed.push_back(job.name), p.blocked.push_back(q->first);
     else if (q->second.first == "PD") ++p.queued;
     else ++p.running;
   }
@@ -372,7 +381,14 @@ void PrintFollow(const SlurmFolder& f, const Submission& sub) {
 int Wait(const SlurmFolder& f, const StoredPlan& plan, const Submission& sub, const SlurmOptions& o) {
   std::string last;
   for (;;) {
-    const Progress p = Look(f, plan, sub);
+    Progress p;
+    try {
+      p = Look(f, plan, sub);
+    } catch (const SqueueError& e) {  // the controller is busy or restarting: look again later
+      Warn(e.what());
+      std::this_thread::sleep_for(std::chrono::duration<double>(o.poll_s));
+      continue;
+    }
     const std::string line = p.Line(plan.jobs.size());
     if (line != last) std::printf("%s\n", line.c_str()), std::fflush(stdout), last = line;
     if (p.merge == "done") {
@@ -454,6 +470,12 @@ Earlier CheckEarlier(const SlurmFolder& f, const StoredPlan& plan) {
   if (p.running + p.queued > 0)
     throw InputError("elements of the earlier submission are still in the queue (squeue -j " +
                      Join(last->array_ids, ",") + "); wait until they end (or scancel them), then resume");
+  if (!p.blocked.empty()) {  // e.g. the cluster elements behind a failed WCDS element
+    std::vector<std::string> argv = {"scancel"};
+    argv.insert(argv.end(), p.blocked.begin(), p.blocked.end());
+    RunCommand(argv);
+    std::printf("cancelled %zu earlier element(s) that waited on a failed one\n", p.blocked.size());
+  }
   if (p.merge == "queued" || p.merge[0] == 'n') {
     RunCommand({"scancel", last->merge_id});
     std::printf("cancelled the earlier merge job %s (it waited on a failed element)\n", last->merge_id.c_str());
@@ -529,6 +551,9 @@ int SubmitToSlurm(const SlurmPlan& plan, const SlurmOptions& o) {
   j["merge_arguments"] = plan.merge_arguments;
   WriteScripts(plan, stored, o, f, merge_mem);
   WriteTextFileAtomic((f.dir / "plan.json").string(), j.dump(2));
+  nlohmann::json stages = nlohmann::json::array();
+  for (const StageRecord& stage : plan.planning_stages) stages.push_back(StageToJson(stage));
+  WriteTextFileAtomic((f.dir / "planning_stages.json").string(), stages.dump(2));
   std::printf("slurm: %zu jobs (%s), scripts in %s\n", stored.jobs.size(),
               stored.wcds_job_first ? "the WCDS job first: self-calibration" : "one array", f.dir.string().c_str());
   return SubmitOrWait(f, stored, o);
@@ -545,6 +570,18 @@ int ResumeSlurm(const std::string& output_dir, const SlurmOptions& o) {
     return 0;
   }
   return SubmitOrWait(f, plan, o);
+}
+
+void AddPlanningStages(const std::string& output_dir, nlohmann::json* report_json) {
+  const fs::path path = SlurmFolder(output_dir).dir / "planning_stages.json";
+  if (!fs::exists(path) || !report_json->contains("stages")) return;
+  const nlohmann::json planned = ReadJson(path);
+  for (nlohmann::json& stage : (*report_json)["stages"]) {
+    if (!stage.value("skipped", false)) continue;
+    for (const nlohmann::json& p : planned)
+      if (p.value("name", "") == stage.value("name", "-")) stage = p;
+  }
+  (*report_json)["executor"] = "slurm";
 }
 
 JobExecutor::RunJobs FinishedJobsOnly() {
