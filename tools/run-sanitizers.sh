@@ -10,10 +10,11 @@
 #                                  threads (thread pool, match graph, jobs, merging, pipeline).
 #   tools/run-sanitizers.sh asan-all   ASan + UBSan on the whole suite (slow: ~30 min of tests).
 #   SAN_BUILD_ONLY=1 tools/run-sanitizers.sh LANE   build only
+#   SAN_EXCLUDE=REGEX tools/run-sanitizers.sh LANE  leave out the ctest tests REGEX matches
 #
 # A sanitizer report fails the test that triggered it (halt_on_error / exitcode), so ctest's
-# summary lists it. Reports inside third-party libraries are suppressed in tools/sanitizers/
-# (each entry says why); psfm's own findings are fixed, never suppressed.
+# summary lists it. No suppression file is used: psfm's own findings are fixed, not suppressed;
+# a report inside a third-party library would get a suppression file with the reason per entry.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 lane=${1:-asan}
@@ -69,14 +70,18 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-halt_on_error=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 export TSAN_OPTIONS=${TSAN_OPTIONS:-halt_on_error=1:second_deadlock_stack=1}
 cd "$BUILD_DIR"
-rc=0
+# SAN_EXCLUDE=REGEX leaves out the ctest tests it matches (e.g. to trim the lane on a slow machine).
+exclude=()
+[[ -n ${SAN_EXCLUDE:-} ]] && exclude=(-E "$SAN_EXCLUDE")
+start=$SECONDS rc=0
 if [[ $lane == asan-all ]]; then
-  ctest --output-on-failure -j "$(nproc)" --timeout 1800 || rc=$?
+  ctest --output-on-failure -j "$(nproc)" --timeout 1800 "${exclude[@]}" || rc=$?
 else
   if [[ ${#layers[@]} -gt 0 ]]; then
     label_regex=$(IFS='|'; echo "^(${layers[*]})\$")
-    ctest --output-on-failure -j "$(nproc)" --timeout 1200 -L "$label_regex" || rc=$?
+    ctest --output-on-failure -j "$(nproc)" --timeout 1200 -L "$label_regex" "${exclude[@]}" || rc=$?
   fi
-  ctest --output-on-failure -j "$(nproc)" --timeout 1200 -R "$extra_regex" || rc=$?
+  ctest --output-on-failure -j "$(nproc)" --timeout 1200 -R "$extra_regex" "${exclude[@]}" || rc=$?
 fi
+echo "run-sanitizers: $lane tests took $((SECONDS - start)) s"
 exit $rc
