@@ -19,6 +19,7 @@ using testing::FeaturesTempDir;
 SiftOptions SmallSift() {
   SiftOptions sift;
   sift.max_num_features = 300;
+  sift.max_num_orientations = 0;  // exactly 300 descriptors per image
   return sift;
 }
 
