@@ -137,8 +137,9 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnRenderedSurvey) {
   RecordProperty("recall", std::to_string(recall));
   std::printf("rendered survey: %zu images, %zu overlapping pairs, %zu retrieved (K = %d), recall %.3f, %zu words\n",
               n, overlapping.size(), pairs.size(), options.top_k, recall, tree.NumWords());
-  // Measured: recall 0.958 (a miss rate of 0.042; 0.9 allows 2.4x that), 417 pairs retrieved.
-  EXPECT_GE(recall, 0.9);
+  // Measured: recall 0.969 (a miss rate of 0.031; 0.91 allows 2.9x that), 415 pairs retrieved
+  // (session 6, two orientations per location; 0.958 and 417 with one).
+  EXPECT_GE(recall, 0.91);
   // Top-K retrieval: every image is in at least K pairs (its own K best), and there are at
   // most n K distinct pairs (each query adds at most K): 735 here, of 1,176 in all.
   std::map<image_t, size_t> pairs_of;
