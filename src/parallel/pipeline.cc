@@ -322,10 +322,11 @@ void PipelineOptions::Check() const {
   clustering.Check();
   merge.Check();
   gps.Check();
+  // Value checks of the pair stages even when a database skips them: a bad flag is an error.
+  gps_pair.Check();
+  retrieval.Check();
   if (!image_dir.empty()) {
-    gps_pair.Check();
     extraction.Check();
-    retrieval.Check();
     matching.Check();
   }
 }
