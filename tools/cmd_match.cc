@@ -78,6 +78,9 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
   app.add_option("--max-distance", o->matching.matching.max_distance,
                  "Max descriptor distance (L2 between unit-norm RootSIFT)")
       ->capture_default_str();
+  app.add_flag("!--no-guided", o->matching.guided_matching,
+               "Keep the verified inliers of the putative matches only; by default the pair's features are "
+               "re-matched among the candidates the verified geometry allows (guided matching)");
   app.add_option("--min-inliers", o->matching.verification.min_num_inliers,
                  "Verified pairs need at least this many inliers")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include "core/random.h"
 #include "core/thread_pool.h"
 #include "core/timer.h"
+#include "features/guided_matching.h"
 #include "features/matcher.h"
 
 namespace psfm {
@@ -86,6 +87,58 @@ TwoViewGeometryRecord Verify(const Camera& camera1, const Camera& camera2, const
   return record;
 }
 
+// The geometry guided matching follows: F of E for calibrated configurations, F, or H (planar).
+bool GuidedGeometryOf(const Camera& camera1, const Camera& camera2, const TwoViewGeometryRecord& record,
+                      GuidedGeometry* geometry) {
+  const bool has_e = !record.E.isZero(), has_f = !record.F.isZero();
+  switch (record.config) {
+    case TwoViewConfig::kCalibrated:
+    case TwoViewConfig::kPlanarOrPanoramic:
+    case TwoViewConfig::kUncalibrated:
+      if (!has_e && !has_f) return false;
+      geometry->F = has_e && record.config != TwoViewConfig::kUncalibrated
+                        ? FundamentalFromEssential(camera1, camera2, record.E)
+                        : record.F;
+      return true;
+    case TwoViewConfig::kPlanar:
+      geometry->use_homography = true;
+      geometry->H = record.H;
+      return !record.H.isZero();
+    default:
+      return false;
+  }
+}
+
+// Replaces a verified record's inliers by the guided matches, keeping every earlier inlier whose
+// two features the guided matches do not use (sorted by idx1).
+void GuideInliers(const Camera& camera1, const Camera& camera2, const std::vector<Eigen::Vector2d>& points1,
+                  const Descriptors& descriptors1, const std::vector<Eigen::Vector2d>& points2,
+                  const Descriptors& descriptors2, const MatchingOptions& options, TwoViewGeometryRecord* record) {
+  GuidedGeometry geometry;
+  if (record->inliers.empty() || !GuidedGeometryOf(camera1, camera2, *record, &geometry)) return;
+  GuidedMatchingOptions guided;
+  guided.max_error_px = options.verification.max_error_px;
+  guided.max_ratio = options.matching.max_ratio;
+  guided.max_distance = options.matching.max_distance;
+  guided.cross_check = options.matching.cross_check;
+  std::vector<FeatureMatch> matches = GuidedMatches(points1, descriptors1, points2, descriptors2, geometry, guided);
+  std::unordered_set<point2D_t> used1, used2;
+  for (const FeatureMatch& m : matches) used1.insert(m.idx1), used2.insert(m.idx2);
+  for (const FeatureMatch& m : record->inliers)
+    if (used1.count(m.idx1) == 0 && used2.count(m.idx2) == 0) matches.push_back(m);
+  std::sort(matches.begin(), matches.end(),
+            [](const FeatureMatch& a, const FeatureMatch& b) { return a.idx1 < b.idx1; });
+  record->inliers = std::move(matches);
+}
+
+// Undistorted pixel of every keypoint (the frame of F and H).
+std::vector<Eigen::Vector2d> UndistortedKeypoints(const Camera& camera, const std::vector<Keypoint>& keypoints) {
+  std::vector<Eigen::Vector2d> pixels;
+  pixels.reserve(keypoints.size());
+  for (const Keypoint& k : keypoints) pixels.emplace_back(k.x, k.y);
+  return UndistortedPixels(camera, pixels);
+}
+
 // Normalises, deduplicates and validates the input pairs; drops the already verified ones.
 std::vector<PairTask> PlanTasks(const Database& database, const std::vector<std::pair<image_t, image_t>>& pairs,
                                 MatchingSummary* summary) {
@@ -146,8 +199,8 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     for (size_t t = begin; t < end; ++t) {
       block_images.push_back(tasks[t].id1);
       block_images.push_back(tasks[t].id2);
-      if (tasks[t].need_matching) need_descriptors.insert({tasks[t].id1, tasks[t].id2});
-      else tasks[t].matches = database->ReadMatches(tasks[t].id1, tasks[t].id2);
+      if (tasks[t].need_matching || options.guided_matching) need_descriptors.insert({tasks[t].id1, tasks[t].id2});
+      if (!tasks[t].need_matching) tasks[t].matches = database->ReadMatches(tasks[t].id1, tasks[t].id2);
     }
     std::sort(block_images.begin(), block_images.end());
     block_images.erase(std::unique(block_images.begin(), block_images.end()), block_images.end());
@@ -155,6 +208,9 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     std::map<image_t, Descriptors> descriptors;
     for (image_t id : block_images) keypoints[id] = database->ReadKeypoints(id);
     for (image_t id : need_descriptors) descriptors[id] = database->ReadDescriptors(id);
+    std::map<image_t, std::vector<Eigen::Vector2d>> undistorted;
+    if (options.guided_matching)
+      for (image_t id : block_images) undistorted[id] = UndistortedKeypoints(cameras.at(camera_of.at(id)), keypoints.at(id));
     // k-d trees per image, in parallel (each tree seeded by its image id).
     const std::vector<image_t> index_images(need_descriptors.begin(), need_descriptors.end());
     std::vector<std::unique_ptr<FeatureIndex>> indices(index_images.size());
@@ -167,7 +223,7 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     for (double s : index_seconds) summary.matching_seconds += s;
     std::map<image_t, const FeatureIndex*> index_of;
     for (size_t i = 0; i < index_images.size(); ++i) index_of[index_images[i]] = indices[i].get();
-    descriptors.clear();
+    if (!options.guided_matching) descriptors.clear();
     // Match and verify the block's pairs in parallel; each writes only its own task.
     ParallelFor(begin, end, threads, [&](size_t t) {
       PairTask& task = tasks[t];
@@ -177,8 +233,13 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
       const Timer verify_timer;
       TwoViewOptions verification = options.verification;
       verification.seed = DeriveSeed(options.verification.seed, PairId(task.id1, task.id2));
-      task.geometry = Verify(cameras.at(camera_of.at(task.id1)), cameras.at(camera_of.at(task.id2)),
-                             keypoints.at(task.id1), keypoints.at(task.id2), task.matches, verification);
+      const Camera& camera1 = cameras.at(camera_of.at(task.id1));
+      const Camera& camera2 = cameras.at(camera_of.at(task.id2));
+      task.geometry = Verify(camera1, camera2, keypoints.at(task.id1), keypoints.at(task.id2), task.matches,
+                             verification);
+      if (options.guided_matching)
+        GuideInliers(camera1, camera2, undistorted.at(task.id1), descriptors.at(task.id1), undistorted.at(task.id2),
+                     descriptors.at(task.id2), options, &task.geometry);
       verify_seconds[t] = verify_timer.ElapsedSeconds();
       ReportProgress(progress, "match", ++done, tasks.size());
     });

@@ -80,6 +80,11 @@ struct MatchingOptions {
   FeatureMatchingOptions matching;
   TwoViewOptions verification;     // thresholds of VerifyTwoView (max_error_px, min_num_inliers, ...)
   int num_threads = 0;             // worker threads; <= 0 means all cores
+  // Guided matching (guided_matching.h): after verification, re-match the pair's features
+  // among the candidates the verified geometry allows (epipolar band / homography transfer
+  // within verification.max_error_px), with the same ratio, distance and cross-check tests;
+  // the stored inliers are those matches (raw matches stay the putative ones).
+  bool guided_matching = true;
   int max_images_per_block = 50;   // images whose descriptors and k-d trees are in memory at
                                    // once (~6 MB each at 8192 features); pairs are processed
                                    // in blocks and each block is committed in one transaction

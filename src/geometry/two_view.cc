@@ -7,10 +7,7 @@
 #include "geometry/relative_pose.h"
 
 namespace psfm {
-namespace {
-
-// Undistorted pixel of the pinhole part: K * ImageToNormalized(pixel).
-std::vector<Eigen::Vector2d> Undistort(const Camera& camera, const std::vector<Eigen::Vector2d>& pixels) {
+std::vector<Eigen::Vector2d> UndistortedPixels(const Camera& camera, const std::vector<Eigen::Vector2d>& pixels) {
   std::vector<Eigen::Vector2d> out;
   out.reserve(pixels.size());
   for (const auto& px : pixels) {
@@ -21,6 +18,17 @@ std::vector<Eigen::Vector2d> Undistort(const Camera& camera, const std::vector<E
   }
   return out;
 }
+
+Eigen::Matrix3d FundamentalFromEssential(const Camera& camera1, const Camera& camera2, const Eigen::Matrix3d& E) {
+  const auto k_inverse = [](const Camera& c) {
+    Eigen::Matrix3d k = Eigen::Matrix3d::Identity();
+    k << c.fx(), 0, c.cx(), 0, c.fy(), c.cy(), 0, 0, 1;
+    return Eigen::Matrix3d(k.inverse());
+  };
+  return k_inverse(camera2).transpose() * E * k_inverse(camera1);
+}
+
+namespace {
 
 std::vector<int> MaskToIndices(const std::vector<char>& mask) {
   std::vector<int> indices;
@@ -55,7 +63,7 @@ TwoViewGeometry VerifyTwoView(const Camera& camera1, const Camera& camera2,
   const size_t min_inliers = static_cast<size_t>(options.min_num_inliers);
   if (points1.size() < std::max<size_t>(min_inliers, 8)) return geometry;
 
-  const std::vector<Eigen::Vector2d> u1 = Undistort(camera1, points1), u2 = Undistort(camera2, points2);
+  const std::vector<Eigen::Vector2d> u1 = UndistortedPixels(camera1, points1), u2 = UndistortedPixels(camera2, points2);
   OpenCvRobustOptions cv_options;
   cv_options.max_error_px = options.max_error_px;
   cv_options.confidence = options.confidence;

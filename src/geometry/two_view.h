@@ -52,6 +52,14 @@ struct TwoViewGeometry {
 //   else F with >= min inliers -> kUncalibrated; else H alone -> kPlanar; else kDegenerate;
 //   and kPlanarOrPanoramic instead of kCalibrated/kUncalibrated when H explains more than
 //   max_h_inlier_ratio of the E/F inliers. `inliers` are those of the chosen E, F or H.
+// Undistorted pixel of the pinhole part of each point: K * ImageToNormalized(pixel), the
+// coordinates F and H of VerifyTwoView refer to.
+std::vector<Eigen::Vector2d> UndistortedPixels(const Camera& camera, const std::vector<Eigen::Vector2d>& pixels);
+
+// The fundamental matrix on undistorted pixels (x2^T F x1 = 0) of a calibrated geometry's E:
+// K2^-T E K1^-1 with the pinhole parts of the cameras.
+Eigen::Matrix3d FundamentalFromEssential(const Camera& camera1, const Camera& camera2, const Eigen::Matrix3d& E);
+
 TwoViewGeometry VerifyTwoView(const Camera& camera1, const Camera& camera2,
                               const std::vector<Eigen::Vector2d>& points1,
                               const std::vector<Eigen::Vector2d>& points2, const TwoViewOptions& options);

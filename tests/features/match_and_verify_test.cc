@@ -1,3 +1,4 @@
+#include <cstdio>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -39,6 +40,39 @@ void WriteScene(Database* db) {
   transaction.Commit();
 }
 
+// Inliers of pair (1, 2) that agree with the true homography within 4 px, and their number.
+std::pair<size_t, size_t> VerifiedWarpedPair(bool guided) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  MatchingOptions options;
+  options.num_threads = 1;
+  options.guided_matching = guided;
+  MatchAndVerifyPairs(&db, {{1, 2}}, options);
+  const auto g = db.ReadTwoViewGeometry(1, 2);
+  if (!g.has_value()) return {0, 0};
+  if (!guided) {
+    EXPECT_GE(db.ReadMatches(1, 2).size(), g->inliers.size());  // inliers of the putative matches
+  }
+  const auto k1 = db.ReadKeypoints(1), k2 = db.ReadKeypoints(2);
+  size_t good = 0;
+  for (const FeatureMatch& m : g->inliers) {
+    const Eigen::Vector3d p = TestHomography() * Eigen::Vector3d(k1[m.idx1].x, k1[m.idx1].y, 1);
+    if (std::hypot(p.x() / p.z() - k2[m.idx2].x, p.y() / p.z() - k2[m.idx2].y) < 4.0) ++good;
+  }
+  return {good, g->inliers.size()};
+}
+
+TEST(MatchAndVerifyPairs, GuidedMatchingAddsCorrectInliers) {
+  const auto [good_plain, plain] = VerifiedWarpedPair(false);
+  const auto [good_guided, guided] = VerifiedWarpedPair(true);
+  std::printf("warped pair: %zu of %zu inliers correct without guided matching, %zu of %zu with\n", good_plain,
+              plain, good_guided, guided);
+  EXPECT_GT(plain, 150u);
+  EXPECT_GT(good_guided, good_plain);
+  EXPECT_GT(good_guided, 0.97 * guided);
+}
+
 TEST(MatchAndVerifyPairs, WarpedPairVerifiedUnrelatedPairNot) {
   FeaturesTempDir dir;
   Database db(dir.File("db.db"));
@@ -63,7 +97,7 @@ TEST(MatchAndVerifyPairs, WarpedPairVerifiedUnrelatedPairNot) {
   ASSERT_TRUE(g.has_value());
   EXPECT_NE(g->config, TwoViewConfig::kDegenerate);
   EXPECT_GT(g->inliers.size(), 150u);
-  EXPECT_GE(db.ReadMatches(1, 2).size(), g->inliers.size());
+  // Guided matching (the default) may verify more matches than the putative ones.
   // Every inlier agrees with the true homography.
   const auto k1 = db.ReadKeypoints(1), k2 = db.ReadKeypoints(2);
   int good = 0;
