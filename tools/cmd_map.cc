@@ -23,6 +23,7 @@
 #include "scene/mapper_input.h"
 #include "scene/ply.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -192,15 +193,23 @@ int RunMap(const MapCommandOptions& o) {
   return 0;
 }
 
-// Names of IncrementalMapperOptions fields in Check() messages -> flags of map and reconstruct.
-std::vector<std::pair<std::string, std::string>> MapperFlags() {
-  return {{"IncrementalMapperOptions.min_num_matches", "--min-num-matches"},
-          {"IncrementalMapperOptions.init_min_num_inliers", "--init-min-num-inliers"},
-          {"IncrementalMapperOptions.init_min_tri_angle_deg", "--init-min-tri-angle"},
-          {"IncrementalMapperOptions.abs_pose_max_error_px", "--abs-pose-max-error"},
-          {"IncrementalMapperOptions.abs_pose_min_num_inliers", "--abs-pose-min-num-inliers"},
-          {"IncrementalMapperOptions.global_ba_growth", "--global-ba-growth"},
-          {"IncrementalMapperOptions.local_ba_num_images", "--local-ba-images"}};
+// The mapper options `map` exposes: one entry per flag (binding, help and the flag in Check()
+// errors all come from here; tools/field_flags.h).
+const std::vector<FieldFlag>& MapperFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"seed", "--seed", "Seed of every RANSAC stream"},
+      {"min_num_matches", "--min-num-matches", "Ignore pairs with fewer verified matches"},
+      {"init_min_num_inliers", "--init-min-num-inliers", "Initial pair: minimum relative-pose inliers"},
+      {"init_min_tri_angle_deg", "--init-min-tri-angle", "Initial pair: minimum median triangulation angle, degrees"},
+      {"abs_pose_max_error_px", "--abs-pose-max-error", "Registration RANSAC threshold, pixels"},
+      {"abs_pose_min_num_inliers", "--abs-pose-min-num-inliers", "Registration: minimum inliers"},
+      {"global_ba_growth", "--global-ba-growth", "Global BA each time the model grows by this fraction"},
+      {"local_ba_num_images", "--local-ba-images", "Images in the local BA window"},
+      {"self_calibration.enabled", "--refine-intrinsics",
+       "Self-calibrate: refine focal, k1, k2 in global BAs within bounds (see psfm reconstruct --intrinsics); "
+       "fixed by default"},
+  };
+  return table;
 }
 
 const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a workspace database", [](CLI::App& app) {
@@ -211,26 +220,14 @@ const RegisterCommand kRegisterMap({"map", "Incremental reconstruction from a wo
   app.add_option("--image-list", o->image_list_path, "Reconstruct only the images named in this file (one per line); none: all images");
   app.add_option("--images", o->image_dir, "Image folder, only used to colour the points; none: grey points");
   AddThreadsOption(app, &o->mapper.num_threads, "bundle adjustment");
-  app.add_option("--seed", o->mapper.seed, "Seed of every RANSAC stream");
-  app.add_option("--min-num-matches", o->mapper.min_num_matches, "Ignore pairs with fewer verified matches");
-  app.add_option("--init-min-num-inliers", o->mapper.init_min_num_inliers, "Initial pair: minimum relative-pose inliers");
-  app.add_option("--init-min-tri-angle", o->mapper.init_min_tri_angle_deg,
-                 "Initial pair: minimum median triangulation angle, degrees");
-  app.add_option("--abs-pose-max-error", o->mapper.abs_pose_max_error_px, "Registration RANSAC threshold, pixels");
-  app.add_option("--abs-pose-min-num-inliers", o->mapper.abs_pose_min_num_inliers, "Registration: minimum inliers");
-  app.add_option("--global-ba-growth", o->mapper.global_ba_growth,
-                 "Global BA each time the model grows by this fraction");
-  app.add_option("--local-ba-images", o->mapper.local_ba_num_images, "Images in the local BA window");
-  app.add_flag("--refine-intrinsics", o->mapper.self_calibration.enabled,
-               "Self-calibrate: refine focal, k1, k2 in global BAs within bounds (see psfm reconstruct "
-               "--intrinsics); fixed by default");
+  AddFieldFlags(app, &o->mapper, MapperFieldFlags());
   auto single = std::make_shared<bool>(false);
   app.add_flag("--single-model", *single, "Stop after the first model instead of reconstructing every component");
   return [o, single]() {
     o->mapper.multiple_models = !*single;
     return RunMap(*o);
   };
-}, MapperFlags()});
+}, FieldFlagNames<IncrementalMapperOptions>(MapperFieldFlags())});
 
 }  // namespace
 }  // namespace psfm::cli

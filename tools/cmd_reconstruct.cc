@@ -16,6 +16,7 @@
 #include "georef/georeference.h"
 #include "parallel/pipeline.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/executor.h"
 #include "tools/gcp_inputs.h"
 #include "tools/output_guard.h"
@@ -211,15 +212,30 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
   app.add_option("--slurm-poll", s.poll_s, "slurm: seconds between two looks at the markers and the queue (--wait)");
 }
 
+// The merge and mapper options `reconstruct` exposes (tools/field_flags.h).
+const std::vector<FieldFlag>& MergeFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"max_error_px", "--merge-max-error", "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels"}};
+  return table;
+}
+const std::vector<FieldFlag>& SelfCalibrationFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"refine_principal_point", "--refine-principal-point",
+       "With self-calibration, also refine the principal point (off: it stays at the prior's)"}};
+  return table;
+}
+
 std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
   std::vector<std::pair<std::string, std::string>> flags = SiftFlags();
+  for (const auto& names : {FieldFlagNames<AlignmentOptions>(MergeFieldFlags()),
+                            FieldFlagNames<SelfCalibrationOptions>(SelfCalibrationFieldFlags())})
+    flags.insert(flags.end(), names.begin(), names.end());
   flags.insert(flags.end(), {{"match graph option min_num_inliers", "--min-inliers"},
           {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
           {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
           {"normalized cut option cluster_size", "--cluster-size"},
           {"retrieval option top_k", "--top-k"}, {"retrieval option min_score_ratio", "--score-ratio"},
           {"retrieval option min_top_k", "--min-top-k"},
-          {"alignment.max_error_px", "--merge-max-error"},
           {"georef: gcp_image_long_side_px", "--gcp-image-size"}});
   return flags;
 }
@@ -251,8 +267,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
       ->capture_default_str();
   AddThreadsOption(app, &p.num_threads, "parallel jobs, and threads of single-job stages");
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
-  app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
-                 "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
+  AddFieldFlags(app, &p.merge.alignment, MergeFieldFlags());
   app.add_option("--intrinsics", o->intrinsics,
                  "auto: self-calibrate when no --camera is given, else keep the camera file's intrinsics fixed "
                  "(the paper); fixed: never refine (EXIF focal, no distortion without --camera); refine: "
@@ -264,8 +279,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
       ->check(CLI::IsMember({"auto", "fixed", "refine"}))
       ->capture_default_str();
   app.add_flag("--refine-intrinsics", o->refine_intrinsics, "Same as --intrinsics refine (deprecated)");
-  app.add_flag("--refine-principal-point", p.mapper.self_calibration.refine_principal_point,
-               "With self-calibration, also refine the principal point (off: it stays at the prior's)");
+  AddFieldFlags(app, &p.mapper.self_calibration, SelfCalibrationFieldFlags());
   app.add_option("--gps-prior-sigma", p.gps.prior_sigma_m,
                  "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
                  "(0: off, the model is only similarity-aligned to the GPS)")

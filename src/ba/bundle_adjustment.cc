@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <memory>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -48,10 +49,11 @@ struct Residual {
   bool constant_pose;
 };
 
-ceres::LossFunction* MakeLoss(const BundleAdjustmentOptions& o) {
-  switch (o.loss) {
-    case LossType::kHuber: return new ceres::HuberLoss(o.loss_scale_px);
-    case LossType::kCauchy: return new ceres::CauchyLoss(o.loss_scale_px);
+// The robust loss of the reprojection residuals (nullptr: squared loss), the one loss factory.
+ceres::LossFunction* MakeLoss(LossType type, double scale_px) {
+  switch (type) {
+    case LossType::kHuber: return new ceres::HuberLoss(scale_px);
+    case LossType::kCauchy: return new ceres::CauchyLoss(scale_px);
     case LossType::kTrivial: break;
   }
   return nullptr;
@@ -69,7 +71,9 @@ std::vector<Residual> CollectResiduals(const BundleAdjustmentConfig& config, con
       for (const Point2D& p : rec.images.at(id).points2D)
         if (p.HasPoint3D()) points.insert(p.point3D_id);
   std::vector<Residual> residuals;
+  point_ids->clear();
   for (point3D_t pid : points) {
+    const size_t first = residuals.size();
     for (const TrackElement& el : rec.points3D.at(pid).track) {
       const bool variable = config.variable_images.count(el.image_id) > 0;
       const bool constant = config.constant_images.count(el.image_id) > 0;
@@ -78,8 +82,11 @@ std::vector<Residual> CollectResiduals(const BundleAdjustmentConfig& config, con
       }
       residuals.push_back(Residual{el.image_id, pid, el.point2D_idx, !variable});
     }
+    if (residuals.size() - first < config.min_point_observations)
+      residuals.resize(first);
+    else
+      point_ids->push_back(pid);
   }
-  point_ids->assign(points.begin(), points.end());
   return residuals;
 }
 
@@ -132,6 +139,137 @@ class TranslationFixedComponentManifold : public ceres::Manifold {
   int k_;
 };
 
+// The Ceres problem of one Solve: parameter blocks point into the reconstruction (and the
+// control points); one loss for the tie-point residuals, owned here.
+class CeresProblem {
+ public:
+  CeresProblem(const BundleAdjustmentOptions& options, const BundleAdjustmentConfig& config, Reconstruction* rec)
+      : config_(config), rec_(rec), loss_(MakeLoss(options.loss, options.loss_scale_px)) {
+    ceres::Problem::Options problem_options;
+    problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_ = std::make_unique<ceres::Problem>(problem_options);
+    // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
+    if (options.refine_intrinsics)
+      for (const auto& [id, camera] : rec->cameras)
+        if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect_[id] = camera.fy() / camera.fx();
+  }
+
+  ceres::Problem* problem() { return problem_.get(); }
+  const std::set<image_t>& constant_used() const { return constant_used_; }
+  const std::set<camera_t>& cameras_used() const { return cameras_used_; }
+  double aspect(camera_t id) const { return aspect_.at(id); }
+
+  void AddTiePoints(const std::vector<Residual>& residuals) {
+    for (const Residual& r : residuals) {
+      const Image& image = rec_->images.at(r.image_id);
+      AddObservation(r.image_id, image.points2D[r.point2D_idx].xy, rec_->points3D.at(r.point3D_id).xyz.data(),
+                     r.constant_pose, loss_.get());
+    }
+  }
+
+  // Control points and camera-centre priors of config.priors; returns the number of priors.
+  size_t AddPriors() {
+    const BundleAdjustmentPriors& priors = config_.priors;
+    size_t num_priors = 0;
+    if (priors.control_points)
+      for (ControlPointConstraint& cp : *priors.control_points) num_priors += AddControlPoint(&cp);
+    for (const CameraCenterPrior& prior : priors.camera_centers) {
+      if (!config_.variable_images.count(prior.image_id)) continue;
+      Rigid3d& pose = rec_->images.at(prior.image_id).cam_from_world;
+      if (!problem_->HasParameterBlock(pose.rotation.coeffs().data())) continue;
+      PSFM_CHECK((prior.sigma_m.array() > 0).all());
+      problem_->AddResidualBlock(CameraCenterPriorCost::Create(prior.center, prior.sigma_m), nullptr,
+                                 pose.rotation.coeffs().data(), pose.translation.data());
+      ++num_priors;
+    }
+    return num_priors;
+  }
+
+  // Manifolds: unit quaternions of the variable images; refined intrinsics vary only in the
+  // focal length (fx; fy follows) and radial k1, k2, plus the principal point if asked (as
+  // COLMAP refines focal and radial terms): k3 and the tangential terms are poorly constrained
+  // by a UAV block and, left free from an EXIF prior, drift. Fixed intrinsics are baked into
+  // the cost functors.
+  void SetManifolds(bool refine_principal_point) {
+    for (image_t id : config_.variable_images) {
+      double* q = rec_->images.at(id).cam_from_world.rotation.coeffs().data();
+      if (problem_->HasParameterBlock(q)) problem_->SetManifold(q, new ceres::EigenQuaternionManifold);
+    }
+    std::vector<int> fixed_params = {kFy, kK3, kP1, kP2};
+    if (!refine_principal_point) fixed_params.insert(fixed_params.end(), {kCx, kCy});
+    for (camera_t id : cameras_used_) {
+      double* params = rec_->cameras.at(id).params.data();
+      if (problem_->HasParameterBlock(params))
+        problem_->SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, fixed_params));
+    }
+    for (point3D_t id : config_.constant_points) {
+      auto it = rec_->points3D.find(id);
+      if (it != rec_->points3D.end() && problem_->HasParameterBlock(it->second.xyz.data()))
+        problem_->SetParameterBlockConstant(it->second.xyz.data());
+    }
+  }
+
+ private:
+  // One reprojection residual of `xyz` in image_id (pose variable unless constant_pose).
+  void AddObservation(image_t image_id, const Eigen::Vector2d& xy, double* xyz, bool constant_pose,
+                      ceres::LossFunction* loss) {
+    Image& image = rec_->images.at(image_id);
+    double* camera_params = rec_->cameras.at(image.camera_id).params.data();
+    const auto refined = aspect_.find(image.camera_id);
+    const bool fixed_camera = refined == aspect_.end();
+    if (!fixed_camera) cameras_used_.insert(image.camera_id);
+    const double fy_over_fx = fixed_camera ? 0.0 : refined->second;
+    Rigid3d& pose = image.cam_from_world;
+    if (constant_pose) {
+      constant_used_.insert(image_id);
+      if (fixed_camera) {
+        problem_->AddResidualBlock(
+            ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
+            loss, xyz);
+      } else {
+        problem_->AddResidualBlock(
+            ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx), loss, xyz,
+            camera_params);
+      }
+    } else if (fixed_camera) {
+      problem_->AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
+                                 pose.rotation.coeffs().data(), pose.translation.data(), xyz);
+    } else {
+      problem_->AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss, pose.rotation.coeffs().data(),
+                                 pose.translation.data(), xyz, camera_params);
+    }
+  }
+
+  // Observations in the problem's images (no robust loss), then the prior; returns 1 with a prior.
+  size_t AddControlPoint(ControlPointConstraint* cp) {
+    size_t num_obs = 0;
+    for (const ControlPointObservation& obs : cp->observations) {
+      const bool variable = config_.variable_images.count(obs.image_id) > 0;
+      if (!variable && !config_.constant_images.count(obs.image_id)) continue;
+      AddObservation(obs.image_id, obs.xy, cp->xyz.data(), !variable, nullptr);
+      ++num_obs;
+    }
+    if (cp->has_prior) {
+      PSFM_CHECK((cp->prior_sigma_m.array() > 0).all());
+      problem_->AddResidualBlock(PositionPriorCost::Create(cp->prior_xyz, cp->prior_sigma_m), nullptr, cp->xyz.data());
+      return 1;
+    }
+    if (num_obs < 2) {
+      problem_->AddParameterBlock(cp->xyz.data(), 3);
+      problem_->SetParameterBlockConstant(cp->xyz.data());
+    }
+    return 0;
+  }
+
+  const BundleAdjustmentConfig& config_;
+  Reconstruction* rec_;
+  std::unique_ptr<ceres::LossFunction> loss_;
+  std::unique_ptr<ceres::Problem> problem_;  // declared after loss_: destroyed before it
+  std::set<image_t> constant_used_;
+  std::set<camera_t> cameras_used_;
+  std::map<camera_t, double> aspect_;
+};
+
 class CeresBundleAdjuster : public BundleAdjuster {
  public:
   explicit CeresBundleAdjuster(const BundleAdjustmentOptions& options) : options_(options) { options_.Check(); }
@@ -160,79 +298,23 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   summary.num_residuals = residuals.size();
   summary.num_points = point_ids.size();
   summary.num_variable_images = config.variable_images.size();
-  summary.initial_rmse_px = Rmse(*rec, residuals);
   if (residuals.empty()) {
     summary.message = "no residuals";
-    summary.final_rmse_px = 0;
     return summary;
   }
 
-  // One loss shared by all residuals, owned here (the problem must not delete it per block).
-  std::unique_ptr<ceres::LossFunction> loss_owner(MakeLoss(options_));
-  ceres::LossFunction* loss = loss_owner.get();
-  ceres::Problem::Options problem_options;
-  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
-  ceres::Problem problem(problem_options);
-  std::set<image_t> constant_used;
-  std::set<camera_t> cameras_used;
-  // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
-  std::map<camera_t, double> aspect;
-  if (options_.refine_intrinsics)
-    for (const auto& [id, camera] : rec->cameras)
-      if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect[id] = camera.fy() / camera.fx();
-  for (const Residual& r : residuals) {
-    Image& image = rec->images.at(r.image_id);
-    Point3D& point = rec->points3D.at(r.point3D_id);
-    double* camera_params = rec->cameras.at(image.camera_id).params.data();
-    const auto refined = aspect.find(image.camera_id);
-    const bool fixed_camera = refined == aspect.end();
-    if (!fixed_camera) cameras_used.insert(image.camera_id);
-    const double fy_over_fx = fixed_camera ? 0.0 : refined->second;
-    const Eigen::Vector2d& xy = image.points2D[r.point2D_idx].xy;
-    if (r.constant_pose) {
-      constant_used.insert(r.image_id);
-      const Rigid3d& pose = image.cam_from_world;
-      if (fixed_camera) {
-        problem.AddResidualBlock(
-            ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
-            loss, point.xyz.data());
-      } else {
-        problem.AddResidualBlock(
-            ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx), loss,
-            point.xyz.data(), camera_params);
-      }
-    } else if (fixed_camera) {
-      problem.AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
-                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
-                               point.xyz.data());
-    } else {
-      problem.AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss,
-                               image.cam_from_world.rotation.coeffs().data(), image.cam_from_world.translation.data(),
-                               point.xyz.data(), camera_params);
-    }
+  CeresProblem problem(options_, config, rec);
+  problem.AddTiePoints(residuals);
+  const size_t num_priors = problem.AddPriors();
+  if (num_priors < config.priors.min_num_priors) {
+    summary.message = "no datum: " + std::to_string(num_priors) + " priors (need " +
+                      std::to_string(config.priors.min_num_priors) + ")";
+    return summary;
   }
-  summary.num_constant_images = constant_used.size();
-  for (image_t id : config.variable_images) {
-    double* q = rec->images.at(id).cam_from_world.rotation.coeffs().data();
-    if (problem.HasParameterBlock(q)) problem.SetManifold(q, new ceres::EigenQuaternionManifold);
-  }
-  // Fixed intrinsics are baked into the cost functors; refined ones are a parameter block of
-  // which only the focal length (fx; fy follows) and radial k1, k2 vary, plus the principal
-  // point if asked (as COLMAP refines focal and radial terms): k3 and the tangential terms are
-  // poorly constrained by a UAV block and, left free from an EXIF prior, drift.
-  std::vector<int> fixed_params = {kFy, kK3, kP1, kP2};
-  if (!options_.refine_principal_point) fixed_params.insert(fixed_params.end(), {kCx, kCy});
-  for (camera_t id : cameras_used) {
-    double* params = rec->cameras.at(id).params.data();
-    if (problem.HasParameterBlock(params))
-      problem.SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, fixed_params));
-  }
-  for (point3D_t id : config.constant_points) {
-    auto it = rec->points3D.find(id);
-    if (it != rec->points3D.end() && problem.HasParameterBlock(it->second.xyz.data()))
-      problem.SetParameterBlockConstant(it->second.xyz.data());
-  }
-  if (config.fix_gauge) FixGauge(config, constant_used, rec, &problem);
+  summary.initial_rmse_px = Rmse(*rec, residuals);
+  summary.num_constant_images = problem.constant_used().size();
+  problem.SetManifolds(options_.refine_principal_point);
+  if (config.fix_gauge) FixGauge(config, problem.constant_used(), rec, problem.problem());
 
   ceres::Solver::Options solver_options;
   SetSolverOptions(ChooseSolver(config, *rec, &summary), &solver_options, &summary);
@@ -241,11 +323,11 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   // floating-point summation order, hence the last bits, vary from run to run.
 
   ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, &problem, &ceres_summary);
+  ceres::Solve(solver_options, problem.problem(), &ceres_summary);
   for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
-  for (camera_t id : cameras_used) {
+  for (camera_t id : problem.cameras_used()) {
     Camera& camera = rec->cameras.at(id);
-    camera.params[kFy] = camera.params[kFx] * aspect.at(id);
+    camera.params[kFy] = camera.params[kFx] * problem.aspect(id);
   }
 
   summary.success = ceres_summary.IsSolutionUsable();

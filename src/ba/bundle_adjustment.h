@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "core/fields.h"
 #include "core/types.h"
 #include "scene/scene.h"
@@ -77,6 +79,41 @@ PSFM_VISIT_FIELDS(BundleAdjustmentOptions) {
   PSFM_FIELD(ceres);
 }
 
+// Absolute constraints (paper section IV-E.2), optional for any BA: they fix the datum in a
+// metric frame instead of the gauge. All coordinates are in the reconstruction's frame.
+struct ControlPointObservation {
+  image_t image_id = kInvalidImageId;
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();  // pixels
+};
+
+// A ground control point: an extra 3D point with its own image observations (reprojection
+// residuals, no robust loss) and, when has_prior, a position prior (X - prior_xyz) / sigma per
+// axis. xyz is a variable (in: initial value, out: adjusted); without a prior and with fewer
+// than 2 observations it is held constant.
+struct ControlPointConstraint {
+  std::vector<ControlPointObservation> observations;  // observations in images of the problem count
+  Eigen::Vector3d xyz = Eigen::Vector3d::Zero();      // metres
+  bool has_prior = true;
+  Eigen::Vector3d prior_xyz = Eigen::Vector3d::Zero();              // surveyed, metres
+  Eigen::Vector3d prior_sigma_m = Eigen::Vector3d::Constant(0.02);  // per axis, metres
+};
+
+// A camera-centre prior (GPS): (C - center) / sigma per axis with C = -R^T t; applied when the
+// image is variable and has observations in the problem (a lone pose has a free rotation).
+struct CameraCenterPrior {
+  image_t image_id = kInvalidImageId;
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();          // metres
+  Eigen::Vector3d sigma_m = Eigen::Vector3d::Constant(3.0);  // per axis, metres
+};
+
+struct BundleAdjustmentPriors {
+  std::vector<ControlPointConstraint>* control_points = nullptr;  // xyz updated in place; may be null
+  std::vector<CameraCenterPrior> camera_centers;
+  // Fewer applied priors (control-point priors + applied camera-centre priors) than this: the
+  // problem has no datum and is not solved (success = false, message "no datum: ...").
+  size_t min_num_priors = 0;
+};
+
 // Which parameters are variable. Images not listed are not part of the problem; points are
 // the ones observed by listed images (or listed explicitly).
 struct BundleAdjustmentConfig {
@@ -93,6 +130,9 @@ struct BundleAdjustmentConfig {
   // in every other registered image of the reconstruction enter with the pose held constant
   // (constant_images are then implied and may stay empty).
   bool points_of_variable_images_only = false;
+  // Points with fewer observations in the problem's images are left out (absolute BA: 2).
+  size_t min_point_observations = 1;
+  BundleAdjustmentPriors priors;  // none by default
 };
 
 struct BundleAdjustmentSummary {

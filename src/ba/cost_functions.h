@@ -143,8 +143,8 @@ struct ReprojectionErrorConstantPoseFixedCameraCost {
   double params_[kNumBrownParams];
 };
 
-// Position prior: residual = (point - target) / sigma per axis (GCP control points, GPS
-// camera-centre priors). Parameter block: point (3).
+// Position prior: residual = (point - target) / sigma per axis (GCP control points).
+// Parameter block: point (3).
 struct PositionPriorCost {
   PositionPriorCost(const Eigen::Vector3d& target, const Eigen::Vector3d& sigma) : target_(target), sigma_(sigma) {}
 
@@ -160,6 +160,29 @@ struct PositionPriorCost {
 
  private:
   Eigen::Vector3d target_;
+  Eigen::Vector3d sigma_;
+};
+
+// Camera-centre prior: residual = (C - C_prior) / sigma, C = -R^T t (metres / metres).
+// Parameter blocks: quaternion (Eigen order x, y, z, w), translation (3).
+struct CameraCenterPriorCost {
+  CameraCenterPriorCost(const Eigen::Vector3d& center, const Eigen::Vector3d& sigma) : center_(center), sigma_(sigma) {}
+
+  template <typename T>
+  bool operator()(const T* const quat_xyzw, const T* const translation, T* residual) const {
+    const T inverse_wxyz[4] = {quat_xyzw[3], -quat_xyzw[0], -quat_xyzw[1], -quat_xyzw[2]};
+    T rotated[3];
+    ceres::UnitQuaternionRotatePoint(inverse_wxyz, translation, rotated);
+    for (int i = 0; i < 3; ++i) residual[i] = (-rotated[i] - T(center_[i])) / T(sigma_[i]);
+    return true;
+  }
+
+  static ceres::CostFunction* Create(const Eigen::Vector3d& center, const Eigen::Vector3d& sigma) {
+    return new ceres::AutoDiffCostFunction<CameraCenterPriorCost, 3, 4, 3>(new CameraCenterPriorCost(center, sigma));
+  }
+
+ private:
+  Eigen::Vector3d center_;
   Eigen::Vector3d sigma_;
 };
 

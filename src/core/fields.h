@@ -4,7 +4,8 @@
 //   PSFM_VISIT_FIELDS(BundleAdjustmentOptions) { PSFM_FIELD(loss); PSFM_FIELD(max_iterations); }
 //
 // which defines VisitFields(visit, s...): visit("loss", s.loss...) for one instance or several
-// in lockstep (e.g. to compare two). The job-spec JSON, the job reuse key and the round-trip
+// in lockstep (e.g. to compare two), and FieldListName(const Type*) = "Type" (the prefix of the
+// struct's Check() messages, which the CLI replaces by flags: tools/field_flags.h). The job-spec JSON, the job reuse key and the round-trip
 // test are driven by these lists, so a new member is added in one place and cannot be
 // forgotten by one of them (tests/parallel/jobs_json_test.cc counts the members).
 #pragma once
@@ -15,6 +16,7 @@
 namespace psfm {
 
 #define PSFM_VISIT_FIELDS(Type)                                                                     \
+  inline constexpr const char* FieldListName(const Type*) { return #Type; }                         \
   template <typename Visitor, typename... S>                                                        \
   inline std::enable_if_t<(sizeof...(S) > 0) && (std::is_same_v<std::remove_const_t<S>, Type> && ...)> \
   VisitFields(Visitor&& visit, S&... s)

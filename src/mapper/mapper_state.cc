@@ -83,10 +83,7 @@ const Eigen::Vector2d& Normalized(const MapperState& s, image_t image_id, point2
 
 double ReprojectionErrorPx(const MapperState& s, image_t image_id, point2D_t idx, const Eigen::Vector3d& xyz) {
   const Image& image = s.rec.images.at(image_id);
-  Eigen::Vector2d uv;
-  if (!ProjectToImage(s.rec.cameras.at(image.camera_id), image.cam_from_world * xyz, &uv))
-    return std::numeric_limits<double>::infinity();
-  return (uv - image.points2D[idx].xy).norm();
+  return ReprojectionErrorPx(s.rec.cameras.at(image.camera_id), image.cam_from_world, image.points2D[idx].xy, xyz);
 }
 
 void RegisterImagePose(MapperState* s, image_t image_id, const Rigid3d& cam_from_world) {

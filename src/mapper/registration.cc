@@ -32,12 +32,54 @@ std::vector<image_t> RankNextImages(const MapperState& s, const IncrementalMappe
   return out;
 }
 
-namespace {
+ResectionResult ResectImage(const std::vector<Correspondence2D3D>& corrs, const Camera& camera,
+                            const std::vector<Point2D>& points2D, const IncrementalMapperOptions& options,
+                            uint64_t seed) {
+  ResectionResult result;
+  if (static_cast<int>(corrs.size()) < options.abs_pose_min_num_inliers) {
+    result.reason = "too few 2D-3D correspondences (" + std::to_string(corrs.size()) + ")";
+    return result;
+  }
+  std::vector<Eigen::Vector3d> bearings, points;
+  bearings.reserve(corrs.size());
+  points.reserve(corrs.size());
+  for (const Correspondence2D3D& c : corrs) {
+    bearings.push_back(c.normalized.homogeneous().normalized());
+    points.push_back(c.xyz);
+  }
+  RansacOptions ransac;
+  ransac.max_error = PixelsToNormalized(options.abs_pose_max_error_px, camera);
+  ransac.seed = seed;
+  const AbsolutePoseReport pose = EstimateAbsolutePose(bearings, points, ransac);
+  result.num_inliers = pose.num_inliers;
+  if (!pose.success || static_cast<int>(pose.num_inliers) < options.abs_pose_min_num_inliers) {
+    result.reason = "absolute pose failed (" + std::to_string(pose.num_inliers) + " inliers of " +
+                    std::to_string(corrs.size()) + ")";
+    return result;
+  }
+  result.success = true;
+  result.cam_from_world = pose.cam_from_world;
+  // Keep, per feature and per point, the inlier with the smallest reprojection error.
+  std::vector<std::pair<double, size_t>> inliers;
+  for (size_t k = 0; k < corrs.size(); ++k) {
+    if (!pose.inlier_mask[k]) continue;
+    const double e = ReprojectionErrorPx(camera, pose.cam_from_world, points2D[corrs[k].idx].xy, corrs[k].xyz);
+    if (e <= options.abs_pose_max_error_px) inliers.emplace_back(e, k);
+  }
+  std::sort(inliers.begin(), inliers.end());
+  std::set<point2D_t> used_features;
+  std::set<point3D_t> used_points;
+  for (const auto& [e, k] : inliers) {
+    const Correspondence2D3D& c = corrs[k];
+    if (!c.available || used_features.count(c.idx) || used_points.count(c.point3D_id)) continue;
+    used_features.insert(c.idx);
+    used_points.insert(c.point3D_id);
+    result.accepted.push_back(k);
+  }
+  return result;
+}
 
-struct Correspondence2D3D {
-  point2D_t idx;
-  point3D_t point3D_id;
-};
+namespace {
 
 // Every (feature of the image, 3D point of a matched feature in a registered image), unique.
 std::vector<Correspondence2D3D> Collect2D3D(const MapperState& s, image_t image_id) {
@@ -52,7 +94,8 @@ std::vector<Correspondence2D3D> Collect2D3D(const MapperState& s, image_t image_
       const point3D_t pid = other.points2D[c.point2D_idx].point3D_id;
       if (pid == kInvalidPoint3DId || std::find(seen.begin(), seen.end(), pid) != seen.end()) continue;
       seen.push_back(pid);
-      out.push_back(Correspondence2D3D{k, pid});
+      out.push_back(Correspondence2D3D{k, pid, Normalized(s, image_id, k), s.rec.points3D.at(pid).xyz,
+                                       !image.points2D[k].HasPoint3D()});
     }
   }
   return out;
@@ -63,48 +106,21 @@ std::vector<Correspondence2D3D> Collect2D3D(const MapperState& s, image_t image_
 RegistrationReport RegisterNextImage(image_t image_id, const IncrementalMapperOptions& options, MapperState* s) {
   RegistrationReport report;
   const size_t index = s->graph->ImageIndex(image_id);
-  auto fail = [&](const std::string& reason) {
-    ++s->num_reg_trials[index];
-    s->visible_at_last_failure[index] = s->num_visible[index];
-    report.reason = reason;
-    return report;
-  };
   const std::vector<Correspondence2D3D> corrs = Collect2D3D(*s, image_id);
   report.num_correspondences = corrs.size();
-  if (static_cast<int>(corrs.size()) < options.abs_pose_min_num_inliers)
-    return fail("too few 2D-3D correspondences (" + std::to_string(corrs.size()) + ")");
-  std::vector<Eigen::Vector3d> bearings, points;
-  bearings.reserve(corrs.size());
-  points.reserve(corrs.size());
-  for (const Correspondence2D3D& c : corrs) {
-    bearings.push_back(Normalized(*s, image_id, c.idx).homogeneous().normalized());
-    points.push_back(s->rec.points3D.at(c.point3D_id).xyz);
+  const Image& image = s->rec.images.at(image_id);
+  const uint64_t seed = DeriveSeed(options.seed, (static_cast<uint64_t>(image_id) << 8) + s->num_reg_trials[index]);
+  const ResectionResult resection = ResectImage(corrs, s->rec.cameras.at(image.camera_id), image.points2D, options, seed);
+  report.num_inliers = resection.num_inliers;
+  if (!resection.success) {
+    ++s->num_reg_trials[index];
+    s->visible_at_last_failure[index] = s->num_visible[index];
+    report.reason = resection.reason;
+    return report;
   }
-  const Camera& camera = s->rec.cameras.at(s->rec.images.at(image_id).camera_id);
-  RansacOptions ransac;
-  ransac.max_error = PixelsToNormalized(options.abs_pose_max_error_px, camera);
-  ransac.seed = DeriveSeed(options.seed, (static_cast<uint64_t>(image_id) << 8) + s->num_reg_trials[index]);
-  const AbsolutePoseReport pose = EstimateAbsolutePose(bearings, points, ransac);
-  report.num_inliers = pose.num_inliers;
-  if (!pose.success || static_cast<int>(pose.num_inliers) < options.abs_pose_min_num_inliers)
-    return fail("absolute pose failed (" + std::to_string(pose.num_inliers) + " inliers of " +
-                std::to_string(corrs.size()) + ")");
-  RegisterImagePose(s, image_id, pose.cam_from_world);
-
-  // Keep, per feature and per point, the inlier with the smallest reprojection error.
-  std::vector<std::pair<double, size_t>> inliers;
-  for (size_t k = 0; k < corrs.size(); ++k) {
-    if (!pose.inlier_mask[k]) continue;
-    const double e = ReprojectionErrorPx(*s, image_id, corrs[k].idx, points[k]);
-    if (e <= options.abs_pose_max_error_px) inliers.emplace_back(e, k);
-  }
-  std::sort(inliers.begin(), inliers.end());
-  std::set<point3D_t> used_points;
-  for (const auto& [e, k] : inliers) {
-    const Correspondence2D3D& c = corrs[k];
-    if (s->rec.images.at(image_id).points2D[c.idx].HasPoint3D() || used_points.count(c.point3D_id)) continue;
-    used_points.insert(c.point3D_id);
-    AddPointObservation(s, c.point3D_id, TrackElement{image_id, c.idx});
+  RegisterImagePose(s, image_id, resection.cam_from_world);
+  for (size_t k : resection.accepted) {
+    AddPointObservation(s, corrs[k].point3D_id, TrackElement{image_id, corrs[k].idx});
     ++report.num_observations;
   }
   report.success = true;

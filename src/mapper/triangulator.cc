@@ -29,15 +29,10 @@ bool ContinueTrack(image_t image_id, point2D_t idx, const IncrementalMapperOptio
   return true;
 }
 
-std::optional<Eigen::Vector3d> Triangulate(const MapperState& s, const std::vector<TrackElement>& views,
-                                           const TriangulationOptions& tri) {
-  std::vector<Rigid3d> poses;
-  std::vector<Eigen::Vector2d> points;
-  for (const TrackElement& v : views) {
-    poses.push_back(s.rec.images.at(v.image_id).cam_from_world);
-    points.push_back(Normalized(s, v.image_id, v.point2D_idx));
-  }
-  return TriangulatePoint(poses, points, tri);
+TriangulationView View(const MapperState& s, const TrackElement& el) {
+  const Image& image = s.rec.images.at(el.image_id);
+  return TriangulationView{image.cam_from_world, &s.rec.cameras.at(image.camera_id), image.points2D[el.point2D_idx].xy,
+                           Normalized(s, el.image_id, el.point2D_idx)};
 }
 
 // New point from (image_id, idx) and its matches in registered images without a point.
@@ -50,30 +45,24 @@ bool CreatePoint(image_t image_id, point2D_t idx, const IncrementalMapperOptions
     others.push_back(c);
   }
   if (others.empty()) return false;
-  TriangulationOptions tri;
-  tri.min_angle_deg = options.filter_min_tri_angle_deg;
   const TrackElement self{image_id, idx};
-  std::vector<TrackElement> views = {self};
-  views.insert(views.end(), others.begin(), others.end());
-  std::optional<Eigen::Vector3d> xyz = Triangulate(*s, views, tri);
-  auto fits = [&](const Eigen::Vector3d& x, const TrackElement& v) {
-    return ReprojectionErrorPx(*s, v.image_id, v.point2D_idx, x) <= options.tri_max_error_px;
+  std::vector<TrackElement> track_views = {self};
+  track_views.insert(track_views.end(), others.begin(), others.end());
+  std::vector<TriangulationView> views;
+  for (const TrackElement& v : track_views) views.push_back(View(*s, v));
+  std::optional<Eigen::Vector3d> xyz = TriangulateViews(views, options);
+  auto fits_all = [&](const Eigen::Vector3d& x) {
+    return std::all_of(views.begin(), views.end(), [&](const TriangulationView& v) { return ViewFits(v, x, options); });
   };
-  if (!xyz || !std::all_of(views.begin(), views.end(), [&](const TrackElement& v) { return fits(*xyz, v); })) {
+  if (!xyz || !fits_all(*xyz)) {
     // Outlier matches: fall back to the first two-view solution that fits both views.
     xyz.reset();
-    for (const TrackElement& o : others) {
-      auto x = Triangulate(*s, {self, o}, tri);
-      if (x && fits(*x, self) && fits(*x, o)) {
-        xyz = x;
-        break;
-      }
-    }
+    for (size_t k = 1; k < views.size() && !xyz; ++k) xyz = TriangulatePair(views[0], views[k], options);
     if (!xyz) return false;
   }
   std::vector<TrackElement> track;
-  for (const TrackElement& v : views)
-    if (fits(*xyz, v)) track.push_back(v);
+  for (size_t k = 0; k < views.size(); ++k)
+    if (ViewFits(views[k], *xyz, options)) track.push_back(track_views[k]);
   if (track.size() < 2 || !(track[0] == self)) return false;
   AddPointWithTrack(s, *xyz, track);
   return true;
@@ -97,6 +86,30 @@ bool TryMerge(point3D_t a, point3D_t b, const IncrementalMapperOptions& options,
 }
 
 }  // namespace
+
+std::optional<Eigen::Vector3d> TriangulateViews(const std::vector<TriangulationView>& views,
+                                                const IncrementalMapperOptions& options) {
+  TriangulationOptions tri;
+  tri.min_angle_deg = options.filter_min_tri_angle_deg;
+  std::vector<Rigid3d> poses;
+  std::vector<Eigen::Vector2d> points;
+  for (const TriangulationView& v : views) {
+    poses.push_back(v.cam_from_world);
+    points.push_back(v.normalized);
+  }
+  return TriangulatePoint(poses, points, tri);
+}
+
+bool ViewFits(const TriangulationView& view, const Eigen::Vector3d& xyz, const IncrementalMapperOptions& options) {
+  return ReprojectionErrorPx(*view.camera, view.cam_from_world, view.xy, xyz) <= options.tri_max_error_px;
+}
+
+std::optional<Eigen::Vector3d> TriangulatePair(const TriangulationView& a, const TriangulationView& b,
+                                               const IncrementalMapperOptions& options) {
+  const std::optional<Eigen::Vector3d> xyz = TriangulateViews({a, b}, options);
+  if (xyz && ViewFits(a, *xyz, options) && ViewFits(b, *xyz, options)) return xyz;
+  return std::nullopt;
+}
 
 TriangulationReport TriangulateImage(image_t image_id, const IncrementalMapperOptions& options, MapperState* s) {
   TriangulationReport report;

@@ -4,7 +4,9 @@
 // Researchers change the triangulation rule here.
 #pragma once
 
+#include <optional>
 #include <set>
+#include <vector>
 
 #include "mapper/mapper_state.h"
 
@@ -15,6 +17,25 @@ struct TriangulationReport {
   size_t num_continued = 0;  // observations added to existing points
   size_t num_merged = 0;     // pairs of points merged into one
 };
+
+// One observation of a point to triangulate: a registered image's pose and camera, the
+// observed pixel and its normalized coordinates (z = 1).
+struct TriangulationView {
+  Rigid3d cam_from_world;
+  const Camera* camera = nullptr;
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();
+  Eigen::Vector2d normalized = Eigen::Vector2d::Zero();
+};
+
+// The triangulation rule of the mapper and of the merge's second chance
+// (parallel/register_remaining): Gauss–Newton refined DLT over the views with
+// filter_min_tri_angle_deg (TriangulateViews); a view is kept when the point reprojects within
+// tri_max_error_px (ViewFits). TriangulatePair: two views, both must fit.
+std::optional<Eigen::Vector3d> TriangulateViews(const std::vector<TriangulationView>& views,
+                                                const IncrementalMapperOptions& options);
+bool ViewFits(const TriangulationView& view, const Eigen::Vector3d& xyz, const IncrementalMapperOptions& options);
+std::optional<Eigen::Vector3d> TriangulatePair(const TriangulationView& a, const TriangulationView& b,
+                                               const IncrementalMapperOptions& options);
 
 // For every feature of the (registered) image without a 3D point: if a matched feature in a
 // registered image has a point that reprojects within the threshold, the feature joins it

@@ -15,13 +15,13 @@
 namespace psfm {
 
 void AlignmentOptions::Check() const {
-  if (!(max_error_px > 0)) throw InputError("alignment.max_error_px must be > 0");
-  if (min_common_points < 3) throw InputError("alignment.min_common_points must be >= 3");
-  if (min_inliers < 3) throw InputError("alignment.min_inliers must be >= 3");
-  if (!(min_inlier_ratio > 0 && min_inlier_ratio <= 1)) throw InputError("alignment.min_inlier_ratio must be in (0, 1]");
-  if (max_iterations < 1) throw InputError("alignment.max_iterations must be >= 1");
-  if (max_correspondences < 0) throw InputError("alignment.max_correspondences must be >= 0");
-  if (!(diagnostic_threshold_factor >= 1)) throw InputError("alignment.diagnostic_threshold_factor must be >= 1");
+  if (!(max_error_px > 0)) throw InputError("AlignmentOptions.max_error_px must be > 0");
+  if (min_common_points < 3) throw InputError("AlignmentOptions.min_common_points must be >= 3");
+  if (min_inliers < 3) throw InputError("AlignmentOptions.min_inliers must be >= 3");
+  if (!(min_inlier_ratio > 0 && min_inlier_ratio <= 1)) throw InputError("AlignmentOptions.min_inlier_ratio must be in (0, 1]");
+  if (max_iterations < 1) throw InputError("AlignmentOptions.max_iterations must be >= 1");
+  if (max_correspondences < 0) throw InputError("AlignmentOptions.max_correspondences must be >= 0");
+  if (!(diagnostic_threshold_factor >= 1)) throw InputError("AlignmentOptions.diagnostic_threshold_factor must be >= 1");
 }
 
 void MergeOptions::Check() const {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "ba/bundle_adjustment.h"
+#include "core/fields.h"
 #include "core/progress.h"
 #include "geometry/ransac.h"
 #include "mapper/self_calibration.h"
@@ -37,6 +38,18 @@ struct AlignmentOptions {
   double diagnostic_threshold_factor = 8;
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags of `reconstruct` (tools/field_flags.h).
+PSFM_VISIT_FIELDS(AlignmentOptions) {
+  PSFM_FIELD(max_error_px);
+  PSFM_FIELD(min_common_points);
+  PSFM_FIELD(min_inliers);
+  PSFM_FIELD(min_inlier_ratio);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(max_correspondences);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(diagnostic_threshold_factor);
+}
 
 // What an alignment attempt found, without the point lists (kept for the report).
 struct AlignmentSummary {

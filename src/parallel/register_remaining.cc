@@ -3,13 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <optional>
-#include <sstream>
 
 #include "core/check.h"
 #include "core/random.h"
-#include "geometry/absolute_pose.h"
-#include "geometry/pixel_threshold.h"
-#include "geometry/triangulation.h"
+#include "mapper/registration.h"
+#include "mapper/triangulator.h"
 
 namespace psfm {
 namespace {
@@ -66,50 +64,43 @@ bool EnsureImage(const MatchSource& source, image_t image_id, Reconstruction* re
   return true;
 }
 
-// Resection of one image; on success the image is registered with its inlier observations.
+// Resection of one image (mapper/registration.h); on success the image is registered with
+// the accepted inlier observations.
 bool Resect(const RegisterRemainingOptions& options, image_t image_id, const PairMatches& matches,
             Reconstruction* rec, size_t* num_observations, std::string* why) {
   Image& image = rec->images.at(image_id);
   const Camera& camera = rec->cameras.at(image.camera_id);
-  const std::map<point2D_t, point3D_t> corr = FindCorrespondences(*rec, image_id, matches);
-  const int min_num_inliers = options.mapper.abs_pose_min_num_inliers;
-  if (static_cast<int>(corr.size()) < min_num_inliers) {
-    std::ostringstream s;
-    s << "resection: " << corr.size() << " 2D-3D correspondences < " << min_num_inliers;
-    *why = s.str();
+  std::vector<Correspondence2D3D> corrs;
+  for (const auto& [idx, pid] : FindCorrespondences(*rec, image_id, matches)) {
+    const Point3D& point = rec->points3D.at(pid);
+    corrs.push_back(Correspondence2D3D{idx, pid, ImageToNormalized(camera, image.points2D.at(idx).xy), point.xyz,
+                                       !image.points2D[idx].HasPoint3D() && !TrackHasImage(point, image_id)});
+  }
+  const ResectionResult resection =
+      ResectImage(corrs, camera, image.points2D, options.mapper, DeriveSeed(options.seed, image_id));
+  if (!resection.success) {
+    *why = "resection: " + resection.reason + " < " + std::to_string(options.mapper.abs_pose_min_num_inliers);
     return false;
   }
-  std::vector<Eigen::Vector3d> bearings, points;
-  std::vector<std::pair<point2D_t, point3D_t>> items(corr.begin(), corr.end());
-  for (const auto& [idx, pid] : items) {
-    bearings.push_back(ImageToBearing(camera, image.points2D.at(idx).xy));
-    points.push_back(rec->points3D.at(pid).xyz);
-  }
-  RansacOptions ransac;
-  ransac.max_error = PixelsToNormalized(options.mapper.abs_pose_max_error_px, camera);
-  ransac.seed = DeriveSeed(options.seed, image_id);
-  const AbsolutePoseReport pose = EstimateAbsolutePose(bearings, points, ransac);
-  if (!pose.success || static_cast<int>(pose.num_inliers) < min_num_inliers) {
-    std::ostringstream s;
-    s << "resection: " << pose.num_inliers << " inliers of " << items.size() << " < " << min_num_inliers;
-    *why = s.str();
-    return false;
-  }
-  image.cam_from_world = pose.cam_from_world;
+  image.cam_from_world = resection.cam_from_world;
   image.registered = true;
-  for (size_t k = 0; k < items.size(); ++k) {
-    if (!pose.inlier_mask[k] || TrackHasImage(rec->points3D.at(items[k].second), image_id)) continue;
-    AddObservation(rec, items[k].second, {image_id, items[k].first});
+  for (size_t k : resection.accepted) {
+    AddObservation(rec, corrs[k].point3D_id, {image_id, corrs[k].idx});
     ++*num_observations;
   }
   return true;
 }
 
-// Two-view triangulation of the new image's matches whose keypoints are both still free.
+TriangulationView View(const Reconstruction& rec, const Image& image, point2D_t idx) {
+  const Camera& camera = rec.cameras.at(image.camera_id);
+  const Eigen::Vector2d& xy = image.points2D[idx].xy;
+  return TriangulationView{image.cam_from_world, &camera, xy, ImageToNormalized(camera, xy)};
+}
+
+// Two-view triangulation (mapper/triangulator.h) of the new image's matches whose keypoints
+// are both still free.
 size_t TriangulateFree(const RegisterRemainingOptions& options, image_t image_id, const PairMatches& matches,
                        Reconstruction* rec) {
-  TriangulationOptions tri;
-  tri.min_angle_deg = options.mapper.filter_min_tri_angle_deg;
   size_t added = 0;
   for (const auto& [pair_id, pair_matches] : matches) {
     const auto [id1, id2] = PairIdToImages(pair_id);
@@ -118,16 +109,10 @@ size_t TriangulateFree(const RegisterRemainingOptions& options, image_t image_id
     if (it == rec->images.end() || !it->second.registered) continue;
     const Image& a = rec->images.at(id1);
     const Image& b = rec->images.at(id2);
-    const Camera& ca = rec->cameras.at(a.camera_id);
-    const Camera& cb = rec->cameras.at(b.camera_id);
-    tri.max_error_normalized = PixelsToNormalized(options.mapper.tri_max_error_px, ca, cb);
     for (const FeatureMatch& m : pair_matches) {
       if (m.idx1 >= a.points2D.size() || m.idx2 >= b.points2D.size()) continue;
       if (a.points2D[m.idx1].HasPoint3D() || b.points2D[m.idx2].HasPoint3D()) continue;
-      const auto xyz = TriangulatePoint({a.cam_from_world, b.cam_from_world},
-                                        {ImageToNormalized(ca, a.points2D[m.idx1].xy),
-                                         ImageToNormalized(cb, b.points2D[m.idx2].xy)},
-                                        tri);
+      const auto xyz = TriangulatePair(View(*rec, a, m.idx1), View(*rec, b, m.idx2), options.mapper);
       if (!xyz) continue;
       AddPoint3D(rec, *xyz, {{id1, m.idx1}, {id2, m.idx2}});
       ++added;

@@ -1,10 +1,11 @@
 // Second chance for images that are not in the merged model (a cluster that failed or had too
 // few common points): resection into the merged model on 2D-3D correspondences found through
 // the feature matches with its registered images, then two-view triangulation of the new
-// image's still-free matches. Repeated while images keep registering. The same two steps as
-// the mapper's (mapper/registration.cc, mapper/triangulator.cc) with the same thresholds
-// (RegisterRemainingOptions::mapper), here on a Reconstruction and a MatchSource instead of
-// the mapper's incremental state.
+// image's still-free matches. Repeated while images keep registering. The two steps are the
+// mapper's own functions (ResectImage of mapper/registration.h, TriangulatePair of
+// mapper/triangulator.h) with the same thresholds (RegisterRemainingOptions::mapper); only the
+// gathering of correspondences is here, on a Reconstruction and a MatchSource instead of the
+// mapper's incremental state.
 #pragma once
 
 #include <map>

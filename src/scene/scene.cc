@@ -97,13 +97,17 @@ size_t NumObservations(const Reconstruction& rec) {
   return n;
 }
 
+double ReprojectionErrorPx(const Camera& camera, const Rigid3d& cam_from_world, const Eigen::Vector2d& xy,
+                           const Eigen::Vector3d& xyz) {
+  Eigen::Vector2d uv;
+  if (!ProjectToImage(camera, cam_from_world * xyz, &uv)) return std::numeric_limits<double>::infinity();
+  return (uv - xy).norm();
+}
+
 double ReprojectionError(const Reconstruction& rec, const Point3D& point, const TrackElement& el) {
   const Image& image = rec.images.at(el.image_id);
-  const Camera& camera = rec.cameras.at(image.camera_id);
-  const Eigen::Vector3d x_cam = image.cam_from_world * point.xyz;
-  Eigen::Vector2d uv;
-  if (!ProjectToImage(camera, x_cam, &uv)) return std::numeric_limits<double>::infinity();
-  return (uv - image.points2D.at(el.point2D_idx).xy).norm();
+  return ReprojectionErrorPx(rec.cameras.at(image.camera_id), image.cam_from_world,
+                             image.points2D.at(el.point2D_idx).xy, point.xyz);
 }
 
 double UpdateReprojectionErrors(Reconstruction* rec) {

@@ -78,6 +78,10 @@ std::vector<image_t> RegisteredImageIds(const Reconstruction& rec);
 size_t NumRegisteredImages(const Reconstruction& rec);
 size_t NumObservations(const Reconstruction& rec);
 
+// Reprojection error in pixels of a world point observed at xy (infinity if behind the camera):
+// the one definition (BA, mapper, merge).
+double ReprojectionErrorPx(const Camera& camera, const Rigid3d& cam_from_world, const Eigen::Vector2d& xy,
+                           const Eigen::Vector3d& xyz);
 // Reprojection error in pixels of one observation (infinity if behind the camera).
 double ReprojectionError(const Reconstruction& rec, const Point3D& point, const TrackElement& el);
 // True if an observation of the point's track is in the image.

@@ -72,6 +72,21 @@ TEST(AbsoluteBundleAdjust, ControlPointsFixDatumAndRecoverPoses) {
   RecordProperty("mean_center_error_gsd", std::to_string(after / gsd));
 }
 
+// The priors are part of the common adjuster's configuration: another backend gets them too.
+TEST(AbsoluteBundleAdjust, SecondBackendGetsThePriors) {
+  const double gsd = Scene().block.gsd_m;
+  Reconstruction rec = PerturbedGroundTruth();
+  std::vector<ControlPointConstraint> controls = ControlConstraints(rec, {0, 2, 7});
+  AbsoluteBundleAdjustmentOptions options;
+  options.backend = "ceres_iterative";
+  const BundleAdjustmentSummary summary = AbsoluteBundleAdjust(options, &controls, {}, &rec);
+  ASSERT_TRUE(summary.success) << summary.message;
+  EXPECT_EQ(summary.solver, "ITERATIVE_SCHUR");
+  EXPECT_LT(summary.final_rmse_px, 0.8);
+  EXPECT_LT(MeanCenterErrorM(rec, Scene().block.ground_truth), 2.0 * gsd);
+  for (const auto& c : controls) EXPECT_LT((c.xyz - c.prior_xyz).norm(), 0.05);
+}
+
 TEST(AbsoluteBundleAdjust, CameraCenterPriorsFixDatum) {
   Reconstruction rec = PerturbedGroundTruth();
   // Shift the whole block by 2 m; exact GPS priors must pull it back.
