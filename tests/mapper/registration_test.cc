@@ -112,6 +112,42 @@ TEST(RegisterNextImage, FailureCountsTrialAndKeepsModel) {
   EXPECT_EQ(f.s.visible_at_last_failure[f.graph.ImageIndex(3)], f.Visible(3));
 }
 
+// The shared resection (also parallel/register_remaining): true 2D-3D correspondences of image
+// 4, plus a second point for one feature and an unavailable one; one observation per feature
+// and per point, unavailable ones never accepted.
+TEST(ResectImage, OneObservationPerFeatureAndPointAvailableOnly) {
+  Fixture f;
+  const Image& truth = f.scene.truth.images.at(4);
+  const Camera& camera = f.scene.truth.cameras.at(truth.camera_id);
+  std::vector<Correspondence2D3D> corrs;
+  for (point2D_t k = 0; k < truth.points2D.size(); ++k) {
+    if (!truth.points2D[k].HasPoint3D()) continue;
+    const Eigen::Vector3d& xyz = f.scene.truth.points3D.at(truth.points2D[k].point3D_id).xyz;
+    corrs.push_back({k, truth.points2D[k].point3D_id, ImageToNormalized(camera, truth.points2D[k].xy), xyz, true});
+  }
+  ASSERT_GE(corrs.size(), 100u);
+  Correspondence2D3D same_feature = corrs[1];  // feature of corrs[0], point of corrs[1]
+  same_feature.idx = corrs[0].idx;
+  corrs.push_back(same_feature);
+  corrs[2].available = false;
+  const ResectionResult r = ResectImage(corrs, camera, truth.points2D, IncrementalMapperOptions{}, 7);
+  ASSERT_TRUE(r.success) << r.reason;
+  EXPECT_LT((ProjectionCenter(r.cam_from_world) - ProjectionCenter(truth.cam_from_world)).norm(), 0.05);
+  std::set<point2D_t> features;
+  std::set<point3D_t> points;
+  for (size_t k : r.accepted) {
+    EXPECT_TRUE(features.insert(corrs[k].idx).second);
+    EXPECT_TRUE(points.insert(corrs[k].point3D_id).second);
+    EXPECT_NE(k, 2u);
+  }
+  EXPECT_EQ(r.accepted.size(), corrs.size() - 2);  // the duplicate feature and the unavailable one
+  IncrementalMapperOptions strict;
+  strict.abs_pose_min_num_inliers = static_cast<int>(corrs.size()) + 1;
+  const ResectionResult few = ResectImage(corrs, camera, truth.points2D, strict, 7);
+  EXPECT_FALSE(few.success);
+  EXPECT_NE(few.reason.find("too few 2D-3D correspondences"), std::string::npos);
+}
+
 TEST(NextImageScore, VisiblePointsTimesSpread) {
   Fixture f;
   EXPECT_EQ(NextImageScore(f.s, 3), 0.0);  // nothing triangulated yet

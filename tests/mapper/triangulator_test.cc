@@ -106,6 +106,43 @@ TEST(TriangulateImage, RejectsOutlierMatches) {
   EXPECT_LT(static_cast<double>(wrong) / total, 0.01);
 }
 
+// The shared two-view rule (also parallel/register_remaining): a true pair gives the true
+// point (within the keypoint noise); a view moved by 12 px across its epipolar line fails the 4 px reprojection test.
+TEST(TriangulatePair, TruePairFitsAndMovedViewFails) {
+  const testing::MapperScene scene = Fixture::MakeScene(0);
+  const Point3D* point = nullptr;
+  point3D_t first_id = 0;
+  for (const auto& [id, p] : scene.truth.points3D)
+    if (p.track.size() >= 3 && (!point || id < first_id)) {
+      point = &p;
+      first_id = id;
+    }
+  ASSERT_NE(point, nullptr);
+  auto view = [&](const TrackElement& el, const Eigen::Vector2d& shift) {
+    const Image& image = scene.truth.images.at(el.image_id);
+    const Camera& camera = scene.truth.cameras.at(image.camera_id);
+    const Eigen::Vector2d xy = image.points2D[el.point2D_idx].xy + shift;
+    return TriangulationView{image.cam_from_world, &camera, xy, ImageToNormalized(camera, xy)};
+  };
+  const IncrementalMapperOptions options;
+  const TrackElement ea = point->track.front(), eb = point->track.back();
+  const TriangulationView a = view(ea, Eigen::Vector2d::Zero());
+  const TriangulationView b = view(eb, Eigen::Vector2d::Zero());
+  const std::optional<Eigen::Vector3d> xyz = TriangulatePair(a, b, options);
+  ASSERT_TRUE(xyz.has_value());
+  EXPECT_LT((*xyz - point->xyz).norm(), 0.6);  // noisy keypoints: 0.2 m measured
+  EXPECT_TRUE(ViewFits(a, *xyz, options));
+  // Epipolar direction in b: the projections of two points on a's ray through the point.
+  const Eigen::Vector3d center_a = ProjectionCenter(a.cam_from_world);
+  const Eigen::Vector3d farther = point->xyz + 10.0 * (point->xyz - center_a).normalized();
+  Eigen::Vector2d p0, p1;
+  ASSERT_TRUE(ProjectToImage(*b.camera, b.cam_from_world * point->xyz, &p0));
+  ASSERT_TRUE(ProjectToImage(*b.camera, b.cam_from_world * farther, &p1));
+  const Eigen::Vector2d along = (p1 - p0).normalized();
+  const Eigen::Vector2d across(-along.y(), along.x());
+  EXPECT_FALSE(TriangulatePair(a, view(eb, 12.0 * across), options).has_value());
+}
+
 TEST(CompleteAndMergeTracks, MergesSplitPoints) {
   Fixture f(0);
   RetriangulateAll({}, &f.state);
