@@ -382,6 +382,10 @@ TEST(cli, OptionErrorsNameTheFlag) {
       {{"reconstruct", "--database", Db(), "--output", t / "o", "--cluster-size", "0"}, "--cluster-size"},
       {{"vocab-train", "--database", Db(), "--output", t / "v.bin", "--branching", "1"}, "--branching"},
       {{"map", "--database", Db(), "--output", t / "o", "--threads", "-3"}, "--threads"},
+      // Flags registered from FieldFlag tables (tools/field_flags.h).
+      {{"map", "--database", Db(), "--output", t / "o", "--min-num-matches", "0"}, "--min-num-matches"},
+      {{"map", "--database", Db(), "--output", t / "o", "--local-ba-images", "0"}, "--local-ba-images"},
+      {{"reconstruct", "--database", Db(), "--output", t / "o", "--merge-max-error", "0"}, "--merge-max-error"},
   };
   for (const auto& [args, flag] : cases) {
     const Result r = Psfm(args);
