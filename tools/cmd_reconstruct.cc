@@ -3,6 +3,7 @@
 // `--job SPEC.json` runs one reconstruction job of a previous plan (jobs.h): the unit a batch or
 // MPI runner distributes.
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -20,6 +21,9 @@
 #include "tools/gcp_inputs.h"
 #include "tools/output_guard.h"
 #include "tools/report_html.h"
+#include "core/timer.h"
+#include "features/image_reader.h"
+#include "parallel/prepare_steps.h"
 
 namespace psfm::cli {
 namespace {
@@ -39,13 +43,23 @@ struct ReconstructCommandOptions {
   SlurmOptions slurm;
   std::string resume_dir;            // --resume: resubmit an earlier Slurm run's missing elements
   bool merge_only = false;           // the jobs are finished elsewhere: merge them (Slurm merge job)
+  std::string slurm_prepare = "slurm";  // with --images: the stages before the jobs as Slurm jobs, or here
+  std::string slurm_step;            // inside a Slurm job: extract, pairs, match or plan (prepare_steps.h)
+  int slurm_shard = -1;              // the step's shard (array element)
 };
+
+// Every option of the Slurm executor that is not passed on to the merge job.
+const std::vector<std::string> kSlurmOnlyOptions = {
+    "--executor", "--wait", "--resume", "--merge-only", "--slurm-partition", "--slurm-account", "--slurm-time",
+    "--slurm-options", "--slurm-max-running", "--slurm-mem", "--slurm-merge-mem", "--slurm-poll", "--slurm-prepare",
+    "--slurm-extract-shards", "--slurm-match-shards", "--slurm-shard-cpus", "--slurm-shard-mem", "--slurm-step",
+    "--slurm-shard"};
 
 const OutputFolderKind kReconstructOutput{
     "reconstruct",
     {"database.db", "database.db-wal", "database.db-shm", "database.db-journal", "sparse", "model.ply",
      "match_graph.json", "wcds.json", "clusters.json", "report.json", "report.html", "jobs", "georef", "slurm",
-     "*.tmp"},
+     "shards", "*.tmp"},
     {"report.json", "match_graph.json", "sparse"}};
 
 int RunJobSpec(const std::string& path) {
@@ -114,14 +128,152 @@ SlurmPlan MakeSlurmPlan(const ReconstructCommandOptions& o, const PipelineReport
   plan.wcds_job_first = report.wcds_job_first;
   plan.merge_threads = ResolveThreads(p.num_threads);
   plan.planning_stages = report.stages;
-  plan.merge_arguments = ParsedArguments(app, {"--executor", "--wait", "--resume", "--images", "--database",
-                                               "--threads", "--merge-only", "--slurm-partition", "--slurm-account",
-                                               "--slurm-time", "--slurm-options", "--slurm-max-running",
-                                               "--slurm-mem", "--slurm-merge-mem", "--slurm-poll"});
+  std::vector<std::string> skip = kSlurmOnlyOptions;
+  for (const char* a : {"--images", "--database", "--threads"}) skip.push_back(a);
+  plan.merge_arguments = ParsedArguments(app, skip);
   for (const std::string& a : {std::string("--database"), plan.database_path, std::string("--threads"),
                                std::to_string(plan.merge_threads), std::string("--merge-only")})
     plan.merge_arguments.push_back(a);
   return plan;
+}
+
+std::string DatabasePathOf(const PipelineOptions& p) {
+  return p.database_path.empty() ? (fs::path(p.output_dir) / "database.db").string() : p.database_path;
+}
+
+// --executor slurm with --images: what the steps before the jobs need (executor.h).
+SlurmPrepPlan MakePrepPlan(const ReconstructCommandOptions& o, const CLI::App& app) {
+  const PipelineOptions& p = o.pipeline;
+  SlurmPrepPlan plan;
+  plan.output_dir = p.output_dir;
+  plan.database_path = DatabasePathOf(p);
+  plan.image_names = ListImageFiles(p.image_dir);
+  if (plan.image_names.empty()) throw InputError("--images " + p.image_dir + ": no files");
+  std::vector<std::string> skip = {"--executor", "--wait", "--resume", "--threads", "--merge-only",
+                                   "--slurm-step", "--slurm-shard", "--slurm-poll"};
+  plan.step_arguments = ParsedArguments(app, skip);
+  for (const char* a : {"--executor", "slurm"}) plan.step_arguments.push_back(a);
+  plan.step_threads = ResolveThreads(p.num_threads);
+  const SiftOptions& sift = p.extraction.sift;
+  plan.max_features = sift.max_num_features * std::max(1, sift.max_num_orientations);
+  plan.max_images_per_block = p.matching.max_images_per_block;
+  for (const std::string& name : plan.image_names) {  // the first decodable image, as SIFT sees it
+    const std::optional<GrayImage> image = ReadGrayImage((fs::path(p.image_dir) / name).string());
+    if (!image) continue;
+    const double side = std::max(image->width, image->height);
+    const double scale = side > sift.max_image_size ? sift.max_image_size / side : 1.0;
+    plan.sample_pixels = static_cast<int>(image->width * scale * image->height * scale);
+    break;
+  }
+  const size_t n = plan.image_names.size();
+  size_t pairs = n * std::min<size_t>(n - 1, static_cast<size_t>(p.retrieval.top_k)) / 2;
+  if (p.gps_pairs) pairs += n * std::min<size_t>(n - 1, static_cast<size_t>(p.gps_pair.num_neighbors)) / 2;
+  plan.expected_pairs = std::min(pairs, n * (n - 1) / 2);
+  return plan;
+}
+
+// A test hook: PSFM_TEST_FAIL_SHARD=<element> (e.g. match_00001) makes that element fail
+// before it writes anything, as a node failure would.
+void TestFault(const std::string& element) {
+  const char* fail = std::getenv("PSFM_TEST_FAIL_SHARD");
+  if (fail != nullptr && element == fail) throw InputError(element + ": failed on purpose (PSFM_TEST_FAIL_SHARD)");
+}
+
+std::string ElementName(const char* kind, int shard) {
+  char name[32];
+  std::snprintf(name, sizeof(name), "%s_%05d", kind, shard);
+  return name;
+}
+
+// Inside a Slurm job: one step of the stages before the jobs (--slurm-step, executor.h).
+int RunSlurmStep(ReconstructCommandOptions& o, const CLI::App& app) {
+  PipelineOptions& p = o.pipeline;
+  const std::string& step = o.slurm_step;
+  const SlurmPrepLayout layout = LoadPrepLayout(p.output_dir);
+  const std::string db_path = DatabasePathOf(p);
+  if (step == "extract" || step == "match") {
+    const size_t shards = step == "extract" ? layout.extract_shards : layout.match_shards;
+    if (o.slurm_shard < 0 || static_cast<size_t>(o.slurm_shard) >= shards)
+      throw InputError("--slurm-shard must be in [0, " + std::to_string(shards) + ")");
+    const size_t shard = static_cast<size_t>(o.slurm_shard);
+    const std::string path = step == "extract" ? ExtractShardPath(p.output_dir, shard) : MatchShardPath(p.output_dir, shard);
+    if (fs::exists(path)) {
+      std::printf("%s: already done (%s)\n", ElementName(step.c_str(), o.slurm_shard).c_str(), path.c_str());
+      return 0;
+    }
+    TestFault(ElementName(step.c_str(), o.slurm_shard));
+    ShardInfo info;
+    size_t count = 0;
+    if (step == "extract") {
+      const auto [begin, end] = ShardSlice(layout.image_names.size(), shards, shard);
+      const std::vector<std::string> names(layout.image_names.begin() + begin, layout.image_names.begin() + end);
+      info = RunExtractShard(p, names, shard, MakeProgress());
+      count = names.size();
+    } else {
+      const Database db(db_path, DatabaseModeForJobs(db_path));
+      const ImagePairList all = ReadSortedPairs(p.output_dir, db);
+      const auto [begin, end] = ShardSlice(all.size(), shards, shard);
+      info = RunMatchShard(p, db, ImagePairList(all.begin() + begin, all.begin() + end), shard, MakeProgress());
+      count = end - begin;
+    }
+    std::printf("%s: %zu %s in %.1f s, peak %.0f MiB -> %s\n", ElementName(step.c_str(), o.slurm_shard).c_str(), count,
+                step == "extract" ? "images" : "pairs", info.seconds, info.peak_memory_bytes / 1048576.0, path.c_str());
+    return 0;
+  }
+  if (step == "pairs") {
+    if (fs::exists(PairsPath(p.output_dir))) {
+      std::printf("pairs: already done (%s)\n", PairsPath(p.output_dir).c_str());
+      return 0;
+    }
+    std::vector<StageRecord> stages;
+    std::vector<std::string> warnings;
+    {
+      // The only writer of the database at this time (afterok chain); exclusive locking keeps
+      // SQLite's WAL index in this process, so this works on a network file system.
+      Database db(db_path, DatabaseMode::kExclusive);
+      stages.push_back(GatherExtractShards(p, &db, layout.extract_shards, &warnings));
+      std::printf("extract: %s\n", stages.back().summary.c_str());
+      db.Checkpoint();
+    }
+    const Database db(db_path, DatabaseModeForJobs(db_path));
+    const Timer timer;
+    ResetPeakMemory();
+    StageRecord pairs;
+    pairs.name = "pairs";
+    const ImagePairList selected = SelectPipelinePairs(p, db, MakeProgress(), &pairs.summary);
+    pairs.time_s = timer.ElapsedSeconds();
+    pairs.peak_memory_bytes = PeakMemoryBytes();
+    stages.push_back(pairs);
+    for (const std::string& w : warnings) Warn(w);
+    SaveStepStages(p.output_dir, stages);
+    const std::string tmp = PairsPath(p.output_dir) + ".tmp";
+    WriteImagePairsFile(tmp, selected, db);
+    fs::rename(tmp, PairsPath(p.output_dir));
+    std::printf("pairs: %s -> %s\n", pairs.summary.c_str(), PairsPath(p.output_dir).c_str());
+    return 0;
+  }
+  if (step != "plan") throw InputError("--slurm-step must be extract, pairs, match or plan, not '" + step + "'");
+  std::vector<StageRecord> stages = LoadStepStages(p.output_dir);
+  {
+    Database db(db_path, DatabaseMode::kExclusive);
+    stages.push_back(GatherMatchShards(p, &db, layout.match_shards));
+    std::printf("match: %s\n", stages.back().summary.c_str());
+    db.Checkpoint();
+  }
+  SaveStepStages(p.output_dir, stages);
+  // Graph, WCDS and clusters as where psfm was called, from the database just completed.
+  p.image_dir.clear();
+  p.database_path = db_path;
+  Reconstruction model;
+  JobExecutor executor;
+  executor.plan_only = true;
+  PipelineReport report = RunReconstructionPipeline(p, &model, MakeProgress(), executor);
+  for (StageRecord& stage : report.stages)
+    for (const StageRecord& done : stages)
+      if (stage.skipped && stage.name == done.name) stage = done;
+  SlurmOptions slurm = o.slurm;
+  slurm.wait = false;  // the submitting run waits, if asked to
+  return SubmitToSlurm(MakeSlurmPlan(o, report, app), slurm);
 }
 
 int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::RunJobs& run_jobs = {}) {
@@ -143,6 +295,7 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   o.pipeline.mapper.self_calibration.enabled =
       o.intrinsics == "refine" || (o.intrinsics == "auto" && o.pipeline.extraction.camera_file.empty());
   if (!o.control_path.empty() && o.gcp_path.empty()) throw InputError("--control needs --gcps");
+  if (!o.slurm_step.empty()) return RunSlurmStep(o, app);
   // Every input is read or checked, and the output folder claimed, before the first stage.
   PipelineOptions& p = o.pipeline;
   p.Check();
@@ -161,6 +314,8 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
     user_inputs.push_back(p.database_path);
   CheckOutputFolder("--output", p.output_dir, kReconstructOutput, user_inputs);
   MarkOutputFolder(p.output_dir, kReconstructOutput);
+  if (o.executor == "slurm" && !o.merge_only && !p.image_dir.empty() && o.slurm_prepare == "slurm")
+    return SubmitPreparationToSlurm(MakePrepPlan(o, app), o.slurm);
   Reconstruction model;
   JobExecutor executor;
   executor.run_jobs = o.merge_only ? FinishedJobsOnly() : run_jobs;
@@ -208,6 +363,24 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
                  "slurm: --mem of an array element in MiB; 0: estimated from the largest job's keypoints");
   app.add_option("--slurm-merge-mem", s.merge_mem_mb,
                  "slurm: --mem of the merge job in MiB; 0: estimated from all keypoints");
+  app.add_option("--slurm-prepare", o->slurm_prepare,
+                 "slurm with --images: where extraction, pairs, matching, graph, WCDS and clusters run: slurm "
+                 "(extraction and matching as job arrays over shards, pairs and the plan as single jobs, afterok "
+                 "chain) or here (in this process, then only the jobs and the merge go to Slurm)")
+      ->check(CLI::IsMember({"slurm", "here"}))
+      ->capture_default_str();
+  app.add_option("--slurm-extract-shards", s.extract_shards,
+                 "slurm: extraction array elements (image slices); 0: one per 64 images, at least --slurm-max-running");
+  app.add_option("--slurm-match-shards", s.match_shards,
+                 "slurm: matching array elements (pair slices); 0: one per 2000 expected pairs, at least "
+                 "--slurm-max-running");
+  app.add_option("--slurm-shard-cpus", s.shard_cpus,
+                 "slurm: --cpus-per-task (threads) of an extraction or matching element")
+      ->capture_default_str();
+  app.add_option("--slurm-shard-mem", s.shard_mem_mb,
+                 "slurm: --mem of an extraction or matching element in MiB; 0: estimated (image size, features)");
+  app.add_option("--slurm-step", o->slurm_step, "internal: run one step of the Slurm preparation")->group("");
+  app.add_option("--slurm-shard", o->slurm_shard, "internal: the step's shard")->group("");
   app.add_option("--slurm-poll", s.poll_s, "slurm: seconds between two looks at the markers and the queue (--wait)");
 }
 

@@ -30,6 +30,12 @@ struct SlurmOptions {
   int max_running = 0;      // array elements at once (--array=...%K); 0: no limit
   int mem_per_job_mb = 0;   // --mem of an array element, MiB; 0: estimated from the largest job
   int merge_mem_mb = 0;     // --mem of the merge job, MiB; 0: estimated from all jobs
+  // The stages before the jobs (extraction, pairs, matching, then graph/WCDS/clusters with the
+  // submission of the jobs) as Slurm jobs (executor_slurm_prepare.cc); with --images only.
+  int extract_shards = 0;   // extraction array elements; 0: from the image count and max_running
+  int match_shards = 0;     // matching array elements; 0: from the expected pair count and max_running
+  int shard_cpus = 1;       // --cpus-per-task (= --threads) of an extraction or matching element
+  int shard_mem_mb = 0;     // --mem of an extraction or matching element, MiB; 0: estimated
   bool wait = false;        // block until the merge job ends, printing progress from the markers
   double poll_s = 2;        // seconds between two looks at the markers and the queue (--wait)
 };
@@ -44,6 +50,49 @@ struct SlurmPlan {
   int merge_threads = 1;                       // --cpus-per-task of the merge job
   std::vector<StageRecord> planning_stages;    // extract .. wcds_clusters, as run where psfm was called
 };
+
+// ---- Slurm: the stages before the jobs --------------------------------------------------------
+// With --images, `--executor slurm` submits (slurm/*.sbatch, state and logs as for the jobs):
+//   extract.sbatch  array, element i describes shard i of the sorted image names (slurm/images.list)
+//                   into shards/extract/<i>.shard
+//   pairs.sbatch    afterok extract: imports the extraction shards into the database (name
+//                   order), selects the pairs (vocabulary tree + GPS) into shards/pairs.txt
+//   match.sbatch    array afterok pairs: element i matches slice i of the sorted pairs, database
+//                   read only, into shards/match/<i>.shard
+//   plan.sbatch     afterok match: imports the match shards, runs graph, WCDS and clusters, and
+//                   submits the jobs array and the merge (SubmitToSlurm)
+// A step is psfm reconstruct with the submitting run's arguments and --slurm-step.
+struct SlurmPrepPlan {
+  std::string output_dir;
+  std::string database_path;
+  std::vector<std::string> image_names;     // ListImageFiles, sorted
+  std::vector<std::string> step_arguments;  // without --threads / --slurm-step / --slurm-shard
+  int step_threads = 1;                     // --threads of the pairs and plan jobs
+  int sample_pixels = 0;                    // pixels of the first image as SIFT sees it (memory estimate)
+  int max_features = 8192;
+  int max_images_per_block = 50;
+  size_t expected_pairs = 0;                // for the match shard count
+};
+
+// Writes the scripts and slurm/prep.json, submits the four steps (afterok chain) and returns 0;
+// with options.wait, waits for them and then for the jobs and the merge.
+int SubmitPreparationToSlurm(const SlurmPrepPlan& plan, const SlurmOptions& options);
+
+// The layout a step reads: shard counts and the image names (slurm/prep.json, images.list).
+struct SlurmPrepLayout {
+  size_t extract_shards = 1, match_shards = 1;
+  std::vector<std::string> image_names;
+};
+SlurmPrepLayout LoadPrepLayout(const std::string& output_dir);
+
+// --resume OUT while the preparation is unfinished (ResumeSlurm calls it): resubmits the
+// elements without a result and every step after them (cancelling those that wait on a failed
+// element), or only waits when the earlier submission is under way.
+int ResumePreparation(const std::string& output_dir, const SlurmOptions& options);
+
+// The stage records the steps wrote (shards/stages.json), and adding one.
+std::vector<StageRecord> LoadStepStages(const std::string& output_dir);
+void SaveStepStages(const std::string& output_dir, const std::vector<StageRecord>& stages);
 
 // The merge job's report.json: its stages extract, pairs and match (skipped: it only reads the
 // database) replaced by the planning run's (slurm/planning_stages.json), so the report shows

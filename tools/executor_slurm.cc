@@ -29,29 +29,22 @@
 #include "parallel/run_report.h"
 #include "tools/command.h"
 #include "tools/executor.h"
+#include "tools/slurm_internal.h"
 
 namespace psfm::cli {
-namespace {
+namespace slurm_internal {
 
 namespace fs = std::filesystem;
 
 // Memory of one reconstruction job, measured with `psfm reconstruct --job` on synthetic blocks
 // (peak RSS, tools/README of issue #15): about 60 MiB for the process and 1.2 KiB per keypoint
 // of its images (tracks, correspondences, BA); asked with a factor 2 and at least 256 MiB.
-constexpr double kJobBaseMiB = 60;
-constexpr double kJobKiBPerKeypoint = 1.2;
-constexpr double kMemorySafety = 2;
-constexpr int kMinMemMiB = 256;
 
 int EstimateMemMiB(size_t num_keypoints) {
   const double mib = kMemorySafety * (kJobBaseMiB + kJobKiBPerKeypoint * num_keypoints / 1024.0);
   return std::max(kMinMemMiB, static_cast<int>(mib + 0.5));
 }
 
-struct CommandOutput {
-  int status = -1;     // exit status; -1: could not start or killed
-  std::string output;  // stdout and stderr
-};
 
 // Runs argv[0] (looked up in PATH) with the arguments, no shell; captures its output.
 CommandOutput RunCommand(const std::vector<std::string>& argv) {
@@ -137,29 +130,8 @@ nlohmann::json ReadJson(const fs::path& path) {
   }
 }
 
-// Paths of one output folder's Slurm files.
-struct SlurmFolder {
-  fs::path out, dir, state, logs;
-  explicit SlurmFolder(const std::string& output_dir)
-      : out(fs::absolute(output_dir)), dir(out / "slurm"), state(dir / "state"), logs(dir / "logs") {}
-};
 
-// One job of the plan, as plan.json stores it.
-struct PlannedJob {
-  std::string name;
-  fs::path spec;        // absolute
-  fs::path output_dir;  // absolute; done when it holds job.json
-  size_t images = 0, keypoints = 0;
-  int threads = 1;
-  bool Done() const { return fs::exists(output_dir / "job.json"); }
-};
 
-struct StoredPlan {
-  std::vector<PlannedJob> jobs;
-  bool wcds_job_first = false;
-  int array_cpus = 1, array_mem_mib = kMinMemMiB;  // what jobs.sbatch asks
-  int wcds_cpus = 1, wcds_mem_mib = kMinMemMiB;     // the WCDS element, when submitted first
-};
 
 StoredPlan LoadPlan(const SlurmFolder& f) {
   const nlohmann::json j = ReadJson(f.dir / "plan.json");
@@ -179,12 +151,6 @@ StoredPlan LoadPlan(const SlurmFolder& f) {
   return plan;
 }
 
-// One submission: which Slurm job runs which element, and the merge job.
-struct Submission {
-  std::map<size_t, std::string> element_ids;  // job index -> "<array id>_<index>"
-  std::vector<std::string> array_ids;
-  std::string merge_id;
-};
 
 nlohmann::json SubmissionToJson(const Submission& s) {
   nlohmann::json elements = nlohmann::json::object();
@@ -215,9 +181,6 @@ void AppendSubmission(const SlurmFolder& f, const Submission& s) {
 // Jobs that left the queue are absent. Never uses Slurm's accounting. Throws SqueueError when
 // squeue fails for another reason than "none of these jobs is known any more" (e.g. the
 // controller does not answer): then nothing can be concluded about the elements.
-struct SqueueError : InputError {
-  using InputError::InputError;
-};
 std::map<std::string, std::pair<std::string, std::string>> QueueState(const std::vector<std::string>& job_ids) {
   std::map<std::string, std::pair<std::string, std::string>> state;
   if (job_ids.empty()) return state;
@@ -496,7 +459,9 @@ int SubmitOrWait(const SlurmFolder& f, const StoredPlan& plan, const SlurmOption
   return Wait(f, plan, s, o);
 }
 
-}  // namespace
+}  // namespace slurm_internal
+
+using namespace slurm_internal;
 
 void RequireSlurmCommands() {
   const char* path = std::getenv("PATH");
@@ -561,6 +526,8 @@ int SubmitToSlurm(const SlurmPlan& plan, const SlurmOptions& o) {
 
 int ResumeSlurm(const std::string& output_dir, const SlurmOptions& o) {
   const SlurmFolder f(output_dir);
+  if (fs::exists(f.dir / "prep.json") && !(fs::exists(f.dir / "plan.json") && fs::exists(f.dir / "submissions.json")))
+    return ResumePreparation(output_dir, o);
   const StoredPlan plan = LoadPlan(f);
   size_t done = 0;
   for (const PlannedJob& job : plan.jobs) done += job.Done();

@@ -108,7 +108,7 @@ Database::Database(const std::string& path, DatabaseMode mode)
   bool exists_nonempty = false;
   if (!HasSqliteHeader(path, &exists_nonempty))
     throw InputError("database " + path + ": not an SQLite database (bad file header)");
-  if (mode != DatabaseMode::kCreate && !exists_nonempty)
+  if (mode != DatabaseMode::kCreate && mode != DatabaseMode::kExclusive && !exists_nonempty)
     throw InputError("database " + path + ": file does not exist or is empty");
   const bool read_only = mode == DatabaseMode::kReadOnly || mode == DatabaseMode::kImmutable;
   const int flags = read_only                          ? SQLITE_OPEN_READONLY
@@ -124,6 +124,7 @@ Database::Database(const std::string& path, DatabaseMode mode)
   }
   sqlite3_busy_timeout(db_, 60000);
   try {
+    if (mode == DatabaseMode::kExclusive) Exec("PRAGMA locking_mode=EXCLUSIVE;");
     CheckSchema();
     // Per-connection settings only; journal_mode=WAL is stored in the file, so read-write only.
     Exec("PRAGMA foreign_keys=ON; PRAGMA temp_store=MEMORY;");

@@ -79,6 +79,10 @@ enum class DatabaseMode {
   kReadWrite,  // read-write; the file must exist (match); missing COLMAP tables are created
   kReadOnly,   // SQLITE_OPEN_READONLY; the file must exist with all six COLMAP tables; schema,
                // journal mode and content are never changed (database --info, pairs, graph, map)
+  kExclusive,  // as kCreate, with SQLite's EXCLUSIVE locking mode set before the first access:
+               // no -shm file (the WAL index lives in this process), so a single writer works on a
+               // network file system; other connections cannot open the file until this one
+               // closes (the cluster runs' gather steps, one at a time by their dependencies)
   kImmutable,  // read only through SQLite's `immutable=1` URI: no locks, no -wal/-shm files, so it
                // works on network file systems (cluster jobs). The file must not change while
                // open, and content still in a -wal file is not seen (the writer checkpoints first)

@@ -62,14 +62,7 @@ std::vector<std::string> ListImageFiles(const std::string& image_dir) {
 
 namespace {
 
-// Result of decoding and describing one image (computed on a worker thread).
-struct ImageResult {
-  bool ok = false;
-  std::string error;
-  int width = 0, height = 0;
-  ImageExif exif;
-  SiftFeatures features;
-};
+using ImageResult = DescribedImage;
 
 // Cameras: one per (make, model, lens, EXIF focal length, image size) group of this run, so
 // images of different sizes or lenses never share a camera; cameras already in the database
@@ -170,6 +163,67 @@ ImageResult ProcessImage(const std::string& path, const ExtractionOptions& optio
 
 }  // namespace
 
+std::vector<DescribedImage> DescribeImages(const std::string& image_dir, const std::vector<std::string>& names,
+                                           const ExtractionOptions& options, const ProgressCallback& progress) {
+  options.Check();
+  std::vector<DescribedImage> results(names.size());
+  std::atomic<size_t> finished{0};
+  if (!names.empty()) ReportProgress(progress, "extract", 0, names.size());
+  ParallelFor(0, names.size(), ResolveThreads(options.num_threads), [&](size_t i) {
+    results[i] = ProcessImage((fs::path(image_dir) / names[i]).string(), options);
+    results[i].name = names[i];
+    ReportProgress(progress, "extract", ++finished, names.size());
+  });
+  return results;
+}
+
+struct ExtractionWriter::Impl {
+  Impl(Database* db, std::vector<Camera> file_cameras) : database(db), cameras(db, std::move(file_cameras)) {}
+  Database* database;
+  CameraRegistry cameras;
+};
+
+ExtractionWriter::ExtractionWriter(Database* database, const ExtractionOptions& options) {
+  PSFM_CHECK(database != nullptr);
+  std::vector<Camera> file_cameras;
+  if (!options.camera_file.empty()) file_cameras = ReadCamerasText(options.camera_file);
+  impl_ = std::make_unique<Impl>(database, std::move(file_cameras));
+}
+
+ExtractionWriter::~ExtractionWriter() = default;
+
+void ExtractionWriter::Write(DescribedImage& r, ExtractionSummary* summary) {
+  Database* database = impl_->database;
+  std::optional<ImageRecord> rec = database->ReadImageByName(r.name);
+  if (rec && database->ExistsKeypoints(rec->image_id) && database->ExistsDescriptors(rec->image_id)) {
+    ++summary->num_already_done;
+    return;
+  }
+  if (r.ok) {
+    DatabaseTransaction transaction(database);
+    if (!rec) {
+      std::optional<camera_t> camera_id = impl_->cameras.Resolve(r, &r.error, summary);
+      if (camera_id) {
+        ImageRecord image;
+        image.name = r.name;
+        image.camera_id = *camera_id;
+        if (r.exif.gps) image.gps_prior = *r.exif.gps;
+        image.image_id = database->WriteImage(image);
+        rec = image;
+      }
+    }
+    if (rec) {
+      database->WriteKeypoints(rec->image_id, r.features.keypoints);
+      database->WriteDescriptors(rec->image_id, r.features.descriptors);
+      transaction.Commit();
+      ++summary->num_extracted;
+      summary->num_features += r.features.keypoints.size();
+      return;
+    }
+  }
+  summary->failed.emplace_back(r.name, r.error);
+}
+
 ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* database, const ExtractionOptions& options,
                                   const ProgressCallback& progress) {
   options.Check();
@@ -179,9 +233,7 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
   const std::vector<std::string> names = ListImageFiles(image_dir);
   summary.num_files = names.size();
   if (names.empty()) throw InputError("image folder " + image_dir + ": no files");
-  std::vector<Camera> file_cameras;
-  if (!options.camera_file.empty()) file_cameras = ReadCamerasText(options.camera_file);
-  CameraRegistry cameras(database, file_cameras);
+  ExtractionWriter writer(database, options);
 
   // Resume: images whose features are already stored are not decoded again.
   std::vector<std::string> todo;
@@ -202,36 +254,11 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
     std::atomic<size_t> finished{done};
     ParallelFor(begin, end, threads, [&](size_t i) {
       results[i - begin] = ProcessImage((fs::path(image_dir) / todo[i]).string(), options);
+      results[i - begin].name = todo[i];
       ReportProgress(progress, "extract", ++finished, todo.size());
     });
     // Sequential writes in name order: one transaction per image.
-    for (size_t i = begin; i < end; ++i) {
-      ImageResult& r = results[i - begin];
-      if (r.ok) {
-        DatabaseTransaction transaction(database);
-        std::optional<ImageRecord> rec = database->ReadImageByName(todo[i]);
-        if (!rec) {
-          std::optional<camera_t> camera_id = cameras.Resolve(r, &r.error, &summary);
-          if (camera_id) {
-            ImageRecord image;
-            image.name = todo[i];
-            image.camera_id = *camera_id;
-            if (r.exif.gps) image.gps_prior = *r.exif.gps;
-            image.image_id = database->WriteImage(image);
-            rec = image;
-          }
-        }
-        if (rec) {
-          database->WriteKeypoints(rec->image_id, r.features.keypoints);
-          database->WriteDescriptors(rec->image_id, r.features.descriptors);
-          transaction.Commit();
-          ++summary.num_extracted;
-          summary.num_features += r.features.keypoints.size();
-          continue;
-        }
-      }
-      summary.failed.emplace_back(todo[i], r.error);
-    }
+    for (ImageResult& r : results) writer.Write(r, &summary);
     done = end;
   }
   summary.seconds = timer.ElapsedSeconds();

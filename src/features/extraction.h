@@ -27,12 +27,14 @@
 // order, so image and camera ids do not depend on the number of threads.
 #pragma once
 
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "core/progress.h"
 #include "features/database.h"
+#include "features/exif.h"
 #include "features/sift.h"
 
 namespace psfm {
@@ -61,6 +63,40 @@ struct ExtractionSummary {
 // progress: stage "extract", (images processed, images to process).
 ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* database, const ExtractionOptions& options,
                                   const ProgressCallback& progress = {});
+
+// ExtractFeatures in two halves, for a cluster that describes shards of the images on many
+// nodes and writes the database once (the Slurm executor): DescribeImages decodes and
+// describes images without a database; ExtractionWriter writes described images exactly as
+// ExtractFeatures does. Describing the images in shards and writing all of them in name order
+// gives the database of ExtractFeatures (same ids, cameras, keypoints and descriptors).
+struct DescribedImage {
+  std::string name;    // relative to the image folder
+  bool ok = false;     // false: skipped, error says why
+  std::string error;
+  int width = 0, height = 0;
+  ImageExif exif;
+  SiftFeatures features;
+};
+
+// Decodes and describes image_dir/names[i] on options.num_threads threads; results in the
+// order of names. progress: stage "extract".
+std::vector<DescribedImage> DescribeImages(const std::string& image_dir, const std::vector<std::string>& names,
+                                           const ExtractionOptions& options, const ProgressCallback& progress = {});
+
+class ExtractionWriter {
+ public:
+  // Throws InputError for a bad camera file (options.camera_file).
+  ExtractionWriter(Database* database, const ExtractionOptions& options);
+  ~ExtractionWriter();
+  // Writes one image (camera, image row, keypoints, descriptors) in its own transaction, or
+  // adds it to summary->failed; an image whose features are already stored is only counted
+  // (num_already_done). Call in name order.
+  void Write(DescribedImage& image, ExtractionSummary* summary);
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
 
 // The relative names of the candidate files of ExtractFeatures, sorted. Throws InputError if
 // the folder does not exist or cannot be listed.

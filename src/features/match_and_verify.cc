@@ -30,12 +30,7 @@ std::vector<std::pair<image_t, image_t>> ExhaustivePairs(const Database& databas
 
 namespace {
 
-struct PairTask {
-  image_t id1 = kInvalidImageId, id2 = kInvalidImageId;  // id1 < id2
-  bool need_matching = true;                            // false: raw matches are stored
-  std::vector<FeatureMatch> matches;
-  TwoViewGeometryRecord geometry;
-};
+using PairTask = VerifiedPair;  // matched: putative matching needed (no raw matches stored)
 
 // Splits tasks (sorted by (id1, id2)) into consecutive blocks touching at most max_images images.
 std::vector<std::pair<size_t, size_t>> MakeBlocks(const std::vector<PairTask>& tasks, int max_images) {
@@ -114,7 +109,7 @@ std::vector<PairTask> PlanTasks(const Database& database, const std::vector<std:
     PairTask task;
     task.id1 = a;
     task.id2 = b;
-    task.need_matching = matched_set.count(pair_id) == 0;
+    task.matched = matched_set.count(pair_id) == 0;
     tasks.push_back(std::move(task));
   }
   return tasks;
@@ -122,10 +117,12 @@ std::vector<PairTask> PlanTasks(const Database& database, const std::vector<std:
 
 }  // namespace
 
-MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::pair<image_t, image_t>>& pairs,
-                                    const MatchingOptions& options, const ProgressCallback& progress) {
+MatchingSummary MatchAndVerifyPairs(const Database& db, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                    const MatchingOptions& options, const VerifiedPairSink& sink,
+                                    const ProgressCallback& progress) {
+  const Database* database = &db;
   options.Check();
-  PSFM_CHECK(database != nullptr);
+  PSFM_CHECK(sink != nullptr);
   Timer timer;
   MatchingSummary summary;
   std::vector<PairTask> tasks = PlanTasks(*database, pairs, &summary);
@@ -146,7 +143,7 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     for (size_t t = begin; t < end; ++t) {
       block_images.push_back(tasks[t].id1);
       block_images.push_back(tasks[t].id2);
-      if (tasks[t].need_matching) need_descriptors.insert({tasks[t].id1, tasks[t].id2});
+      if (tasks[t].matched) need_descriptors.insert({tasks[t].id1, tasks[t].id2});
       else tasks[t].matches = database->ReadMatches(tasks[t].id1, tasks[t].id2);
     }
     std::sort(block_images.begin(), block_images.end());
@@ -172,7 +169,7 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
     ParallelFor(begin, end, threads, [&](size_t t) {
       PairTask& task = tasks[t];
       const Timer match_timer;
-      if (task.need_matching) task.matches = MatchFeatures(*index_of.at(task.id1), *index_of.at(task.id2), options.matching);
+      if (task.matched) task.matches = MatchFeatures(*index_of.at(task.id1), *index_of.at(task.id2), options.matching);
       match_seconds[t] = match_timer.ElapsedSeconds();
       const Timer verify_timer;
       TwoViewOptions verification = options.verification;
@@ -182,25 +179,42 @@ MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::p
       verify_seconds[t] = verify_timer.ElapsedSeconds();
       ReportProgress(progress, "match", ++done, tasks.size());
     });
-    DatabaseTransaction transaction(database);
+    std::vector<VerifiedPair> block;
+    block.reserve(end - begin);
     for (size_t t = begin; t < end; ++t) {
       PairTask& task = tasks[t];
-      if (task.need_matching) database->WriteMatches(task.id1, task.id2, task.matches);
-      database->WriteTwoViewGeometry(task.id1, task.id2, task.geometry);
-      summary.num_pairs_matched += task.need_matching ? 1 : 0;
+      summary.num_pairs_matched += task.matched ? 1 : 0;
       summary.num_matches += task.matches.size();
       summary.num_inliers += task.geometry.inliers.size();
       summary.num_pairs_verified += task.geometry.inliers.empty() ? 0 : 1;
       summary.matching_seconds += match_seconds[t];
       summary.verification_seconds += verify_seconds[t];
-      task.matches = {};  // free memory as we go
-      task.geometry = {};
+      block.push_back(std::move(task));  // the task's memory goes with the block
     }
-    transaction.Commit();
+    sink(&block);
   }
   summary.seconds = timer.ElapsedSeconds();
   summary.peak_memory_bytes = PeakMemoryBytes();
   return summary;
+}
+
+void WriteVerifiedPairs(Database* database, const std::vector<VerifiedPair>& pairs) {
+  PSFM_CHECK(database != nullptr);
+  DatabaseTransaction transaction(database);
+  for (const VerifiedPair& pair : pairs) {
+    if (pair.matched) database->WriteMatches(pair.id1, pair.id2, pair.matches);
+    database->WriteTwoViewGeometry(pair.id1, pair.id2, pair.geometry);
+  }
+  transaction.Commit();
+}
+
+MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                    const MatchingOptions& options, const ProgressCallback& progress) {
+  PSFM_CHECK(database != nullptr);
+  // One transaction per block, as the block is done.
+  return MatchAndVerifyPairs(
+      *database, pairs, options, [database](std::vector<VerifiedPair>* block) { WriteVerifiedPairs(database, *block); },
+      progress);
 }
 
 }  // namespace psfm

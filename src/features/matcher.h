@@ -8,6 +8,7 @@
 // sift.h (rows of L2 norm ~512); distances in options are for unit-norm rows (uint8 / 512).
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <string>
 #include <utility>
@@ -109,6 +110,26 @@ struct MatchingSummary {
 // progress: stage "match", (pairs processed, pairs to process).
 MatchingSummary MatchAndVerifyPairs(Database* database, const std::vector<std::pair<image_t, image_t>>& pairs,
                                     const MatchingOptions& options, const ProgressCallback& progress = {});
+
+// MatchAndVerifyPairs in two halves, for a cluster that matches shards of the pairs on many
+// nodes from a read-only database and writes the results once (the Slurm executor).
+struct VerifiedPair {
+  image_t id1 = kInvalidImageId, id2 = kInvalidImageId;  // id1 < id2
+  bool matched = true;  // true: putative matching ran (matches are new and stored); false: the
+                        // raw matches were already in the database
+  std::vector<FeatureMatch> matches;
+  TwoViewGeometryRecord geometry;
+};
+// Receives each block of processed pairs (in (id1, id2) order); may move from them.
+using VerifiedPairSink = std::function<void(std::vector<VerifiedPair>* block)>;
+// The same computation as MatchAndVerifyPairs, reading only the database; each block of
+// results goes to `sink` instead of the database.
+MatchingSummary MatchAndVerifyPairs(const Database& database, const std::vector<std::pair<image_t, image_t>>& pairs,
+                                    const MatchingOptions& options, const VerifiedPairSink& sink,
+                                    const ProgressCallback& progress = {});
+// Writes what MatchAndVerifyPairs would have written for these pairs (raw matches of the
+// matched ones, every two-view geometry), in one transaction.
+void WriteVerifiedPairs(Database* database, const std::vector<VerifiedPair>& pairs);
 
 // All pairs (i < j) of the database's images, in id order (for small sets).
 std::vector<std::pair<image_t, image_t>> ExhaustivePairs(const Database& database);

@@ -9,6 +9,7 @@
 #include "core/thread_pool.h"
 #include "core/timer.h"
 #include "parallel/job_plan.h"
+#include "parallel/prepare_steps.h"
 #include "scene/colmap_io.h"
 #include "scene/ply.h"
 
@@ -62,26 +63,13 @@ void PrepareDatabase(const PipelineOptions& o, Database* db, PipelineReport* rep
                                                  " camera(s) with the default focal length 1.2 x max side"));
   for (const std::string& warning : ex.warnings) report->warnings.push_back(warning);
   Stage pairs("pairs", report);
-  RetrievalOptions retrieval = o.retrieval;
-  retrieval.num_threads = o.num_threads;
-  RetrievalReport rr = SelectRetrievalPairs(*db, nullptr, retrieval, o.auto_tree, progress);
-  std::string pair_summary = std::to_string(rr.pairs.size()) + " pairs by vocabulary-tree retrieval";
-  if (o.gps_pairs && CountImagesWithGps(*db) >= 2) {  // retrieval + GPS neighbours ("both")
-    GpsPairOptions gps_pair = o.gps_pair;
-    gps_pair.num_threads = o.num_threads;
-    const GpsPairReport gr = SelectGpsPairs(*db, gps_pair);
-    const size_t before = rr.pairs.size();
-    rr.pairs.insert(rr.pairs.end(), gr.pairs.begin(), gr.pairs.end());
-    NormalizePairs(&rr.pairs);
-    pair_summary += " + " + std::to_string(gr.pairs.size()) + " GPS neighbour pairs (" +
-                    std::to_string(gr.num_images_with_gps) + " images with GPS) = " + std::to_string(rr.pairs.size()) +
-                    " (" + std::to_string(rr.pairs.size() - before) + " added by GPS)";
-  }
+  std::string pair_summary;
+  const ImagePairList selected = SelectPipelinePairs(o, *db, progress, &pair_summary);
   pairs.Finish(pair_summary);
   Stage match("match", report);
   MatchingOptions matching = o.matching;
   matching.num_threads = o.num_threads;
-  const MatchingSummary ms = MatchAndVerifyPairs(db, rr.pairs, matching, progress);
+  const MatchingSummary ms = MatchAndVerifyPairs(db, selected, matching, progress);
   match.Finish(std::to_string(ms.num_pairs_verified) + " verified pairs, " + std::to_string(ms.num_pairs_skipped) +
                " already verified");
 }

@@ -1,9 +1,11 @@
 #include <cmath>
+#include <filesystem>
 
 #include <gtest/gtest.h>
 
 #include "core/check.h"
 #include "features/matcher.h"
+#include "features/shard_io.h"
 #include "features/sift.h"
 #include "testing/features_images.h"
 
@@ -125,6 +127,84 @@ TEST(MatchAndVerifyPairs, BadPairsAreInputErrors) {
   MatchingOptions options;
   options.max_images_per_block = 1;
   EXPECT_THROW(MatchAndVerifyPairs(&db, {{1, 2}}, options), InputError);
+}
+
+// The Slurm executor's split: pair shards matched from a read-only database into shard files,
+// imported later, give the database of the direct call.
+TEST(MatchAndVerifyPairs, ShardFilesImportedGiveTheDirectResult) {
+  FeaturesTempDir dir;
+  Database direct(dir.File("direct.db")), sharded(dir.File("sharded.db"));
+  WriteScene(&direct);
+  WriteScene(&sharded);
+  MatchingOptions options;
+  options.num_threads = 2;
+  MatchAndVerifyPairs(&direct, ExhaustivePairs(direct), options);
+  const std::vector<std::pair<image_t, image_t>> all = ExhaustivePairs(sharded);
+  const std::vector<std::vector<std::pair<image_t, image_t>>> shards = {{all[0]}, {all[1], all[2]}};
+  for (size_t i = 0; i < shards.size(); ++i) {
+    std::vector<VerifiedPair> results;
+    const MatchingSummary s = MatchAndVerifyPairs(
+        static_cast<const Database&>(sharded), shards[i], options,
+        [&](std::vector<VerifiedPair>* block) { results.insert(results.end(), block->begin(), block->end()); });
+    EXPECT_EQ(s.num_pairs_matched, shards[i].size());
+    WriteMatchShard(dir.File("m" + std::to_string(i) + ".shard"), results, {1.5, 42});
+  }
+  EXPECT_EQ(sharded.NumMatchedPairs(), 0u);  // the sink wrote nothing into the database
+  for (size_t i = 0; i < shards.size(); ++i) {
+    ShardInfo info;
+    WriteVerifiedPairs(&sharded, ReadMatchShard(dir.File("m" + std::to_string(i) + ".shard"), &info));
+    EXPECT_EQ(info.seconds, 1.5);
+    EXPECT_EQ(info.peak_memory_bytes, 42u);
+  }
+  for (auto [a, b] : all) {
+    EXPECT_EQ(direct.ReadMatches(a, b), sharded.ReadMatches(a, b));
+    const auto g1 = direct.ReadTwoViewGeometry(a, b), g2 = sharded.ReadTwoViewGeometry(a, b);
+    ASSERT_TRUE(g1 && g2);
+    EXPECT_EQ(g1->config, g2->config);
+    EXPECT_EQ(g1->inliers, g2->inliers);
+    EXPECT_EQ(g1->F, g2->F);
+    EXPECT_EQ(g1->H, g2->H);
+  }
+  EXPECT_GT(sharded.ReadTwoViewGeometry(1, 2)->inliers.size(), 150u);
+}
+
+TEST(ShardFiles, TruncatedOrForeignFilesAreInputErrors) {
+  FeaturesTempDir dir;
+  Database db(dir.File("db.db"));
+  WriteScene(&db);
+  std::vector<VerifiedPair> results;
+  MatchAndVerifyPairs(static_cast<const Database&>(db), {{1, 2}}, MatchingOptions(),
+                      [&](std::vector<VerifiedPair>* block) { results = *block; });
+  const std::string path = dir.File("m.shard");
+  WriteMatchShard(path, results, {});
+  EXPECT_EQ(ReadMatchShard(path).size(), 1u);
+  EXPECT_THROW(ReadExtractionShard(path), InputError);  // a match shard is no extraction shard
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) - 10);
+  EXPECT_THROW(ReadMatchShard(path), InputError);
+  EXPECT_THROW(ReadMatchShard(dir.File("missing.shard")), InputError);
+  // An extraction shard round trip keeps the features exactly.
+  DescribedImage image;
+  image.name = "a/b.jpg";
+  image.ok = true;
+  image.width = 400;
+  image.height = 300;
+  image.exif.make = "DJI";
+  image.exif.focal_length_mm = 8.8;
+  image.exif.gps = Eigen::Vector3d(47.1, 8.5, 500);
+  image.features.keypoints = db.ReadKeypoints(1);
+  image.features.descriptors = db.ReadDescriptors(1);
+  WriteExtractionShard(dir.File("e.shard"), {image, DescribedImage{"bad.jpg", false, "not an image"}}, {});
+  const std::vector<DescribedImage> read = ReadExtractionShard(dir.File("e.shard"));
+  ASSERT_EQ(read.size(), 2u);
+  EXPECT_EQ(read[0].name, "a/b.jpg");
+  EXPECT_EQ(read[0].exif.focal_length_mm, 8.8);
+  EXPECT_FALSE(read[0].exif.focal_length_35mm.has_value());
+  EXPECT_EQ(*read[0].exif.gps, Eigen::Vector3d(47.1, 8.5, 500));
+  EXPECT_EQ(read[0].features.descriptors, image.features.descriptors);
+  ASSERT_EQ(read[0].features.keypoints.size(), image.features.keypoints.size());
+  EXPECT_EQ(read[0].features.keypoints.back().orientation, image.features.keypoints.back().orientation);
+  EXPECT_FALSE(read[1].ok);
+  EXPECT_EQ(read[1].error, "not an image");
 }
 
 TEST(ExhaustivePairs, AllPairsInIdOrder) {

@@ -5,7 +5,15 @@
 #      (same registered images, camera centres within 1e-6 m; same seed), and the jobs leave the
 #      shared database unchanged;
 #   2. fault: one array element is cancelled (scancel) -> --wait fails naming it, the merge job
-#      never runs (no model); --resume resubmits only that element and the merge, and the result equals (1).
+#      never runs (no model); --resume resubmits only that element and the merge, and the result equals (1);
+#   3. --images on a tiny rendered survey: extraction and matching as job arrays over shards,
+#      pairs and the plan as single jobs, then the jobs and the merge: same model as the threaded
+#      run and the same database content (images, cameras, keypoints, descriptors, matches,
+#      two-view geometries);
+#   4. fault before the jobs: a cancelled extraction element stops the chain (no pairs, no
+#      plan); --resume with a matching element made to fail (PSFM_TEST_FAIL_SHARD) stops before
+#      the plan; a last --resume resubmits only that element and the stages after it, and the
+#      result equals (3).
 #   usage: slurm_test.sh PATH/TO/psfm
 # Exit 77 (ctest: skipped) only when Slurm cannot be started on this machine (no packages, not
 # root); in CI tools/install-deps.sh installs it and this script starts it.
@@ -89,4 +97,63 @@ grep -q "submitted 1 array element(s) of $num_jobs" resume.log || fail "resume d
 same_model threads/sparse fault/sparse || fail "resumed model differs from the threaded one"
 "$PSFM" reconstruct "${SLURM[@]}" --resume fault >resume2.log 2>&1 || fail "second resume"
 grep -q "nothing to resume" resume2.log || fail "a finished run was resubmitted"
+
+# ---- 3. --images: the stages before the jobs on Slurm --------------------------------------
+"$PSFM" synth --output survey --images 24 --width 480 --height 360 --focal-px 420 --threads 2 --seed 5 \
+  >synth.log 2>&1 || fail "synth"
+IMG=(reconstruct --images survey/images --threads 2 --seed 7 --max-features 800 --top-k 6 --gps-neighbors 6
+     --intrinsics fixed --cluster-size 12)
+SHARDS=(--slurm-extract-shards 3 --slurm-match-shards 3)
+db_digest() {  # content of every table, in key order (not the file's page layout)
+  for t in cameras images keypoints descriptors matches two_view_geometries; do
+    sqlite3 -readonly "$1" ".dump $t"
+  done | md5sum
+}
+db_counts() {
+  sqlite3 -readonly "$1" "select (select count(*) from images), (select sum(rows) from keypoints),
+    (select count(*) from matches), (select sum(rows) from two_view_geometries)"
+}
+start=$(date +%s.%N)
+"$PSFM" "${IMG[@]}" --output img_threads >img_threads.log 2>&1 || fail "threaded --images run"
+img_threads_s=$(echo "$(date +%s.%N) - $start" | bc)
+start=$(date +%s.%N)
+"$PSFM" "${IMG[@]}" --output img_slurm "${SLURM[@]}" "${SHARDS[@]}" --wait >img_slurm.log 2>&1 || fail "slurm --images run"
+img_slurm_s=$(echo "$(date +%s.%N) - $start" | bc)
+grep -q "model in" img_slurm.log || fail "slurm --images --wait did not report the model"
+for f in extract pairs match plan jobs merge; do [ -f "img_slurm/slurm/$f.sbatch" ] || fail "no $f.sbatch"; done
+[ "$(ls img_slurm/shards/extract/*.shard | wc -l)" -eq 3 ] && [ "$(ls img_slurm/shards/match/*.shard | wc -l)" -eq 3 ] ||
+  fail "expected 3 extraction and 3 matching shards"
+same_model img_threads/sparse img_slurm/sparse || fail "slurm --images model differs from the threaded one"
+[ "$(db_digest img_threads/database.db)" = "$(db_digest img_slurm/database.db)" ] ||
+  fail "database content differs: threads $(db_counts img_threads/database.db), slurm $(db_counts img_slurm/database.db)"
+cmp -s img_threads/database.db img_slurm/database.db && identical="byte-identical file" || identical="same content"
+printf "images: threads %.1f s, slurm %.1f s; database %s (images|keypoints|pairs|inliers %s)\n" "$img_threads_s" \
+  "$img_slurm_s" "$identical" "$(db_counts img_slurm/database.db)"
+
+# ---- 4. faults before the jobs --------------------------------------------------------------
+"$PSFM" "${IMG[@]}" --output img_fault "${SLURM[@]}" "${SHARDS[@]}" --slurm-max-running 1 --wait >img_fault.log 2>&1 &
+waiter=$!
+for ((i = 0; i < 600; ++i)); do [ -f img_fault/slurm/prep_submissions.json ] && break; sleep 0.1; done
+element=$(grep -o '"extract_00002": "[0-9_]*"' img_fault/slurm/prep_submissions.json | grep -o '[0-9]*_2')
+[ -n "$element" ] || fail "extract_00002 not in img_fault/slurm/prep_submissions.json"
+scancel "$element"
+set +e
+wait $waiter
+rc=$?
+set -e
+[ $rc -eq 1 ] || fail "--wait returned $rc after an extraction element was cancelled (expected 1)"
+grep -q "element(s) failed: extract_00002" img_fault.log || fail "--wait did not name the cancelled extraction element"
+[ ! -e img_fault/shards/pairs.txt ] && [ ! -e img_fault/database.db ] || fail "the pairs step ran on partial extraction"
+PSFM_TEST_FAIL_SHARD=match_00001 "$PSFM" reconstruct "${SLURM[@]}" --resume img_fault --wait >img_resume1.log 2>&1 &&
+  fail "resume with a failing matching element succeeded"
+grep -q "submitted extraction 1/3 shard(s), pairs 1, matching 3/3" img_resume1.log ||
+  fail "the first resume did not resubmit exactly the missing extraction shard and the stages after it"
+grep -q "element(s) failed: match_00001" img_resume1.log || fail "--wait did not name the failed matching element"
+[ ! -e img_fault/slurm/plan.json ] && [ ! -e img_fault/sparse ] || fail "the plan ran on partial matches"
+"$PSFM" reconstruct "${SLURM[@]}" --resume img_fault --wait >img_resume2.log 2>&1 || fail "second resume"
+grep -q "submitted extraction 0/3 shard(s), pairs done, matching 1/3" img_resume2.log ||
+  fail "the second resume did not resubmit exactly the failed matching shard"
+same_model img_threads/sparse img_fault/sparse || fail "resumed --images model differs from the threaded one"
+[ "$(db_digest img_threads/database.db)" = "$(db_digest img_fault/database.db)" ] || fail "resumed database content differs"
+echo "images fault: extraction element $element cancelled and match_00001 failed; resumed model and database equal"
 echo "slurm: PASS"
