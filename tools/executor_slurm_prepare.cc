@@ -184,6 +184,7 @@ std::optional<PrepSubmission> LastPrepSubmission(const SlurmFolder& f) {
 struct StageCount {
   size_t total = 0, done = 0, running = 0, queued = 0;
   std::vector<std::string> failed;
+  size_t never = 0;  // waiting on a failed element: will never run
 };
 struct PrepProgress {
   std::map<std::string, StageCount> stages;
@@ -213,8 +214,9 @@ struct PrepProgress {
         if (c.running) s << ", " << c.running << " running";
         if (c.queued) s << ", " << c.queued << " queued";
         if (!c.failed.empty()) s << ", " << c.failed.size() << " failed";
+        if (c.never) s << ", " << c.never << " never (after a failed one)";
       } else {
-        s << (c.done ? "done" : !c.failed.empty() ? "failed" : c.running ? "running" : "queued");
+        s << (c.done ? "done" : !c.failed.empty() ? "failed" : c.never ? "never" : c.running ? "running" : "queued");
       }
     }
     return s.str();
@@ -224,7 +226,15 @@ struct PrepProgress {
 PrepProgress LookPrep(const SlurmFolder& f, const SlurmPrepLayout& layout, const PrepSubmission& sub) {
   const auto queue = QueueState(sub.job_ids);
   PrepProgress p;
+  // A step after a failed one waits forever: Slurm marks only the direct dependents
+  // DependencyNeverSatisfied, the later ones stay pending on "Dependency".
+  bool upstream_failed = false;
+  std::string stage;
   for (const PrepElement& e : Elements(f, layout)) {
+    if (e.stage != stage) {
+      if (!stage.empty()) upstream_failed = upstream_failed || !p.stages[stage].failed.empty() || p.stages[stage].never;
+      stage = e.stage;
+    }
     StageCount& c = p.stages[e.stage];
     ++c.total;
     if (fs::exists(e.result)) {
@@ -235,7 +245,8 @@ PrepProgress LookPrep(const SlurmFolder& f, const SlurmPrepLayout& layout, const
     auto id = sub.element_ids.find(e.name);
     auto q = id == sub.element_ids.end() ? queue.end() : queue.find(id->second);
     if (fs::exists(f.state / (e.name + ".failed")) || q == queue.end()) c.failed.push_back(e.name);
-    else if (q->second.second == "DependencyNeverSatisfied") c.failed.push_back(e.name), p.blocked.push_back(q->first);
+    else if (q->second.second == "DependencyNeverSatisfied" || (upstream_failed && q->second.first == "PD"))
+      ++c.never, p.blocked.push_back(q->first);
     else if (q->second.first == "PD") ++c.queued;
     else ++c.running;
   }
