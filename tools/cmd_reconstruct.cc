@@ -342,8 +342,9 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
   SlurmOptions& s = o->slurm;
   app.add_option("--executor", o->executor,
                  "Where the reconstruction jobs run: threads (this process), slurm (one job array + a merge job "
-                 "with afterok, on a shared file system; the stages before the jobs run here), mpi (under "
-                 "mpirun: rank 0 plans and merges, the other ranks run the jobs)")
+                 "with afterok, on a shared file system; with --images the stages before the jobs are Slurm jobs "
+                 "too, see --slurm-prepare), mpi (under mpirun: rank 0 plans and merges, the other ranks run the "
+                 "jobs)")
       ->check(CLI::IsMember({"threads", "slurm", "mpi"}));
   app.add_flag("--wait", s.wait,
                "slurm: block until the merge job ends, printing done/running/failed elements; without it psfm "

@@ -16,7 +16,8 @@ namespace psfm::cli {
 
 // ---- Slurm -----------------------------------------------------------------------------------
 // On a shared file system: the stages up to the job plan (extract, pairs, match, graph, WCDS and
-// clusters) run where psfm is called; the WCDS job and the cluster jobs are one job array
+// clusters) run as Slurm jobs with --images (see "the stages before the jobs" below), else (a
+// database, or --slurm-prepare here) where psfm is called; the WCDS job and the cluster jobs are one job array
 // (slurm/jobs.sbatch, element i = line i+1 of slurm/jobs.list); merging, final BA, GPS alignment,
 // geo-referencing and the report are one job (slurm/merge.sbatch) with an afterok dependency on
 // the array. With self-calibration the WCDS element is submitted first and the cluster elements

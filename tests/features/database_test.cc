@@ -420,6 +420,29 @@ TEST(Database, ImmutableSeesCheckpointedWritesOnlyAndCreatesNoFiles) {
   EXPECT_EQ(FileBytes(path), before);
 }
 
+// The cluster runs' gather steps: one writer with exclusive locking keeps the WAL index in the
+// process (no -shm file, so it works on network file systems); after it closes, immutable
+// readers see everything and nothing is left beside the database.
+TEST(Database, ExclusiveWriterLeavesNoSharedMemoryFile) {
+  FeaturesTempDir dir;
+  const std::string path = dir.File("exclusive.db");
+  {
+    Database writer(path, DatabaseMode::kExclusive);  // created
+    EXPECT_FALSE(writer.read_only());
+    writer.WriteCamera(Camera::Pinhole(kInvalidCameraId, 10, 10, 10, 10, 5, 5));
+    EXPECT_FALSE(std::filesystem::exists(path + "-shm"));
+    writer.Checkpoint();
+  }
+  EXPECT_FALSE(std::filesystem::exists(path + "-wal"));
+  EXPECT_FALSE(std::filesystem::exists(path + "-shm"));
+  {
+    Database again(path, DatabaseMode::kExclusive);  // reopened: the content is kept
+    EXPECT_EQ(again.NumCameras(), 1u);
+  }
+  Database reader(path, DatabaseMode::kImmutable);
+  EXPECT_EQ(reader.NumCameras(), 1u);
+}
+
 TEST(Database, MustExist) {
   FeaturesTempDir dir;
   EXPECT_THROW(Database db(dir.File("missing.db"), true), InputError);

@@ -94,6 +94,52 @@ TEST(ExtractFeatures, SkipsBadFilesReportsThemAndResumes) {
   EXPECT_EQ(db.NumCameras(), 2u);
 }
 
+// The Slurm executor's split: images described in slices on their own, then written in name
+// order, give the database of ExtractFeatures (ids, cameras, GPS, features, the failures).
+TEST(ExtractFeatures, DescribedSlicesWrittenInOrderGiveTheSameDatabase) {
+  FeaturesTempDir dir;
+  MakeFolder(dir);
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  options.num_threads = 2;
+  Database direct(dir.File("direct.db")), sliced(dir.File("sliced.db"));
+  const ExtractionSummary d = ExtractFeatures(dir.File("images"), &direct, options);
+  const std::vector<std::string> names = ListImageFiles(dir.File("images"));
+  ASSERT_EQ(names.size(), 5u);
+  ExtractionWriter writer(&sliced, options);
+  ExtractionSummary s;
+  for (const auto& [begin, end] : {std::pair<size_t, size_t>{0, 2}, {2, 5}}) {
+    std::vector<DescribedImage> images = DescribeImages(
+        dir.File("images"), std::vector<std::string>(names.begin() + begin, names.begin() + end), options);
+    for (DescribedImage& image : images) writer.Write(image, &s);
+  }
+  EXPECT_EQ(s.num_extracted, d.num_extracted);
+  EXPECT_EQ(s.failed, d.failed);
+  EXPECT_EQ(s.warnings, d.warnings);
+  const auto a = direct.ReadAllImages(), b = sliced.ReadAllImages();
+  ASSERT_EQ(a.size(), 2u);
+  ASSERT_EQ(b.size(), 2u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].image_id, b[i].image_id);
+    EXPECT_EQ(a[i].name, b[i].name);
+    EXPECT_EQ(a[i].camera_id, b[i].camera_id);
+    EXPECT_EQ(a[i].HasGpsPrior(), b[i].HasGpsPrior());
+    EXPECT_EQ(direct.ReadDescriptors(a[i].image_id), sliced.ReadDescriptors(b[i].image_id));
+    const auto ka = direct.ReadKeypoints(a[i].image_id), kb = sliced.ReadKeypoints(b[i].image_id);
+    ASSERT_EQ(ka.size(), 300u);
+    ASSERT_EQ(kb.size(), ka.size());
+    EXPECT_EQ(ka.back().x, kb.back().x);
+    EXPECT_EQ(ka.back().scale, kb.back().scale);
+  }
+  for (const Camera& c : direct.ReadAllCameras()) EXPECT_EQ(sliced.ReadCamera(c.camera_id)->params, c.params);
+  // Written again (a resumed gather): counted as done, nothing added.
+  std::vector<DescribedImage> again = DescribeImages(dir.File("images"), {"b.jpg"}, options);
+  ExtractionSummary r;
+  writer.Write(again[0], &r);
+  EXPECT_EQ(r.num_already_done, 1u);
+  EXPECT_EQ(sliced.NumImages(), 2u);
+}
+
 // Same size and EXIF focal, different camera bodies or lenses: never one camera; same body,
 // lens and size: one camera.
 TEST(ExtractFeatures, OneCameraPerMakeModelLensAndSize) {
