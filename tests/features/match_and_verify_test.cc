@@ -193,7 +193,10 @@ TEST(ShardFiles, TruncatedOrForeignFilesAreInputErrors) {
   image.exif.gps = Eigen::Vector3d(47.1, 8.5, 500);
   image.features.keypoints = db.ReadKeypoints(1);
   image.features.descriptors = db.ReadDescriptors(1);
-  WriteExtractionShard(dir.File("e.shard"), {image, DescribedImage{"bad.jpg", false, "not an image"}}, {});
+  DescribedImage bad;
+  bad.name = "bad.jpg";
+  bad.error = "not an image";
+  WriteExtractionShard(dir.File("e.shard"), {image, bad}, {});
   const std::vector<DescribedImage> read = ReadExtractionShard(dir.File("e.shard"));
   ASSERT_EQ(read.size(), 2u);
   EXPECT_EQ(read[0].name, "a/b.jpg");
