@@ -208,8 +208,9 @@ if(PSFM_BUILD_TESTS)
     # Exit 77: skipped (e.g. slurm_test.sh when Slurm cannot be started on this machine).
     set_tests_properties(tools_${test_name} PROPERTIES LABELS tools TIMEOUT 600 SKIP_RETURN_CODE 77)
   endforeach()
-  # The Slurm test runs four reconstructions of a 150-image block through a local Slurm (about
-  # 3.5 min on 2 busy cores).
+  # The Slurm test runs four reconstructions of a 150-image block and four of a 25-image rendered
+  # survey from its images (extraction and matching as arrays) through a local Slurm (about
+  # 4.5 min on 2 busy cores).
   if(TEST tools_slurm_test)
     set_tests_properties(tools_slurm_test PROPERTIES TIMEOUT 900)
   endif()
