@@ -4,7 +4,12 @@
 // folder, e.g. <reconstruct output>/sparse); every run starts from the same perturbed copy
 // (camera centres moved by 1e-3 of the extent of all centres, seeded) and
 // runs 10 LM iterations, so the time per iteration of the solvers compares.
+// BM_ReferenceGlobalBa is the physical reference of a reconstruction's time: one global BA of
+// the final model from that perturbed start with psfm's default BA options (the solver kAuto
+// picks, default iteration cap and tolerances, i.e. the final BA of `psfm reconstruct` with
+// fixed intrinsics), run to convergence; reconstruct's wall time divided by it is the multiple.
 //   PSFM_BA_MODEL=/tmp/rb/oblique_750/parallel/sparse build/ba_solver_bench
+//   PSFM_BA_MODEL=... build/ba_solver_bench --benchmark_filter=Reference
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
@@ -78,6 +83,29 @@ void BM_SparseSchur(benchmark::State& state) { RunSolver(state, BASolver::kSpars
 void BM_IterativeSchur(benchmark::State& state) { RunSolver(state, BASolver::kIterativeSchur); }
 void BM_DenseSchur(benchmark::State& state) { RunSolver(state, BASolver::kDenseSchur); }
 
+void BM_ReferenceGlobalBa(benchmark::State& state) {
+  if (Model().images.empty()) {
+    state.SkipWithError("set PSFM_BA_MODEL to a COLMAP sparse model folder");
+    return;
+  }
+  BundleAdjustmentOptions options;  // the defaults of MergeOptions::ba
+  options.num_threads = static_cast<int>(state.range(0));
+  BundleAdjustmentSummary summary;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Reconstruction rec = Model();
+    state.ResumeTiming();
+    summary = GlobalBundleAdjust(options, &rec);
+  }
+  state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
+  state.counters["iterations"] = summary.num_iterations;
+  state.counters["initial_rmse_px"] = summary.initial_rmse_px;
+  state.counters["final_rmse_px"] = summary.final_rmse_px;
+  state.counters["ba_time_s"] = summary.time_s;
+  state.SetLabel(summary.solver);
+}
+
+BENCHMARK(BM_ReferenceGlobalBa)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_SparseSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_IterativeSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_DenseSchur)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond);

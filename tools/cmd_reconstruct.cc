@@ -34,6 +34,7 @@ struct ReconstructCommandOptions {
   std::string control_path;
   std::string job_spec_path;
   std::string intrinsics = "auto";
+  std::string track_completion = "cross";
   bool refine_intrinsics = false;  // deprecated alias of --intrinsics refine
   std::string executor = "threads";  // threads, slurm or mpi (tools/executor.h)
   SlurmOptions slurm;
@@ -137,6 +138,10 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
+  if (o.track_completion != "cross" && o.track_completion != "all" && o.track_completion != "off")
+    throw InputError("--track-completion must be cross, all or off, not '" + o.track_completion + "'");
+  o.pipeline.merge.track_completion.enabled = o.track_completion != "off";
+  o.pipeline.merge.track_completion.cross_model_pairs_only = o.track_completion == "cross";
   if (o.refine_intrinsics) o.intrinsics = "refine";
   if (o.intrinsics != "auto" && o.intrinsics != "fixed" && o.intrinsics != "refine")
     throw InputError("--intrinsics must be auto, fixed or refine, not '" + o.intrinsics + "'");
@@ -253,6 +258,11 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   app.add_option("--merge-max-error", p.merge.alignment.max_error_px,
                  "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels");
+  app.add_option("--track-completion", o->track_completion,
+                 "After merging, before the final BA: cross = join, extend and triangulate tracks over the matches "
+                 "between images no cluster registered together; all = over every verified pair; off = none")
+      ->check(CLI::IsMember({"cross", "all", "off"}))
+      ->capture_default_str();
   app.add_option("--intrinsics", o->intrinsics,
                  "auto: self-calibrate when no --camera is given, else keep the camera file's intrinsics fixed "
                  "(the paper); fixed: never refine (EXIF focal, no distortion without --camera); refine: "

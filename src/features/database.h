@@ -155,6 +155,10 @@ class Database {
       const std::vector<image_t>& a, const std::vector<image_t>& b) const;
   // Implementation of both (documented in database_features.cc): one scan of the verified pairs'
   // ids, filtered in C++; only the blobs of kept pairs are copied.
+  // Inlier matches of one pair read by its key (pair_id is the table's primary key: one B-tree
+  // lookup), ordered id1 < id2; empty when the pair is unknown or unverified. The lookup index of
+  // merging's on-demand source (parallel/match_source.h).
+  std::vector<FeatureMatch> ReadInlierMatches(image_pair_t pair_id) const;
 
   // Pair ids present in matches / two_view_geometries (any row count), sorted; for resuming.
   std::vector<image_pair_t> ReadMatchedPairIds() const;

@@ -291,6 +291,22 @@ std::vector<std::pair<image_pair_t, int>> Database::ReadTwoViewGeometryNumInlier
   return out;
 }
 
+std::vector<FeatureMatch> Database::ReadInlierMatches(image_pair_t pair_id) const {
+  sqlite3_stmt* stmt = Prepare("SELECT rows, cols, data FROM two_view_geometries WHERE pair_id=?");
+  sqlite3_bind_int64(stmt, 1, static_cast<sqlite3_int64>(pair_id));
+  std::vector<FeatureMatch> matches;
+  if (Step(stmt)) {
+    try {
+      matches = MatchesFromRow(stmt, 0, 2, false, "database " + path_ + ": two_view_geometries");
+    } catch (...) {
+      sqlite3_reset(stmt);
+      throw;
+    }
+  }
+  sqlite3_reset(stmt);
+  return matches;
+}
+
 std::vector<image_pair_t> Database::ReadPairIds(const char* table) const {
   const std::string sql = std::string("SELECT pair_id FROM ") + table + " ORDER BY pair_id";
   sqlite3_stmt* stmt = Prepare(sql.c_str());

@@ -64,6 +64,19 @@ MapperState MakeMapperState(const MapperInput& input, const CorrespondenceGraph&
   return s;
 }
 
+MapperState MakeMapperStateFromModel(const MapperInput& input, const CorrespondenceGraph& graph, Reconstruction rec,
+                                     const std::vector<Eigen::Vector2d>& normalized) {
+  MapperState s = MakeMapperState(input, graph, {}, normalized);
+  for (image_t id : graph.ImageIds())
+    PSFM_CHECK(rec.images.count(id) && rec.images.at(id).points2D.size() == graph.NumPoints2D(id));
+  s.rec = std::move(rec);
+  s.num_registered = NumRegisteredImages(s.rec);
+  for (const auto& [id, point] : s.rec.points3D)
+    for (const TrackElement& el : point.track)
+      if (graph.HasImage(el.image_id)) UpdateCounters(&s, el.image_id, el.point2D_idx, +1);
+  return s;
+}
+
 void UpdateNormalizedFeatures(const std::set<camera_t>& cameras, int num_threads, MapperState* s) {
   if (cameras.empty()) return;
   const std::vector<image_t>& ids = s->graph->ImageIds();

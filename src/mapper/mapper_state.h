@@ -42,6 +42,11 @@ struct MapperState {
 // computed on num_threads threads.
 MapperState MakeMapperState(const MapperInput& input, const CorrespondenceGraph& graph,
                             const std::vector<char>& used, const std::vector<Eigen::Vector2d>& normalized);
+// The state of an existing model over `input`: rec's images must include every image of the
+// graph with the same keypoints; its registered images and points are taken over, and the
+// per-feature counters are computed from its tracks. For track completion after merging.
+MapperState MakeMapperStateFromModel(const MapperInput& input, const CorrespondenceGraph& graph, Reconstruction rec,
+                                     const std::vector<Eigen::Vector2d>& normalized);
 // Undistorted normalized coordinates of every feature of the graph (indexed by FeatureIndex).
 std::vector<Eigen::Vector2d> ComputeNormalizedFeatures(const MapperInput& input, const CorrespondenceGraph& graph,
                                                        int num_threads);

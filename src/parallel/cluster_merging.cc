@@ -27,6 +27,10 @@ std::vector<Candidate> RankCandidates(const MatchSource& matches, const std::vec
     ranked.push_back({index, FindCommonPoints(matches, clusters[index].model, merged, &stats)});
     ++report->num_common_point_queries;
     report->num_matches_loaded += stats.num_matches_loaded;
+    report->query_rows_read += stats.rows_read;
+    report->query_bytes_read += stats.bytes_read;
+    report->max_query_rows_read = std::max(report->max_query_rows_read, stats.rows_read);
+    report->max_query_bytes_read = std::max(report->max_query_bytes_read, stats.bytes_read);
   }
   std::stable_sort(ranked.begin(), ranked.end(),
                    [](const Candidate& a, const Candidate& b) { return a.common.size() > b.common.size(); });
@@ -91,6 +95,15 @@ void ListMissing(const std::vector<image_t>& expected, const Reconstruction& mer
   }
 }
 
+// Per image, the input models that registered it: 0 the global model, 1 + i cluster i.
+std::map<image_t, std::set<int>> ModelsOfImages(const Reconstruction& global, const std::vector<ClusterModel>& clusters) {
+  std::map<image_t, std::set<int>> models_of;
+  for (image_t id : RegisteredImageIds(global)) models_of[id].insert(0);
+  for (size_t i = 0; i < clusters.size(); ++i)
+    for (image_t id : RegisteredImageIds(clusters[i].model)) models_of[id].insert(static_cast<int>(i + 1));
+  return models_of;
+}
+
 }  // namespace
 
 MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std::vector<ClusterModel> clusters,
@@ -101,6 +114,7 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
   Timer timer;
   ResetPeakMemory();
   MergeReport report;
+  const std::map<image_t, std::set<int>> models_of = ModelsOfImages(global, clusters);
   *merged = std::move(global);
   std::vector<size_t> queue(clusters.size());
   for (size_t i = 0; i < queue.size(); ++i) queue[i] = i;
@@ -151,6 +165,8 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
     report.unmerged_details[name] = why_not[name];
   }
 
+  report.track_completion = CompleteCrossModelTracks(matches, models_of, options.track_completion,
+                                                     options.register_remaining.mapper, merged);
   if (options.final_bundle_adjustment && NumRegisteredImages(*merged) >= 2) {
     FilterObservations(options.filter_max_reproj_error_px, merged);
     std::map<camera_t, Camera> priors = options.camera_priors;
@@ -167,6 +183,7 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
   UpdateReprojectionErrors(merged);
   ListMissing(expected_images, *merged, clusters, reasons, &report);
   report.success = NumRegisteredImages(*merged) > 0;
+  report.io = matches.IoStats();
   report.time_s = timer.ElapsedSeconds();
   report.peak_memory_bytes = PeakMemoryBytes();
   return report;

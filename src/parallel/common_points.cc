@@ -77,6 +77,7 @@ std::vector<CommonPoint> FindCommonPoints(const Reconstruction& source, const Re
 std::vector<CommonPoint> FindCommonPoints(const MatchSource& source_of_matches, const Reconstruction& source,
                                           const Reconstruction& reference, CommonPointsStats* stats) {
   Timer timer;
+  const MatchIoStats before = source_of_matches.IoStats();
   const PairMatches matches =
       source_of_matches.MatchesBetween(RegisteredImageIds(source), RegisteredImageIds(reference));
   std::vector<CommonPoint> common = FindCommonPoints(source, reference, matches);
@@ -84,6 +85,9 @@ std::vector<CommonPoint> FindCommonPoints(const MatchSource& source_of_matches, 
     stats->num_pairs_loaded = matches.size();
     stats->num_matches_loaded = 0;
     for (const auto& pm : matches) stats->num_matches_loaded += pm.second.size();
+    const MatchIoStats after = source_of_matches.IoStats();
+    stats->rows_read = after.rows_read - before.rows_read;
+    stats->bytes_read = after.bytes_read - before.bytes_read;
     stats->time_s = timer.ElapsedSeconds();
   }
   return common;

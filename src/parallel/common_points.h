@@ -23,6 +23,8 @@ struct CommonPoint {
 struct CommonPointsStats {
   size_t num_pairs_loaded = 0;    // image pairs whose matches were read
   size_t num_matches_loaded = 0;  // feature matches read
+  size_t rows_read = 0;           // match blobs this query read from the database (cache misses)
+  size_t bytes_read = 0;          // their bytes
   double time_s = 0;
 };
 

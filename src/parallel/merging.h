@@ -19,6 +19,7 @@
 #include "parallel/common_points.h"
 #include "parallel/match_source.h"
 #include "parallel/register_remaining.h"
+#include "parallel/track_completion.h"
 #include "scene/scene.h"
 
 namespace psfm {
@@ -97,6 +98,9 @@ struct MergeOptions {
   // are now shared with M, which gives common points) and resection is repeated, up to this
   // many extra rounds while something changes. 0: no retry.
   int max_retry_rounds = 2;
+  // Cross-cluster track completion before the final BA (track_completion.h), with the
+  // thresholds of register_remaining.mapper.
+  TrackCompletionOptions track_completion;
   bool final_bundle_adjustment = true;   // Algorithm 1's final BA
   double filter_max_reproj_error_px = 4; // observations above are removed before and after the final BA
   BundleAdjustmentOptions ba;            // final BA (ba.refine_intrinsics is ignored)
@@ -125,11 +129,20 @@ struct MergeReport {
   size_t num_failed_attempts = 0;               // alignment attempts that failed (all rounds)
   int num_retry_rounds = 0;                     // merge rounds run after a resection pass
   RegisterRemainingReport register_remaining;
+  TrackCompletionReport track_completion;
   BundleAdjustmentSummary final_ba;
   std::set<camera_t> frozen_cameras;            // left the final BA's self-calibration bounds
   std::map<image_t, std::string> missing;       // expected image -> why it is not in the model
   size_t num_common_point_queries = 0;
   size_t num_matches_loaded = 0;                // summed over all queries
+  // Database reads of the common-point queries: match blobs (rows) and bytes, summed and the
+  // largest single query; `io` is the match source's own count over the whole merge (queries,
+  // resection, track completion; the one-time pair index; cache hits).
+  size_t query_rows_read = 0;
+  size_t query_bytes_read = 0;
+  size_t max_query_rows_read = 0;
+  size_t max_query_bytes_read = 0;
+  MatchIoStats io;
   double time_s = 0;
   double time_common_points_s = 0;
   double time_alignment_s = 0;

@@ -1,5 +1,6 @@
 #include "parallel/match_source.h"
 
+#include <filesystem>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -83,15 +84,75 @@ TEST_F(MatchSourceTest, BothStrategiesGiveTheSameMatches) {
   EXPECT_FALSE(memory.ReadCamera(9999).has_value());
 }
 
-TEST_F(MatchSourceTest, OnDemandDropsWeakPairsAndHoldsNothing) {
+TEST_F(MatchSourceTest, OnDemandDropsWeakPairsAndHoldsOnlyItsCache) {
   const DatabaseMatchSource on_demand(database_, /*min_num_inliers=*/40);
   const PairMatches got = on_demand.MatchesBetween(Ids(0, 10), Ids(10, 20));
   EXPECT_EQ(got, Expected(Ids(0, 10), Ids(10, 20), 40));
   EXPECT_LT(got.size(), Expected(Ids(0, 10), Ids(10, 20), 0).size());  // some pairs are weak
-  EXPECT_EQ(on_demand.NumResidentMatches(), 0u);
+  size_t got_matches = 0;
+  for (const auto& pm : got) got_matches += pm.second.size();
+  EXPECT_EQ(on_demand.NumResidentMatches(), got_matches);  // the cache: the pairs read so far
+  EXPECT_EQ(DatabaseMatchSource(database_, 40, 0).NumResidentMatches(), 0u);
   size_t all = 0;
   for (const MapperPair& p : workspace_->block.input.pairs) all += p.matches.size();
   EXPECT_EQ(InMemoryMatchSource(workspace_->block.input).NumResidentMatches(), all);
+}
+
+// The query-I/O bound: a query reads the blobs of its own pairs only, however many other pairs
+// the database holds; a repeated query is answered from the cache.
+TEST_F(MatchSourceTest, RowsReadPerQueryIndependentOfDatabaseSize) {
+  const std::string big_path = workspace_->dir + "/big.db";
+  std::filesystem::copy_file(workspace_->database_path, big_path, std::filesystem::copy_options::overwrite_existing);
+  {
+    Database big(big_path, /*must_exist=*/true);
+    DatabaseTransaction transaction(&big);
+    TwoViewGeometryRecord geometry;
+    geometry.config = TwoViewConfig::kCalibrated;
+    for (point2D_t k = 0; k < 50; ++k) geometry.inliers.push_back({k, k});
+    for (image_t i = 1000; i < 1200; ++i)  // 2,000 extra pairs among 200 other images
+      for (image_t j = i + 1; j <= i + 10; ++j) big.WriteTwoViewGeometry(i, j, geometry);
+    transaction.Commit();
+  }
+  const Database big(big_path, DatabaseMode::kReadOnly);
+  const DatabaseMatchSource small_source(database_, 0), big_source(&big, 0);
+  const PairMatches expected = Expected(Ids(0, 10), Ids(10, 20), 0);
+  EXPECT_EQ(small_source.MatchesBetween(Ids(0, 10), Ids(10, 20)), expected);
+  EXPECT_EQ(big_source.MatchesBetween(Ids(0, 10), Ids(10, 20)), expected);
+  const MatchIoStats s = small_source.IoStats(), b = big_source.IoStats();
+  EXPECT_EQ(s.rows_read, expected.size());  // exactly the pairs of the query
+  EXPECT_EQ(b.rows_read, s.rows_read);
+  EXPECT_EQ(b.bytes_read, s.bytes_read);
+  size_t bytes = 0;
+  for (const auto& pm : expected) bytes += 8 * pm.second.size();
+  EXPECT_EQ(s.bytes_read, bytes);
+  EXPECT_EQ(b.index_rows, s.index_rows + 2000);  // the one-time pair index sees every pair
+  // Again: every pair from the cache, nothing read.
+  EXPECT_EQ(big_source.MatchesBetween(Ids(0, 10), Ids(10, 20)), expected);
+  EXPECT_EQ(big_source.IoStats().rows_read, b.rows_read);
+  EXPECT_EQ(big_source.IoStats().cache_hits, expected.size());
+  // Without a cache the repeated query reads its rows again, and no more.
+  const DatabaseMatchSource uncached(&big, 0, /*cache_max_bytes=*/0);
+  uncached.MatchesBetween(Ids(0, 10), Ids(10, 20));
+  EXPECT_EQ(uncached.MatchesBetween(Ids(0, 10), Ids(10, 20)), expected);
+  EXPECT_EQ(uncached.IoStats().rows_read, 2 * expected.size());
+  EXPECT_EQ(uncached.NumResidentMatches(), 0u);
+}
+
+TEST(PairMatchCache, EvictsLeastRecentlyUsedBeyondTheBound) {
+  PairMatchCache cache(/*max_bytes=*/3 * 8);
+  cache.Insert(1, {{0, 0}});
+  cache.Insert(2, {{1, 1}});
+  cache.Insert(3, {{2, 2}});
+  ASSERT_NE(cache.Find(1), nullptr);  // 1 is now the most recent: 2 goes first
+  cache.Insert(4, {{3, 3}});
+  EXPECT_EQ(cache.Find(2), nullptr);
+  EXPECT_NE(cache.Find(1), nullptr);
+  EXPECT_NE(cache.Find(3), nullptr);
+  EXPECT_NE(cache.Find(4), nullptr);
+  EXPECT_EQ(cache.bytes(), 24u);
+  cache.Insert(5, std::vector<FeatureMatch>(4));  // larger than the bound: not stored
+  EXPECT_EQ(cache.Find(5), nullptr);
+  EXPECT_EQ(cache.peak_bytes(), 24u);
 }
 
 }  // namespace
