@@ -266,7 +266,10 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
   report->missing = report->merge.missing;
   merge.Finish(std::to_string(report->merge.merges.size()) + " merges, " +
                std::to_string(report->merge.unmerged.size()) + " unmerged, " +
-               std::to_string(report->merge.register_remaining.registered.size()) + " resected");
+               std::to_string(report->merge.register_remaining.registered.size()) + " resected, " +
+               std::to_string(report->merge.track_completion.num_merged) + " cross-cluster points joined, " +
+               std::to_string(report->merge.track_completion.num_created) + " triangulated; " +
+               std::to_string(report->merge.io.rows_read) + " match rows read");
 }
 
 void RunIncremental(const PipelineOptions& o, const MatchGraph& graph, Reconstruction* model, PipelineReport* report,

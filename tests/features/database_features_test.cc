@@ -150,6 +150,14 @@ TEST(DatabaseFeatures, InlierMatchesAmongAndBetween) {
   EXPECT_EQ(between[0].first, PairId(1, 4));
   EXPECT_EQ(between[1].first, PairId(2, 3));
   EXPECT_TRUE(db.ReadInlierMatchesBetween({1}, {5}).empty());
+
+  // By key: the same matches as the scans, ordered id1 < id2 whatever order they were written in.
+  EXPECT_EQ(db.ReadInlierMatches(PairId(1, 4)), between[0].second);
+  EXPECT_EQ(db.ReadInlierMatches(PairId(2, 1)), among[0].second);
+  put(5, 2, 2);  // written in the swapped order
+  EXPECT_EQ(db.ReadInlierMatches(PairId(2, 5)), (std::vector<FeatureMatch>{{5, 0}, {6, 1}}));
+  EXPECT_TRUE(db.ReadInlierMatches(PairId(3, 5)).empty());  // degenerate
+  EXPECT_TRUE(db.ReadInlierMatches(PairId(1, 5)).empty());  // unknown
 }
 
 TEST(DatabaseFeatures, ResumesAfterInterruptedTransaction) {

@@ -2,6 +2,7 @@
 // every ground point seen by both halves is one true track across the boundary.
 #include "parallel/track_completion.h"
 
+#include <algorithm>
 #include <map>
 #include <set>
 
@@ -58,12 +59,31 @@ TrackAudit Audit(const Reconstruction& model, const Reconstruction& gt) {
   return audit;
 }
 
+// Deletes every model point observing the first `n` true tracks that cross the halves.
+void DeleteCrossTracks(const Reconstruction& gt, size_t n, Reconstruction* model) {
+  const std::set<image_t> left(kLeft.begin(), kLeft.end());
+  for (point3D_t id : SortedPointIds(gt)) {
+    if (n == 0) return;
+    const std::vector<TrackElement>& track = gt.points3D.at(id).track;
+    const size_t num_left = std::count_if(track.begin(), track.end(), [&](const TrackElement& el) {
+      return left.count(el.image_id) > 0;
+    });
+    if (num_left == 0 || num_left == track.size()) continue;
+    for (const TrackElement& el : track) {
+      const point3D_t pid = model->images.at(el.image_id).points2D[el.point2D_idx].point3D_id;
+      if (pid != kInvalidPoint3DId) DeletePoint3D(model, pid);
+    }
+    --n;
+  }
+}
+
 TEST(CompleteCrossModelTracks, JoinsDuplicatesAndTriangulatesTheBoundary) {
   const testing::ParallelScene scene = MakeParallelScene({});
-  // The two halves fused without common points: every cross track is two points, and tracks
-  // seen by one image on each side are not triangulated at all.
+  // The two halves fused without common points: every cross track is two points; 30 cross
+  // tracks are not triangulated at all (as if both clusters had missed them).
   Reconstruction merged = SubModel(scene.ground_truth, kLeft);
   FuseModel(SubModel(scene.ground_truth, kRight), Sim3d(), {}, &merged);
+  DeleteCrossTracks(scene.ground_truth, 30, &merged);
   const TrackAudit before = Audit(merged, scene.ground_truth);
   EXPECT_GT(before.duplicated_tracks, 100u);
   EXPECT_EQ(before.joined_cross_tracks, 0u);
@@ -79,7 +99,7 @@ TEST(CompleteCrossModelTracks, JoinsDuplicatesAndTriangulatesTheBoundary) {
   EXPECT_EQ(after.mixed_points, 0u);
   EXPECT_EQ(after.joined_cross_tracks, after.cross_tracks);  // every cross track is one point
   EXPECT_EQ(report.num_merged, before.duplicated_tracks);
-  EXPECT_GT(report.num_created, 0u);  // the tracks no half could triangulate
+  EXPECT_GE(report.num_created, 30u);  // the tracks no half triangulated
   EXPECT_EQ(report.num_points_after, merged.points3D.size());
   // Only the boundary pairs were loaded: no pair inside a half.
   EXPECT_LT(report.num_pairs, scene.input.pairs.size());
