@@ -27,6 +27,7 @@ struct TrackCompletionOptions {
   // true: only pairs whose images share no input model (the boundary); false: every verified
   // pair among the registered images (the complete correspondence graph, more memory).
   bool cross_model_pairs_only = true;
+  void Check() const {}
 };
 
 struct TrackCompletionReport {
