@@ -84,7 +84,16 @@ TEST_F(PipelineTest, ParallelRegistersAllAndMatchesIncrementalAccuracy) {
   std::printf("incremental: %zu/%zu registered, centre RMSE %.4f m (%.2f GSD), %.3f px, %.1f s\n", ic.num_registered,
               ic.num_ground_truth_images, ic.center_error_rmse_m, ic.center_error_rmse_gsd,
               ic.mean_reprojection_error_px, inc.metrics.time_s);
-  EXPECT_LE(par.center_error_rmse_m, 1.2 * ic.center_error_rmse_m + 0.05 * workspace_->block.gsd_m);
+  // With cross-cluster track completion measured 0.0327 m against 0.0325 m (1.006x; without it
+  // 0.50 against 0.46 GSD).
+  EXPECT_LE(par.center_error_rmse_m, 1.05 * ic.center_error_rmse_m + 0.05 * workspace_->block.gsd_m);
+  EXPECT_GT(r.merge.track_completion.num_merged, 0u);
+  EXPECT_GT(r.merge.track_completion.num_pairs, 0u);
+  // Merge queries read only their own pairs: the largest one reads far fewer rows than the
+  // database has verified pairs (the whole-table scan before), and none twice (cache).
+  const size_t num_pairs = Database(workspace_->database_path, DatabaseMode::kReadOnly).NumVerifiedPairs();
+  EXPECT_LT(r.merge.max_query_rows_read, num_pairs / 4);
+  EXPECT_LE(r.merge.io.rows_read, num_pairs);
 
   // The run's peak is the largest stage peak, also in report.json.
   size_t largest_stage = 0;
