@@ -28,11 +28,11 @@ if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
   part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
 fi
 if [[ -z ${PSFM_TESTS_ONLY:-} && ${PSFM_ASAN:-0} != 0 ]]; then
-  # The heaviest tests stay out of the CI lane (each ran 2-7 min under ASan on a busy 2-core
+  # The heaviest tests stay out of the CI lane (each ran 5-10 min under ASan on a busy 2-core
   # machine; they run in the release suite and in `tools/run-sanitizers.sh asan` by hand):
-  # the incremental mapper on full grids, the absolute BA, GCP geo-referencing, and the tests
+  # the whole-block incremental mapper runs, the absolute BA, GCP geo-referencing, and the tests
   # that run whole reconstructions through Slurm, MPI or kill-and-resume.
-  default_exclude='^(RunIncrementalMapper\.GridScene.*|AbsoluteBundleAdjust\..*|GeoreferenceWithGcps\..*|tools_(slurm|mpi|cli_kill_resume)_test)$'
+  default_exclude='^(RunIncrementalMapper\.(GridScene.*|DisconnectedInputGivesTwoModels|DeterministicForSeedWithOneThread|Synthetic.*Block)|AbsoluteBundleAdjust\..*|GeoreferenceWithGcps\..*|tools_(slurm|mpi|cli_kill_resume)_test)$'
   part "ASan+UBSan lane" env -u BUILD_DIR SAN_EXCLUDE="${SAN_EXCLUDE-$default_exclude}" tools/run-sanitizers.sh asan
 fi
 if [[ ${#failed[@]} -gt 0 ]]; then
