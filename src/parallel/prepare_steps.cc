@@ -40,6 +40,24 @@ std::string Seconds(double s) {
   return buffer;
 }
 
+// Wall time and peak memory of a stage's shards, accumulated as they are gathered.
+struct ShardTotals {
+  double longest = 0, total = 0;
+  size_t peak = 0;
+  void Add(const ShardInfo& info) {
+    longest = std::max(longest, info.seconds);
+    total += info.seconds;
+    peak = std::max(peak, info.peak_memory_bytes);
+  }
+  // The stage's time (the longest shard plus the gather) and peak memory, and the summary tail.
+  std::string Fill(size_t num_shards, double gather, StageRecord* record) const {
+    record->time_s = longest + gather;
+    record->peak_memory_bytes = std::max(peak, PeakMemoryBytes());
+    return std::to_string(num_shards) + " shards: longest " + Seconds(longest) + ", all " + Seconds(total) +
+           ", gather " + Seconds(gather);
+  }
+};
+
 }  // namespace
 
 std::pair<size_t, size_t> ShardSlice(size_t n, size_t num_shards, size_t index) {
@@ -75,29 +93,23 @@ StageRecord GatherExtractShards(const PipelineOptions& o, Database* database, si
   ExtractionOptions extraction = o.extraction;
   ExtractionWriter writer(database, extraction);
   ExtractionSummary ex;
-  double longest = 0, total = 0;
-  size_t peak = 0;
+  ShardTotals shards;
   for (size_t i = 0; i < num_shards; ++i) {
     ShardInfo info;
     std::vector<DescribedImage> images = ReadExtractionShard(ExtractShardPath(o.output_dir, i), &info);
-    longest = std::max(longest, info.seconds);
-    total += info.seconds;
-    peak = std::max(peak, info.peak_memory_bytes);
+    shards.Add(info);
     ex.num_files += images.size();
     for (DescribedImage& image : images) writer.Write(image, &ex);
   }
   for (const std::string& w : ex.warnings) warnings->push_back(w);
   StageRecord record;
   record.name = "extract";
-  const double gather = timer.ElapsedSeconds();
-  record.time_s = longest + gather;
-  record.peak_memory_bytes = std::max(peak, PeakMemoryBytes());
+  const std::string shard_summary = shards.Fill(num_shards, timer.ElapsedSeconds(), &record);
   record.summary = std::to_string(ex.num_extracted) + " extracted, " + std::to_string(ex.num_already_done) +
                    " already in the database, " + std::to_string(ex.failed.size()) + " failed" +
                    (ex.warnings.empty() ? "" : "; " + std::to_string(ex.warnings.size()) +
                                                    " camera(s) with the default focal length 1.2 x max side") +
-                   "; " + std::to_string(num_shards) + " shards: longest " + Seconds(longest) + ", all " +
-                   Seconds(total) + ", gather " + Seconds(gather);
+                   "; " + shard_summary;
   return record;
 }
 
@@ -155,14 +167,12 @@ StageRecord GatherMatchShards(const PipelineOptions& o, Database* database, size
   RequireShards(o.output_dir, "match", num_shards);
   const std::vector<image_pair_t> verified = database->ReadTwoViewGeometryPairIds();
   const std::unordered_set<image_pair_t> already(verified.begin(), verified.end());
-  double longest = 0, total = 0;
-  size_t peak = 0, num_verified = 0, num_skipped = 0;
+  ShardTotals shards;
+  size_t num_verified = 0, num_skipped = 0;
   for (size_t i = 0; i < num_shards; ++i) {
     ShardInfo info;
     std::vector<VerifiedPair> pairs = ReadMatchShard(MatchShardPath(o.output_dir, i), &info);
-    longest = std::max(longest, info.seconds);
-    total += info.seconds;
-    peak = std::max(peak, info.peak_memory_bytes);
+    shards.Add(info);
     const size_t before = pairs.size();
     pairs.erase(std::remove_if(pairs.begin(), pairs.end(),
                                [&](const VerifiedPair& p) { return already.count(PairId(p.id1, p.id2)) > 0; }),
@@ -173,12 +183,9 @@ StageRecord GatherMatchShards(const PipelineOptions& o, Database* database, size
   }
   StageRecord record;
   record.name = "match";
-  const double gather = timer.ElapsedSeconds();
-  record.time_s = longest + gather;
-  record.peak_memory_bytes = std::max(peak, PeakMemoryBytes());
+  const std::string shard_summary = shards.Fill(num_shards, timer.ElapsedSeconds(), &record);
   record.summary = std::to_string(num_verified) + " verified pairs, " + std::to_string(num_skipped) +
-                   " already verified; " + std::to_string(num_shards) + " shards: longest " + Seconds(longest) +
-                   ", all " + Seconds(total) + ", gather " + Seconds(gather);
+                   " already verified; " + shard_summary;
   return record;
 }
 
