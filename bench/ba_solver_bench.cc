@@ -52,6 +52,18 @@ const Reconstruction& Model() {
   return model;
 }
 
+// Times one global BA of a fresh copy of the model per iteration; returns the last summary.
+BundleAdjustmentSummary TimeGlobalBa(benchmark::State& state, const BundleAdjustmentOptions& options) {
+  BundleAdjustmentSummary summary;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Reconstruction rec = Model();
+    state.ResumeTiming();
+    summary = GlobalBundleAdjust(options, &rec);
+  }
+  return summary;
+}
+
 void RunSolver(benchmark::State& state, BASolver solver) {
   if (Model().images.empty()) {
     state.SkipWithError("set PSFM_BA_MODEL to a COLMAP sparse model folder");
@@ -63,13 +75,7 @@ void RunSolver(benchmark::State& state, BASolver solver) {
   options.function_tolerance = 0;  // run all iterations: time per iteration is comparable
   options.parameter_tolerance = 0;
   options.num_threads = static_cast<int>(state.range(0));
-  BundleAdjustmentSummary summary;
-  for (auto _ : state) {
-    state.PauseTiming();
-    Reconstruction rec = Model();
-    state.ResumeTiming();
-    summary = GlobalBundleAdjust(options, &rec);
-  }
+  const BundleAdjustmentSummary summary = TimeGlobalBa(state, options);
   state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
   state.counters["points"] = static_cast<double>(Model().points3D.size());
   state.counters["iterations"] = summary.num_iterations;
@@ -90,13 +96,7 @@ void BM_ReferenceGlobalBa(benchmark::State& state) {
   }
   BundleAdjustmentOptions options;  // the defaults of MergeOptions::ba
   options.num_threads = static_cast<int>(state.range(0));
-  BundleAdjustmentSummary summary;
-  for (auto _ : state) {
-    state.PauseTiming();
-    Reconstruction rec = Model();
-    state.ResumeTiming();
-    summary = GlobalBundleAdjust(options, &rec);
-  }
+  const BundleAdjustmentSummary summary = TimeGlobalBa(state, options);
   state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
   state.counters["iterations"] = summary.num_iterations;
   state.counters["initial_rmse_px"] = summary.initial_rmse_px;
