@@ -2,9 +2,9 @@
 # The test command of the README (= .ci/run): installs what is missing, then
 #   1. builds (Release) and runs the whole ctest suite          -> the test results come first
 #   2. the fuzz smoke run, every libFuzzer target FUZZ_SECONDS (default 20) s (tools/run-fuzz.sh)
-#   3. with PSFM_ASAN=1: the ASan + UBSan lane (tools/run-sanitizers.sh asan: the geometry,
-#      features, scene, ba, georef, mapper and tools suites and one small pipeline test) -> build-asan;
-#      opt-in until its time on a 2-core machine is measured (not yet done: see the README)
+#   3. the ASan + UBSan lane (tools/run-sanitizers.sh asan: the geometry, features, scene, ba,
+#      georef, mapper and tools suites and one small pipeline test) -> build-asan;
+#      PSFM_ASAN=0 leaves it out (e.g. for a quick local run)
 # Every part runs even if an earlier one failed; the exit status is non-zero if any failed.
 # PSFM_TESTS_ONLY=1 runs part 1 only (the quick local check).
 set -uo pipefail
@@ -27,7 +27,7 @@ part "release build + tests" release_tests
 if [[ -z ${PSFM_TESTS_ONLY:-} ]]; then
   part "fuzz smoke run" tools/run-fuzz.sh "${FUZZ_SECONDS:-20}"
 fi
-if [[ -z ${PSFM_TESTS_ONLY:-} && ${PSFM_ASAN:-0} != 0 ]]; then
+if [[ -z ${PSFM_TESTS_ONLY:-} && ${PSFM_ASAN:-1} != 0 ]]; then
   # The heaviest tests stay out of the CI lane (each ran 5-10 min under ASan on a busy 2-core
   # machine; they run in the release suite and in `tools/run-sanitizers.sh asan` by hand):
   # the whole-block incremental mapper runs, the absolute BA, GCP geo-referencing, and the tests
