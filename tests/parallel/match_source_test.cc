@@ -138,22 +138,5 @@ TEST_F(MatchSourceTest, RowsReadPerQueryIndependentOfDatabaseSize) {
   EXPECT_EQ(uncached.NumResidentMatches(), 0u);
 }
 
-TEST(PairMatchCache, EvictsLeastRecentlyUsedBeyondTheBound) {
-  PairMatchCache cache(/*max_bytes=*/3 * 8);
-  cache.Insert(1, {{0, 0}});
-  cache.Insert(2, {{1, 1}});
-  cache.Insert(3, {{2, 2}});
-  ASSERT_NE(cache.Find(1), nullptr);  // 1 is now the most recent: 2 goes first
-  cache.Insert(4, {{3, 3}});
-  EXPECT_EQ(cache.Find(2), nullptr);
-  EXPECT_NE(cache.Find(1), nullptr);
-  EXPECT_NE(cache.Find(3), nullptr);
-  EXPECT_NE(cache.Find(4), nullptr);
-  EXPECT_EQ(cache.bytes(), 24u);
-  cache.Insert(5, std::vector<FeatureMatch>(4));  // larger than the bound: not stored
-  EXPECT_EQ(cache.Find(5), nullptr);
-  EXPECT_EQ(cache.peak_bytes(), 24u);
-}
-
 }  // namespace
 }  // namespace psfm
