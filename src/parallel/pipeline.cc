@@ -322,6 +322,11 @@ void PipelineOptions::Check() const {
   }
 }
 
+DatabaseMode PipelineDatabaseMode(const PipelineOptions& o) {
+  if (!o.image_dir.empty()) return DatabaseMode::kCreate;
+  return o.immutable_database ? DatabaseModeForJobs(DatabasePath(o)) : DatabaseMode::kReadOnly;
+}
+
 PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstruction* model,
                                          const ProgressCallback& progress, const JobExecutor& executor) {
   o.Check();
@@ -330,7 +335,7 @@ PipelineReport RunReconstructionPipeline(const PipelineOptions& o, Reconstructio
   PipelineReport report;
   fs::create_directories(o.output_dir);
   // Without an image folder the database is only read (and never changed).
-  Database db(DatabasePath(o), o.image_dir.empty() ? DatabaseMode::kReadOnly : DatabaseMode::kCreate);
+  Database db(DatabasePath(o), PipelineDatabaseMode(o));
   db.QuickCheck();
   PrepareDatabase(o, &db, &report, progress);
   Stage graph_stage("graph", &report);

@@ -51,8 +51,20 @@ struct PipelineOptions {
   IncrementalMapperOptions mapper;    // per job; seed and num_threads are set per job
   MergeOptions merge;
   GpsAlignmentOptions gps;            // final model into a local metric frame by GPS (default on)
+  // Without image_dir the database is only read. false: DatabaseMode::kReadOnly (safe next to a
+  // writer, but SQLite's WAL then creates -wal/-shm files beside it and needs shared-memory locks:
+  // local file systems only). true: as the jobs open it (DatabaseModeForJobs: SQLite's
+  // immutable=1, no locks, no -wal/-shm files, the file untouched; works on NFS/Lustre). The cluster
+  // runs set it (the Slurm planning run, plan step and merge job, MPI's rank 0): nothing writes
+  // the database while they read it.
+  bool immutable_database = false;
   void Check() const;                 // throws InputError naming the bad field
 };
+
+// How RunReconstructionPipeline opens the database: kCreate with an image folder; else kReadOnly,
+// or with immutable_database DatabaseModeForJobs (kImmutable, unless a -wal file beside it still
+// holds content a writer did not checkpoint: then kReadOnly, which sees it).
+DatabaseMode PipelineDatabaseMode(const PipelineOptions& options);
 
 struct PipelineReport {
   bool success = false;
