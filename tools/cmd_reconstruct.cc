@@ -22,6 +22,7 @@
 #include "tools/gcp_inputs.h"
 #include "tools/output_guard.h"
 #include "tools/report_html.h"
+#include "tools/slurm_estimates.h"
 #include "core/timer.h"
 #include "features/image_reader.h"
 #include "parallel/prepare_steps.h"
@@ -46,6 +47,7 @@ struct ReconstructCommandOptions {
   std::string resume_dir;            // --resume: resubmit an earlier Slurm run's missing elements
   bool merge_only = false;           // the jobs are finished elsewhere: merge them (Slurm merge job)
   std::string slurm_prepare = "slurm";  // with --images: the stages before the jobs as Slurm jobs, or here
+  std::string slurm_estimate;        // print one --mem estimate (tools/slurm_estimates.h) and exit
   std::string slurm_step;            // inside a Slurm job: extract, pairs, match or plan (prepare_steps.h)
   int slurm_shard = -1;              // the step's shard (array element)
 };
@@ -174,6 +176,18 @@ SlurmPrepPlan MakePrepPlan(const ReconstructCommandOptions& o, const CLI::App& a
   return plan;
 }
 
+// Says how a cluster run (PipelineOptions::immutable_database) opens the database it only reads:
+// immutable, or (a -wal file still holds content) read-only through SQLite's WAL, with a warning.
+void ReportDatabaseMode(const PipelineOptions& p) {
+  if (!p.image_dir.empty() || !p.immutable_database) return;
+  const std::string path = p.database_path.empty() ? (fs::path(p.output_dir) / "database.db").string() : p.database_path;
+  if (PipelineDatabaseMode(p) == DatabaseMode::kImmutable)
+    Info("database " + path + ": read only, with SQLite's immutable=1 (no locks, no -wal/-shm files)");
+  else
+    Warn("database " + path + ": its -wal file holds content no writer checkpointed; read through SQLite's WAL "
+         "(creates -shm, needs a local file system); checkpoint it (open it once read-write) for immutable reads");
+}
+
 // A test hook: PSFM_TEST_FAIL_SHARD=<element> (e.g. match_00001) makes that element fail
 // before it writes anything, as a node failure would.
 void TestFault(const std::string& element) {
@@ -269,6 +283,7 @@ int RunSlurmStep(ReconstructCommandOptions& o, const CLI::App& app) {
   Reconstruction model;
   JobExecutor executor;
   executor.plan_only = true;
+  ReportDatabaseMode(p);
   PipelineReport report = RunReconstructionPipeline(p, &model, MakeProgress(), executor);
   for (StageRecord& stage : report.stages)
     for (const StageRecord& done : stages)
@@ -288,6 +303,9 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   if (o.executor != "threads" && o.mode != "parallel")
     throw InputError("--executor " + o.executor + " needs --mode parallel");
   if (o.executor == "slurm" && !o.merge_only) RequireSlurmCommands();
+  // Job contract: a cluster run (Slurm planning, plan step and merge job; MPI's rank 0) reads the
+  // shared database as the jobs do, immutable (PipelineOptions::immutable_database).
+  o.pipeline.immutable_database = o.executor != "threads" || o.merge_only;
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");
@@ -326,6 +344,7 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   JobExecutor executor;
   executor.run_jobs = o.merge_only ? FinishedJobsOnly() : run_jobs;
   executor.plan_only = o.executor == "slurm" && !o.merge_only;
+  ReportDatabaseMode(o.pipeline);
   const PipelineReport report = RunReconstructionPipeline(o.pipeline, &model, MakeProgress(), executor);
   if (executor.plan_only) return SubmitToSlurm(MakeSlurmPlan(o, report, app), o.slurm);
   PrintSummary(report);
@@ -377,15 +396,21 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
       ->check(CLI::IsMember({"slurm", "here"}))
       ->capture_default_str();
   app.add_option("--slurm-extract-shards", s.extract_shards,
-                 "slurm: extraction array elements (image slices); 0: one per 64 images, at least --slurm-max-running");
+                 "slurm: extraction array elements (image slices); 0: shards of about 10 min of --slurm-shard-cpus "
+                 "(measured ~1.6 s of one CPU per megapixel of an image), at least --slurm-max-running");
   app.add_option("--slurm-match-shards", s.match_shards,
-                 "slurm: matching array elements (pair slices); 0: one per 2000 expected pairs, at least "
+                 "slurm: matching array elements (pair slices); 0: shards of about 10 min of --slurm-shard-cpus "
+                 "(measured ~2.2 s of one CPU per pair at 8192 features, x (features/8192)^2), at least "
                  "--slurm-max-running");
   app.add_option("--slurm-shard-cpus", s.shard_cpus,
                  "slurm: --cpus-per-task (threads) of an extraction or matching element")
       ->capture_default_str();
   app.add_option("--slurm-shard-mem", s.shard_mem_mb,
                  "slurm: --mem of an extraction or matching element in MiB; 0: estimated (image size, features)");
+  app.add_option("--slurm-estimate", o->slurm_estimate,
+                 "internal: print the --mem (MiB) psfm asks for one element, e.g. extract:PIXELS:THREADS "
+                 "(bench/slurm_memory_estimates.sh)")
+      ->group("");
   app.add_option("--slurm-step", o->slurm_step, "internal: run one step of the Slurm preparation")->group("");
   app.add_option("--slurm-shard", o->slurm_shard, "internal: the step's shard")->group("");
   app.add_option("--slurm-poll", s.poll_s, "slurm: seconds between two looks at the markers and the queue (--wait)");
@@ -483,6 +508,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit, for batch/MPI runners; none: the whole pipeline");
   AddExecutorOptions(app, o.get());
   return [o, &app]() {
+    if (!o->slurm_estimate.empty()) return std::printf("%d\n", EstimateFromSpec(o->slurm_estimate)) < 0 ? 1 : 0;
     if (!o->resume_dir.empty()) {
       if (o->executor != "slurm") throw InputError("--resume needs --executor slurm");
       RequireInputFolder("--resume", o->resume_dir);

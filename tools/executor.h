@@ -29,14 +29,14 @@ struct SlurmOptions {
   std::string time_limit;   // sbatch --time of every job (Slurm's format, e.g. 4:00:00); empty: default
   std::string extra;        // more sbatch options for every job, separated by spaces
   int max_running = 0;      // array elements at once (--array=...%K); 0: no limit
-  int mem_per_job_mb = 0;   // --mem of an array element, MiB; 0: estimated from the largest job
-  int merge_mem_mb = 0;     // --mem of the merge job, MiB; 0: estimated from all jobs
+  int mem_per_job_mb = 0;   // --mem of an array element, MiB; 0: JobMemMiB of the largest job
+  int merge_mem_mb = 0;     // --mem of the merge job, MiB; 0: JobMemMiB of all keypoints
   // The stages before the jobs (extraction, pairs, matching, then graph/WCDS/clusters with the
   // submission of the jobs) as Slurm jobs (executor_slurm_prepare.cc); with --images only.
-  int extract_shards = 0;   // extraction array elements; 0: from the image count and max_running
-  int match_shards = 0;     // matching array elements; 0: from the expected pair count and max_running
+  int extract_shards = 0;   // extraction array elements; 0: ShardCount (slurm_estimates.h): ~10 min each
+  int match_shards = 0;     // matching array elements; 0: ShardCount of the expected pairs: ~10 min each
   int shard_cpus = 1;       // --cpus-per-task (= --threads) of an extraction or matching element
-  int shard_mem_mb = 0;     // --mem of an extraction or matching element, MiB; 0: estimated
+  int shard_mem_mb = 0;     // --mem of an extraction or matching element, MiB; 0: ExtractMemMiB / MatchMemMiB
   bool wait = false;        // block until the merge job ends, printing progress from the markers
   double poll_s = 2;        // seconds between two looks at the markers and the queue (--wait)
 };

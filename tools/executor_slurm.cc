@@ -36,16 +36,6 @@ namespace slurm_internal {
 
 namespace fs = std::filesystem;
 
-// Memory of one reconstruction job, measured with `psfm reconstruct --job` on synthetic blocks
-// (peak RSS, tools/README of issue #15): about 60 MiB for the process and 1.2 KiB per keypoint
-// of its images (tracks, correspondences, BA); asked with a factor 2 and at least 256 MiB.
-
-int EstimateMemMiB(size_t num_keypoints) {
-  const double mib = kMemorySafety * (kJobBaseMiB + kJobKiBPerKeypoint * num_keypoints / 1024.0);
-  return std::max(kMinMemMiB, static_cast<int>(mib + 0.5));
-}
-
-
 // Runs argv[0] (looked up in PATH) with the arguments, no shell; captures its output.
 CommandOutput RunCommand(const std::vector<std::string>& argv) {
   CommandOutput result;
@@ -498,9 +488,9 @@ int SubmitToSlurm(const SlurmPlan& plan, const SlurmOptions& o) {
       stored.jobs.push_back(std::move(p));
     }
   }
-  stored.array_mem_mib = o.mem_per_job_mb > 0 ? o.mem_per_job_mb : EstimateMemMiB(largest);
-  stored.wcds_mem_mib = o.mem_per_job_mb > 0 ? o.mem_per_job_mb : EstimateMemMiB(wcds_keypoints);
-  const int merge_mem = o.merge_mem_mb > 0 ? o.merge_mem_mb : EstimateMemMiB(total_keypoints);
+  stored.array_mem_mib = o.mem_per_job_mb > 0 ? o.mem_per_job_mb : JobMemMiB(largest);
+  stored.wcds_mem_mib = o.mem_per_job_mb > 0 ? o.mem_per_job_mb : JobMemMiB(wcds_keypoints);
+  const int merge_mem = o.merge_mem_mb > 0 ? o.merge_mem_mb : JobMemMiB(total_keypoints);
   nlohmann::json j;
   j["jobs"] = nlohmann::json::array();
   for (const PlannedJob& p : stored.jobs)

@@ -26,35 +26,6 @@ using namespace slurm_internal;
 
 namespace {
 
-// Memory of the steps, measured as the shards' peak memory on synthetic surveys and asked with
-// the factor 2 of the jobs: an extraction element about 50 MiB plus 40 B per pixel per thread
-// (SIFT's float pyramid), a matching element 50 MiB plus 0.7 KiB per feature of a block's images
-// (float descriptors, norms, keypoints), the pairs job (vocabulary tree over every descriptor)
-// 80 MiB plus 0.2 KiB per feature of the survey.
-int ExtractMemMiB(int threads, int pixels) {
-  return std::max(kMinMemMiB, static_cast<int>(kMemorySafety * (50 + threads * 40.0 * pixels / 1048576.0)));
-}
-int MatchMemMiB(int images_per_block, int max_features) {
-  return std::max(kMinMemMiB, static_cast<int>(kMemorySafety * (50 + images_per_block * 0.7 * max_features / 1024.0)));
-}
-int PairsMemMiB(size_t num_images, int max_features) {
-  return std::max(kMinMemMiB, static_cast<int>(kMemorySafety * (80 + num_images * 0.2 * max_features / 1024.0)));
-}
-
-// Images per extraction shard and pairs per matching shard when no count is given: a shard is
-// a few minutes of one CPU on survey images (~2-5 s per image, ~0.1 s per pair), and there are
-// at least as many shards as elements may run at once.
-constexpr size_t kImagesPerShard = 64;
-constexpr size_t kPairsPerShard = 2000;
-
-size_t ShardCount(int requested, size_t items, size_t per_shard, int max_running) {
-  if (items == 0) return 1;
-  if (requested > 0) return std::min(items, static_cast<size_t>(requested));
-  size_t n = (items + per_shard - 1) / per_shard;
-  if (max_running > 0) n = std::max(n, std::min(items, static_cast<size_t>(max_running)));
-  return std::max<size_t>(1, n);
-}
-
 std::string ShardName(const char* kind, size_t i) {
   char name[32];
   std::snprintf(name, sizeof(name), "%s_%05zu", kind, i);
@@ -430,8 +401,13 @@ int SubmitPreparationToSlurm(const SlurmPrepPlan& plan, const SlurmOptions& o) {
   PrepState s;
   const size_t n = plan.image_names.size();
   s.layout.image_names = plan.image_names;
-  s.layout.extract_shards = ShardCount(o.extract_shards, n, kImagesPerShard, o.max_running);
-  s.layout.match_shards = ShardCount(o.match_shards, plan.expected_pairs, kPairsPerShard, o.max_running);
+  // Shards of about kTargetShardSeconds each (slurm_estimates.h), from the measured time per image
+  // and per pair.
+  const int shard_cpus = std::max(1, o.shard_cpus);
+  s.layout.extract_shards =
+      ShardCount(o.extract_shards, n, ExtractSecondsPerImage(plan.sample_pixels), shard_cpus, o.max_running);
+  s.layout.match_shards = ShardCount(o.match_shards, plan.expected_pairs, MatchSecondsPerPair(plan.max_features),
+                                     shard_cpus, o.max_running);
   if (fs::exists(f.dir / "prep.json")) {  // the shards of an earlier submission stay valid
     const SlurmPrepLayout earlier = LoadPrepLayout(plan.output_dir);
     if (earlier.image_names != plan.image_names)
@@ -441,7 +417,8 @@ int SubmitPreparationToSlurm(const SlurmPrepPlan& plan, const SlurmOptions& o) {
   }
   s.extract_cpus = s.match_cpus = std::max(1, o.shard_cpus);
   s.extract_mem = o.shard_mem_mb > 0 ? o.shard_mem_mb : ExtractMemMiB(s.extract_cpus, plan.sample_pixels);
-  s.match_mem = o.shard_mem_mb > 0 ? o.shard_mem_mb : MatchMemMiB(plan.max_images_per_block, plan.max_features);
+  const int block_images = static_cast<int>(std::min<size_t>(plan.max_images_per_block, n));
+  s.match_mem = o.shard_mem_mb > 0 ? o.shard_mem_mb : MatchMemMiB(block_images, plan.max_features, s.match_cpus);
   s.step_cpus = plan.step_threads;
   s.step_mem = o.merge_mem_mb > 0 ? o.merge_mem_mb : PairsMemMiB(n, plan.max_features);
   std::string list;
@@ -451,6 +428,9 @@ int SubmitPreparationToSlurm(const SlurmPrepPlan& plan, const SlurmOptions& o) {
                             {"extract_shards", s.layout.extract_shards},
                             {"match_shards", s.layout.match_shards},
                             {"expected_pairs", plan.expected_pairs},
+                            {"target_shard_seconds", kTargetShardSeconds},
+                            {"extract_seconds_per_image", ExtractSecondsPerImage(plan.sample_pixels)},
+                            {"match_seconds_per_pair", MatchSecondsPerPair(plan.max_features)},
                             {"extract_cpus", s.extract_cpus},
                             {"extract_mem_mib", s.extract_mem},
                             {"match_cpus", s.match_cpus},

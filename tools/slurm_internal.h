@@ -13,17 +13,12 @@
 
 #include "core/check.h"
 #include "tools/executor.h"
+#include "tools/slurm_estimates.h"
 
 namespace psfm::cli::slurm_internal {
 
 namespace fs = std::filesystem;
 
-constexpr double kJobBaseMiB = 60;
-constexpr double kJobKiBPerKeypoint = 1.2;
-constexpr double kMemorySafety = 2;
-constexpr int kMinMemMiB = 256;
-
-int EstimateMemMiB(size_t num_keypoints);
 
 struct CommandOutput {
   int status = -1;     // exit status; -1: could not start or killed

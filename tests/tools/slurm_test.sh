@@ -2,8 +2,9 @@
 # psfm reconstruct --executor slurm on a one-node Slurm cluster that tools/start-slurm.sh brings
 # up inside this test's temporary folder (stopped by PID at the end):
 #   1. a 150-image synthetic block through --executor slurm --wait gives the threaded run's model
-#      (same registered images, camera centres within 1e-6 m; same seed), and the jobs leave the
-#      shared database unchanged;
+#      (same registered images, camera centres within 1e-6 m; same seed); job contract: the
+#      planning run, the jobs and the merge job read the shared database immutable (the merge log
+#      says so), create no -wal/-shm files beside it, and leave the file unchanged (md5);
 #   2. fault: one array element is cancelled (scancel) -> --wait fails naming it, the merge job
 #      never runs (no model); --resume resubmits only that element and the merge, and the result equals (1);
 #   3. --images on a tiny rendered survey: extraction and matching as job arrays over shards,
@@ -52,12 +53,20 @@ start=$(date +%s.%N)
 "$PSFM" "${REC[@]}" --output threads >threads.log 2>&1 || fail "threaded run"
 threads_s=$(echo "$(date +%s.%N) - $start" | bc)
 start=$(date +%s.%N)
-"$PSFM" "${REC[@]}" --output slurm "${SLURM[@]}" --wait >slurm.log 2>&1 || fail "slurm run"
+# A copy with nothing beside it: the threaded run (read-only through SQLite's WAL) leaves -wal/-shm.
+mkdir shared && cp block/database.db shared/database.db
+"$PSFM" "${REC[@]/block\/database.db/shared/database.db}" --output slurm "${SLURM[@]}" --wait >slurm.log 2>&1 ||
+  fail "slurm run"
 slurm_s=$(echo "$(date +%s.%N) - $start" | bc)
 grep -q "merge done\|model in" slurm.log || fail "slurm --wait did not report the model"
 same_model threads/sparse slurm/sparse || fail "slurm model differs from the threaded one"
 [ -f slurm/slurm/jobs.sbatch ] && [ -f slurm/slurm/merge.sbatch ] || fail "no sbatch scripts in the output folder"
-[ "$(md5sum <block/database.db)" = "$db_sum" ] || fail "a job changed the shared database"
+[ "$(md5sum <block/database.db)" = "$db_sum" ] || fail "a run changed the database"
+[ "$(md5sum <shared/database.db)" = "$db_sum" ] || fail "a job or the merge changed the shared database"
+[ ! -e shared/database.db-wal ] && [ ! -e shared/database.db-shm ] ||
+  fail "a Slurm job opened the shared database through SQLite's WAL: $(ls shared)"
+grep -q "shared/database.db: read only, with SQLite's immutable=1" slurm/slurm/logs/merge-*.log ||
+  fail "the merge job did not open the database immutable"
 num_jobs=$(wc -l <slurm/slurm/jobs.list)
 printf "threads %.1f s, slurm %.1f s (%d array elements + merge)\n" "$threads_s" "$slurm_s" "$num_jobs"
 
