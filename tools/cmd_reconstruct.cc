@@ -397,10 +397,10 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
       ->capture_default_str();
   app.add_option("--slurm-extract-shards", s.extract_shards,
                  "slurm: extraction array elements (image slices); 0: shards of about 10 min of --slurm-shard-cpus "
-                 "(measured ~1.6 s of one CPU per megapixel of an image), at least --slurm-max-running");
+                 "(1 s of one CPU per megapixel of an image; measured 0.71 s), at least --slurm-max-running");
   app.add_option("--slurm-match-shards", s.match_shards,
                  "slurm: matching array elements (pair slices); 0: shards of about 10 min of --slurm-shard-cpus "
-                 "(measured ~2.2 s of one CPU per pair at 8192 features, x (features/8192)^2), at least "
+                 "(1.5 s of one CPU per pair at 8192 features, x (features/8192)^2; measured 0.93 s), at least "
                  "--slurm-max-running");
   app.add_option("--slurm-shard-cpus", s.shard_cpus,
                  "slurm: --cpus-per-task (threads) of an extraction or matching element")

@@ -13,16 +13,18 @@ namespace {
 // bench/slurm_memory_estimates.sh: "Maximum resident set size" of /usr/bin/time -v; the cases
 // and their peaks are MeasuredPeaks() below).
 //  extraction: 76 MiB + 240 B per pixel (as SIFT sees it) per thread. brighton_beach
-//    (3200x1800 after the 3200 px cap): 1,392 MiB with 1 thread, 2,708 / 2,695 MiB with 2
-//    threads (4 / 8 images: the images in flight, not the shard's size, count).
+//    (3200x1800 after the 3200 px cap): 1,392 MiB with 1 thread, 2,708 / 2,695 / 2,733 MiB with 2
+//    threads (4 / 8 / 18 images: the images in flight, not the shard's size, count);
+//    boruszyn_kap (3200x2400): 1,825 MiB with 1 thread, 3,279 MiB with 2.
 constexpr double kExtractBaseMiB = 76;
 constexpr double kExtractBytesPerPixelPerThread = 240;
 //  matching: 64 MiB + 16 MiB per thread + 0.78 KiB per feature of each image of a block
-//    (brighton_beach, 8192 features: 4 images 105 / 121 MiB with 1 / 2 threads, 8 images 146 MiB).
+//    (brighton_beach, 8192 features: 4 images 105 / 121 MiB with 1 / 2 threads, 8 images 146 MiB,
+//    18 images 210 MiB with 2 threads; the fit gives 105 / 121 / 146 / 208).
 constexpr double kMatchBaseMiB = 64;
 constexpr double kMatchMiBPerThread = 16;
 constexpr double kMatchKiBPerBlockFeature = 0.78;
-//  pairs / plan jobs: 68 MiB measured with 2-8 images (exhaustive pairs: no vocabulary tree);
+//  pairs / plan jobs: 64-78 MiB measured with 2-18 images (exhaustive pairs: no vocabulary tree);
 //    beyond that from the data layout, not measured: retrieval keeps 1,500 features per image
 //    (RetrievalOptions::num_features; 128 B descriptor + word + posting, ~0.2 KiB) and trains
 //    on at most 500,000 of them as floats (0.5 KiB each).
@@ -31,9 +33,12 @@ constexpr double kPairsRetainedFeatures = 1500;
 constexpr double kPairsKiBPerRetainedFeature = 0.2;
 constexpr double kPairsTrainingDescriptors = 500000;
 constexpr double kPairsKiBPerTrainingDescriptor = 0.5;
-//  reconstruction jobs and the merge: JOB_BASE + JOB_PER_KEYPOINT per keypoint of the job's
-//    images (synthetic track-level blocks, where nearly every keypoint is in a track: an upper
-//    bound per keypoint for real images, most of whose keypoints match nothing).
+//  reconstruction jobs and the merge: 60 MiB + 1.2 KiB per keypoint of the job's images
+//    (synthetic track-level blocks, where every keypoint is in a track: an upper bound per
+//    keypoint for real images, most of whose keypoints match nothing). Jobs of 3,300-15,000
+//    keypoints 67-78 MiB (the process); 115,500 / 133,650 keypoints (70 / 81 images of 1,650)
+//    181 / 202 MiB, i.e. ~1.0 KiB per keypoint; the merge of 25,300 / 61,050 keypoints 85 / 132
+//    MiB (~1.35 KiB per keypoint).
 constexpr double kJobBaseMiB = 60;
 constexpr double kJobKiBPerKeypoint = 1.2;
 
@@ -98,19 +103,23 @@ const std::vector<MeasuredPeak>& MeasuredPeaks() {
       {"extract brighton_beach 8 images, 2 threads", "extract:5760000:2", 2695},
       {"extract boruszyn_kap 2 images, 1 thread", "extract:7680000:1", 1825},
       {"extract boruszyn_kap 4 images, 2 threads", "extract:7680000:2", 3279},
+      {"extract brighton_beach 18 images, 2 threads", "extract:5760000:2", 2733},
       {"pairs brighton_beach 8 images", "pairs:8:8192", 68},
       {"pairs boruszyn_kap 4 images", "pairs:4:8192", 68},
+      {"pairs brighton_beach 18 images", "pairs:18:8192", 78},
       {"match brighton_beach 4 images (6 pairs), 1 thread", "match:4:8192:1", 105},
       {"match brighton_beach 4 images (6 pairs), 2 threads", "match:4:8192:2", 121},
       {"match brighton_beach 8 images (28 pairs), 2 threads", "match:8:8192:2", 146},
       {"match boruszyn_kap 4 images (6 pairs), 1 thread", "match:4:8192:1", 123},
       {"match boruszyn_kap 4 images (6 pairs), 2 threads", "match:4:8192:2", 139},
+      {"match brighton_beach 18 images (star: 17 pairs), 2 threads", "match:18:8192:2", 210},
       {"job block80 (P 250) wcds, 12 images", "job:3300", 67},
       {"job block80 (P 250) cluster_000, 35 images", "job:9625", 75},
       {"job block200 (P 250) cluster_000, 40 images", "job:11000", 78},
       {"job block400 (P 250) wcds, 54 images", "job:14850", 70},
       {"job block200 (P 1500) wcds, 16 images", "job:26400", 79},
       {"job block200 (P 1500) cluster_000, 81 images", "job:133650", 202},
+      {"job block200 (P 1500) cluster_001, 70 images", "job:115500", 181},
       {"merge block80 (P 250), 4 jobs", "job:25300", 85},
       {"merge block200 (P 250), 7 jobs", "job:61050", 132},
   };

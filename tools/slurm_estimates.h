@@ -47,12 +47,16 @@ const std::vector<MeasuredPeak>& MeasuredPeaks();
 // An extraction or matching element should run about kTargetShardSeconds: long enough that the
 // scheduler's cost per element (seconds locally, often a minute of queueing on a busy cluster)
 // stays small, short enough that the array spreads over the cluster and a lost element costs
-// little. Times per item are measured (one CPU, 8192 features): SIFT on a survey image
-// ~kExtractSecondsPerMegapixel per megapixel as SIFT sees it, matching + verification of a pair
-// ~kMatchSecondsPerPair x (features / 8192)^2 (exhaustive descriptor search).
+// little. Times per item, CPU seconds (user + system of /usr/bin/time -v, the elements run as
+// Slurm runs them; bench/slurm_memory_estimates.sh), 8192 features: extraction of 18
+// brighton_beach images (5.76 megapixels as SIFT sees them) 73.9 s = 0.71 s per megapixel;
+// matching + verification of 17 pairs of one 18-image block 15.8 s = 0.93 s per pair (exhaustive
+// descriptor search: x (features / 8192)^2). The rule takes 1.0 s per megapixel and 1.5 s per
+// pair: a cluster CPU may be slower than this machine's, and a shard longer than planned costs
+// more than a shorter one.
 constexpr double kTargetShardSeconds = 600;
-constexpr double kExtractSecondsPerMegapixel = 1.6;
-constexpr double kMatchSecondsPerPair = 2.2;
+constexpr double kExtractSecondsPerMegapixel = 1.0;
+constexpr double kMatchSecondsPerPair = 1.5;
 
 // The rule: shards = ceil(items x seconds per item / (kTargetShardSeconds x cpus)), at least
 // max_running (every slot the user allows gets work), at most items, at least 1; `requested` > 0

@@ -48,19 +48,20 @@ TEST(SlurmEstimates, SpecErrorsAreInputErrors) {
 TEST(SlurmEstimates, ShardCountRule) {
   const double image_s = ExtractSecondsPerImage(5760000);  // brighton_beach as SIFT sees it
   EXPECT_NEAR(image_s, kExtractSecondsPerMegapixel * 5.76, 1e-9);
-  // 1,000 such images: 1,000 x 9.2 s = 9,216 s of one CPU -> 16 shards of ~576 s.
-  EXPECT_EQ(ShardCount(0, 1000, image_s, 1, 0), 16u);
-  EXPECT_EQ(ShardCount(0, 1000, image_s, 2, 0), 8u);    // 2 CPUs per element: half as many
+  // 1,000 such images: 1,000 x 5.76 s = 5,760 s of one CPU -> 10 shards of ~576 s.
+  EXPECT_EQ(ShardCount(0, 1000, image_s, 1, 0), 10u);
+  EXPECT_EQ(ShardCount(0, 1000, image_s, 2, 0), 5u);    // 2 CPUs per element: half as many
   EXPECT_EQ(ShardCount(0, 1000, image_s, 1, 50), 50u);  // every allowed slot gets work
-  EXPECT_EQ(ShardCount(0, 10, image_s, 1, 0), 1u);      // 92 s of work: one element
+  EXPECT_EQ(ShardCount(0, 10, image_s, 1, 0), 1u);      // 58 s of work: one element
   EXPECT_EQ(ShardCount(0, 10, image_s, 1, 50), 10u);    // never more shards than items
   EXPECT_EQ(ShardCount(7, 1000, image_s, 1, 50), 7u);   // --slurm-extract-shards wins
   EXPECT_EQ(ShardCount(5000, 1000, image_s, 1, 0), 1000u);
   EXPECT_EQ(ShardCount(0, 0, image_s, 1, 0), 1u);
-  // Pairs: 20,000 at 8192 features = 20,000 x 2.2 s -> 74 shards of ~595 s; at 800 features the
+  // Pairs: 20,000 at 8192 features = 20,000 x 1.5 s -> 50 shards of 600 s; at 800 features the
   // per-pair time is (800/8192)^2 of that: one shard.
   EXPECT_NEAR(MatchSecondsPerPair(8192), kMatchSecondsPerPair, 1e-12);
-  EXPECT_EQ(ShardCount(0, 20000, MatchSecondsPerPair(8192), 1, 0), 74u);
+  EXPECT_EQ(ShardCount(0, 20001, MatchSecondsPerPair(8192), 1, 0), 51u);
+  EXPECT_EQ(ShardCount(0, 19999, MatchSecondsPerPair(8192), 1, 0), 50u);
   EXPECT_EQ(ShardCount(0, 20000, MatchSecondsPerPair(800), 1, 0), 1u);
   // Every default shard then runs at most about the target (one shard of a small survey is less).
   for (size_t items : {1u, 63u, 64u, 65u, 1000u, 4000u}) {
