@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Measures the peak memory of the Slurm elements of `psfm reconstruct --executor slurm` and prints
 # it next to the --mem that psfm asks for them (tools/slurm_estimates.h):
-#   extract  `--slurm-step extract` (what extract.sbatch runs) on 2 or 4 real-size images,
+#   extract  `--slurm-step extract` (what extract.sbatch runs) on 2, 4, 8 and 18 real-size images,
 #            --threads 1 and 2 (brighton_beach 4000x2250, boruszyn_kap 4608x3456; SIFT sees them
 #            downscaled to 3200 px long side, default --max-features 8192)
 #   pairs    `--slurm-step pairs` (gathers the extraction shard, selects the pairs)
-#   match    `--slurm-step match` (match.sbatch) on all pairs of 4 and of 8 images, --threads 1 and 2
+#   match    `--slurm-step match` (match.sbatch) on all pairs of 4 and of 8 images, --threads 1 and
+#            2, and on one 18-image block (17 pairs)
 #   job      `psfm reconstruct --job SPEC` (jobs.sbatch) of the WCDS and cluster jobs of synthetic
 #            blocks (`psfm synth-block --images 80|200|400 --points-per-image 250`)
 #   merge    the merge job (merge.sbatch: --merge-only) of the 80- and 200-image blocks
@@ -21,7 +22,9 @@
 #          BLOCKS ("80 200 400"), POINTS (--points-per-image, 250), CLUSTER_SIZE (40),
 #          MAX_CLUSTER_JOBS (cluster jobs run per block beyond the WCDS job; default 2 for the
 #          400-image block, all for the others)
-# Output: WORK/memory.tsv (case, images, threads, keypoints, measured MiB, estimate MiB, ratio, s)
+# Output: WORK/raw.tsv (the measurements, appended to by each run) and WORK/memory.tsv (case,
+# threads, measured MiB, estimate MiB, estimate / measured, wall s, CPU s). SKIP_EXTRACT=1
+# SKIP_JOBS=1 only recomputes memory.tsv from raw.tsv with PSFM's estimates.
 set -euo pipefail
 PSFM=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 WORK=$2

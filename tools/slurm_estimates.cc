@@ -37,8 +37,8 @@ constexpr double kPairsKiBPerTrainingDescriptor = 0.5;
 //    (synthetic track-level blocks, where every keypoint is in a track: an upper bound per
 //    keypoint for real images, most of whose keypoints match nothing). Jobs of 3,300-15,000
 //    keypoints 67-78 MiB (the process); 115,500 / 133,650 keypoints (70 / 81 images of 1,650)
-//    181 / 202 MiB, i.e. ~1.0 KiB per keypoint; the merge of 25,300 / 61,050 keypoints 85 / 132
-//    MiB (~1.35 KiB per keypoint).
+//    181 / 202 MiB, i.e. ~1.0 KiB per keypoint; the merge of 25,300 / 61,050 / 348,150 keypoints
+//    85 / 132 / 382 MiB (the largest stage peak of its report.json; ~1 KiB per keypoint).
 constexpr double kJobBaseMiB = 60;
 constexpr double kJobKiBPerKeypoint = 1.2;
 
@@ -122,6 +122,7 @@ const std::vector<MeasuredPeak>& MeasuredPeaks() {
       {"job block200 (P 1500) cluster_001, 70 images", "job:115500", 181},
       {"merge block80 (P 250), 4 jobs", "job:25300", 85},
       {"merge block200 (P 250), 7 jobs", "job:61050", 132},
+      {"merge block200 (P 1500), 4 jobs", "job:348150", 382},
   };
   return table;
 }
