@@ -303,9 +303,10 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
   if (o.executor != "threads" && o.mode != "parallel")
     throw InputError("--executor " + o.executor + " needs --mode parallel");
   if (o.executor == "slurm" && !o.merge_only) RequireSlurmCommands();
-  // Job contract: a cluster run (Slurm planning, plan step and merge job; MPI's rank 0) reads the
-  // shared database as the jobs do, immutable (PipelineOptions::immutable_database).
-  o.pipeline.immutable_database = o.executor != "threads" || o.merge_only;
+  // Job contract: a run on a given database (every executor: Slurm planning, plan step and merge
+  // job, MPI's rank 0, and the threaded run) reads it as the jobs do, immutable
+  // (PipelineOptions::immutable_database), so no -wal/-shm file appears beside the user's input.
+  o.pipeline.immutable_database = true;
   if (o.mode == "parallel") o.pipeline.mode = ReconstructMode::kParallel;
   else if (o.mode == "incremental") o.pipeline.mode = ReconstructMode::kIncremental;
   else throw InputError("--mode must be parallel or incremental, not '" + o.mode + "'");

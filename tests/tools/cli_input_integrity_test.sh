@@ -62,6 +62,14 @@ expect 0 "verified pairs" "$PSFM" database --info --database full.db
 [ "$(md5sum <full.db)" = "$sum" ] && [ "$(sqlite3 full.db 'PRAGMA journal_mode')" = delete ] ||
   fail "database --info changed a complete database"
 
+# A database in WAL mode with nothing beside it (as synth-block leaves it): `reconstruct
+# --database` reads it immutable, so its bytes stay and no -wal/-shm file appears beside it.
+mkdir walcopy && cp block/database.db walcopy/database.db
+sum=$(md5sum <walcopy/database.db)
+expect 0 "read only, with SQLite's immutable=1" "$PSFM" reconstruct --database walcopy/database.db --output rec_wal
+[ "$(md5sum <walcopy/database.db)" = "$sum" ] || fail "reconstruct --database changed its input database"
+[ "$(ls walcopy)" = database.db ] || fail "reconstruct --database left files beside its input: $(ls walcopy)"
+
 # Images: a 1x1 PNG and a blank one are warned about by name and left out.
 mkdir images
 "$PSFM" synth --output survey --images 4 --width 320 --height 240 --seed 2 >synth2.log 2>&1 || fail "synth"

@@ -53,7 +53,7 @@ start=$(date +%s.%N)
 "$PSFM" "${REC[@]}" --output threads >threads.log 2>&1 || fail "threaded run"
 threads_s=$(echo "$(date +%s.%N) - $start" | bc)
 start=$(date +%s.%N)
-# A copy with nothing beside it: the threaded run (read-only through SQLite's WAL) leaves -wal/-shm.
+# A copy with nothing beside it, so that any -wal/-shm file there comes from the Slurm run.
 mkdir shared && cp block/database.db shared/database.db
 "$PSFM" "${REC[@]/block\/database.db/shared/database.db}" --output slurm "${SLURM[@]}" --wait >slurm.log 2>&1 ||
   fail "slurm run"
