@@ -11,6 +11,9 @@
 #include <immintrin.h>
 #define PSFM_NN_X86 1
 #endif
+#ifndef PSFM_NN_ROWS
+#define PSFM_NN_ROWS 4
+#endif
 
 #include "core/check.h"
 
@@ -29,8 +32,7 @@ void UseOneBlasThread() {
 // dimensions multiplied and summed by vpmaddwd into int32 (exact), twice the multiply rate of
 // float FMA. B is packed in tiles of 16 columns: for dimension pair p, 16 x 2 int16 (64 bytes).
 constexpr int kCols = 16;   // columns per packed tile (two 8-lane int32 accumulators)
-constexpr int kRows = 4;    // rows per micro-kernel
-constexpr int kTile = 256;  // columns per L2-resident tile of B
+constexpr int kRows = PSFM_NN_ROWS;    // rows per micro-kernel
 
 std::vector<int16_t> PackB(const FloatDescriptors& b, int padded) {
   std::vector<int16_t> packed(static_cast<size_t>(padded) * 128, 0);
@@ -43,52 +45,129 @@ std::vector<int16_t> PackB(const FloatDescriptors& b, int padded) {
   return packed;
 }
 
-// dot[r * stride + j] = a16 row (r0 + r) . b column j, for r < m and all padded columns.
-// MADD(acc, a, b) adds the pairwise int16 products of a and b to the int32 lanes of acc (a macro
-// so that a fused variant, e.g. AVX-VNNI vpdpwssd, is one line; it measured no faster here).
-#define PSFM_DOT_BLOCK(NAME, TARGET, MADD)                                                              \
-  __attribute__((target(TARGET))) void NAME(const int16_t* a16, int m, const int16_t* packed, int padded, \
-                                            float* dot, int stride) {                                    \
-    for (int t0 = 0; t0 < padded; t0 += kTile) {                                                         \
-      const int t1 = std::min(padded, t0 + kTile);                                                       \
-      for (int r = 0; r < m; r += kRows) {                                                               \
-        const int rows = std::min(kRows, m - r);                                                         \
-        const int16_t* arow[kRows];                                                                      \
-        for (int k = 0; k < kRows; ++k) arow[k] = a16 + static_cast<size_t>(r + std::min(k, rows - 1)) * 128; \
-        for (int j = t0; j < t1; j += kCols) {                                                           \
-          const int16_t* bp = packed + static_cast<size_t>(j / kCols) * 64 * 2 * kCols;                  \
-          __m256i acc[kRows][2];                                                                         \
-          for (int k = 0; k < kRows; ++k) acc[k][0] = acc[k][1] = _mm256_setzero_si256();                \
-          for (int p = 0; p < 64; ++p) {                                                                 \
-            const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols)); \
-            const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols + 16)); \
-            for (int k = 0; k < kRows; ++k) {                                                            \
-              int32_t pair;                                                                              \
-              std::memcpy(&pair, arow[k] + 2 * p, sizeof(pair));                                         \
-              const __m256i av = _mm256_set1_epi32(pair);                                                \
-              acc[k][0] = MADD(acc[k][0], av, b0);                                                       \
-              acc[k][1] = MADD(acc[k][1], av, b1);                                                       \
-            }                                                                                            \
-          }                                                                                              \
-          for (int k = 0; k < rows; ++k) {                                                               \
-            float* out = dot + static_cast<size_t>(r + k) * stride + j;                                  \
-            _mm256_storeu_ps(out, _mm256_cvtepi32_ps(acc[k][0]));                                        \
-            _mm256_storeu_ps(out + 8, _mm256_cvtepi32_ps(acc[k][1]));                                    \
-          }                                                                                              \
-        }                                                                                                \
-      }                                                                                                  \
-    }                                                                                                    \
+// Two smallest (value, index) of 8 lanes, lexicographic with strict <: fed with increasing
+// indices, a later equal value never displaces an earlier one (ties to the lower index).
+__attribute__((target("avx2"), always_inline)) inline void UpdateTwoSmallest(__m256i v, __m256i idx, __m256i* d1,
+                                                                             __m256i* d2, __m256i* i1, __m256i* i2) {
+  const __m256i lt1 = _mm256_cmpgt_epi32(*d1, v), lt2 = _mm256_cmpgt_epi32(*d2, v);
+  *i2 = _mm256_blendv_epi8(_mm256_blendv_epi8(*i2, idx, lt2), *i1, lt1);
+  *i1 = _mm256_blendv_epi8(*i1, idx, lt1);
+  *d2 = _mm256_min_epi32(*d2, _mm256_max_epi32(*d1, v));
+  *d1 = _mm256_min_epi32(*d1, v);
+}
+
+__attribute__((target("avx2"), always_inline)) inline __m256i load(const int32_t* x) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(x));
+}
+__attribute__((target("avx2"), always_inline)) inline void store(int32_t* x, __m256i v) {
+  _mm256_storeu_si256(reinterpret_cast<__m256i*>(x), v);
+}
+
+// Squared norm of the padding columns of B: larger than any real distance (< 2^25), so padding
+// is only ever a neighbour where fewer than two real ones exist (and is then dropped).
+constexpr int32_t kPaddingNorm = 1 << 29;
+
+// Both directions of the two-nearest search, fused with the int16 product: for R rows of A and
+// 16 columns of B at a time, the int32 dot products stay in registers, become distances
+// d = |a|^2 + |b|^2 - 2 a.b (exact int32) and update (1) the two smallest per column of B over
+// all rows (col_* arrays, padded entries) and (2) the two smallest per row of A in 8 lanes
+// (lane l sees columns j = l mod 8 in increasing order), merged per row at the end of each
+// block of block_rows rows. B is visited in tiles of kTile columns (L2-resident) per row block.
+template <int R>
+__attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, const int32_t* norm_a, int na,
+                                                        const int16_t* packed, const int32_t* norm_b, int nb,
+                                                        int padded, int block_rows, int32_t* col_d1, int32_t* col_d2,
+                                                        int32_t* col_i1, int32_t* col_i2, TwoNearest* a_to_b) {
+  std::vector<int32_t> lanes(static_cast<size_t>(block_rows) * 32);  // per row: d1, d2, i1, i2 x 8 lanes
+  const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), eight = _mm256_set1_epi32(8);
+  for (int r0 = 0; r0 < na; r0 += block_rows) {
+    const int m = std::min(block_rows, na - r0);
+    for (int r = 0; r < m; ++r) {
+      int32_t* s = lanes.data() + static_cast<size_t>(r) * 32;
+      std::fill(s, s + 16, std::numeric_limits<int32_t>::max());
+      std::fill(s + 16, s + 32, -1);
+    }
+    for (int j = 0; j < padded; j += kCols) {
+      const int16_t* bp = packed + static_cast<size_t>(j / kCols) * 64 * 2 * kCols;
+      const __m256i nb0 = load(norm_b + j), nb1 = load(norm_b + j + 8);
+      const __m256i j0 = _mm256_add_epi32(_mm256_set1_epi32(j), iota), j1 = _mm256_add_epi32(j0, eight);
+      __m256i c1a = load(col_d1 + j), c1b = load(col_d1 + j + 8), c2a = load(col_d2 + j), c2b = load(col_d2 + j + 8);
+      __m256i ci1a = load(col_i1 + j), ci1b = load(col_i1 + j + 8), ci2a = load(col_i2 + j),
+              ci2b = load(col_i2 + j + 8);
+      for (int r = 0; r < m; r += R) {
+        const int rows = std::min(R, m - r);
+        const int16_t* arow[R];
+        for (int k = 0; k < R; ++k) arow[k] = a16 + static_cast<size_t>(r0 + r + std::min(k, rows - 1)) * 128;
+        __m256i acc[R][2];
+        for (int k = 0; k < R; ++k) acc[k][0] = acc[k][1] = _mm256_setzero_si256();
+        for (int p = 0; p < 64; ++p) {
+          const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols));
+          const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols + 16));
+#pragma GCC unroll 8
+          for (int k = 0; k < R; ++k) {
+            int32_t pair;
+            std::memcpy(&pair, arow[k] + 2 * p, sizeof(pair));
+            const __m256i av = _mm256_set1_epi32(pair);
+            acc[k][0] = _mm256_add_epi32(acc[k][0], _mm256_madd_epi16(av, b0));
+            acc[k][1] = _mm256_add_epi32(acc[k][1], _mm256_madd_epi16(av, b1));
+          }
+        }
+#pragma GCC unroll 8
+        for (int k = 0; k < R; ++k) {
+          if (k >= rows) break;
+          const __m256i norm_row = _mm256_set1_epi32(norm_a[r0 + r + k]);
+          const __m256i d0 = _mm256_sub_epi32(_mm256_add_epi32(nb0, norm_row), _mm256_slli_epi32(acc[k][0], 1));
+          const __m256i d1 = _mm256_sub_epi32(_mm256_add_epi32(nb1, norm_row), _mm256_slli_epi32(acc[k][1], 1));
+          const __m256i row_index = _mm256_set1_epi32(r0 + r + k);
+          UpdateTwoSmallest(d0, row_index, &c1a, &c2a, &ci1a, &ci2a);
+          UpdateTwoSmallest(d1, row_index, &c1b, &c2b, &ci1b, &ci2b);
+          int32_t* s = lanes.data() + static_cast<size_t>(r + k) * 32;
+          __m256i l1 = load(s), l2 = load(s + 8), li1 = load(s + 16), li2 = load(s + 24);
+          UpdateTwoSmallest(d0, j0, &l1, &l2, &li1, &li2);
+          UpdateTwoSmallest(d1, j1, &l1, &l2, &li1, &li2);
+          store(s, l1), store(s + 8, l2), store(s + 16, li1), store(s + 24, li2);
+        }
+      }
+      store(col_d1 + j, c1a), store(col_d1 + j + 8, c1b), store(col_d2 + j, c2a), store(col_d2 + j + 8, c2b);
+      store(col_i1 + j, ci1a), store(col_i1 + j + 8, ci1b), store(col_i2 + j, ci2a), store(col_i2 + j + 8, ci2b);
+    }
+    // Merge each row's lanes in (distance, index) order; padding columns (index >= nb) are dropped.
+    for (int r = 0; r < m; ++r) {
+      const int32_t* s = lanes.data() + static_cast<size_t>(r) * 32;
+      int32_t d1 = std::numeric_limits<int32_t>::max(), d2 = d1;
+      int i1 = -1, i2 = -1;
+      const auto merge = [&](int32_t v, int j) {
+        if (j < 0 || j >= nb) return;
+        if (v < d1 || (v == d1 && j < i1)) {
+          d2 = d1, i2 = i1, d1 = v, i1 = j;
+        } else if (v < d2 || (v == d2 && j < i2)) {
+          d2 = v, i2 = j;
+        }
+      };
+      for (int l = 0; l < 8; ++l) merge(s[l], s[16 + l]), merge(s[8 + l], s[24 + l]);
+      const size_t i = static_cast<size_t>(r0 + r);
+      a_to_b->index[2 * i] = i1;
+      a_to_b->index[2 * i + 1] = i2;
+      a_to_b->d2[2 * i] = static_cast<float>(d1);
+      a_to_b->d2[2 * i + 1] = static_cast<float>(d2);
+    }
   }
-#define PSFM_MADD_AVX2(acc, a, b) _mm256_add_epi32(acc, _mm256_madd_epi16(a, b))
-PSFM_DOT_BLOCK(DotBlockAvx2, "avx2", PSFM_MADD_AVX2)
-#undef PSFM_DOT_BLOCK
-#undef PSFM_MADD_AVX2
+}
 
 bool HasAvx2() {
   static const bool has = __builtin_cpu_supports("avx2");
   return has;
 }
 #endif
+
+// Distances of missing neighbours: report 0 as the FLANN adapter does (index -1).
+void ZeroMissingDistances(TwoNearest* a_to_b, TwoNearest* b_to_a) {
+  for (TwoNearest* t : {a_to_b, b_to_a}) {
+    if (t == nullptr) continue;
+    for (size_t k = 0; k < t->index.size(); ++k)
+      if (t->index[k] < 0) t->d2[k] = 0.0f;
+  }
+}
 
 }  // namespace
 
@@ -111,24 +190,33 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
     b_to_a->d2.assign(2 * static_cast<size_t>(nb), kInf);
   }
   if (na == 0 || nb == 0) return;
-  const int rows = std::min(block_rows, na);
 #ifdef PSFM_NN_X86
-  const bool integer_kernel = allow_integer_kernel && HasAvx2();
-#else
-  const bool integer_kernel = false;
-#endif
-  const int padded = integer_kernel ? (nb + kCols - 1) / kCols * kCols : nb;  // row stride of dot
-  std::vector<float> dot(static_cast<size_t>(rows) * padded);
-  std::vector<int16_t> packed;
-  std::vector<int16_t> a16;
-#ifdef PSFM_NN_X86
-  if (integer_kernel) {
-    packed = PackB(b, padded);
-    a16.resize(static_cast<size_t>(na) * 128);
+  if (allow_integer_kernel && HasAvx2()) {
+    const int padded = (nb + kCols - 1) / kCols * kCols;
+    const std::vector<int16_t> packed = PackB(b, padded);
+    std::vector<int16_t> a16(static_cast<size_t>(na) * 128);
     for (int i = 0; i < na; ++i)
       for (int c = 0; c < 128; ++c) a16[static_cast<size_t>(i) * 128 + c] = static_cast<int16_t>(a(i, c));
+    std::vector<int32_t> norm_a(na), norm_b(padded, kPaddingNorm);
+    for (int i = 0; i < na; ++i) norm_a[i] = static_cast<int32_t>(norms_a[i]);
+    for (int j = 0; j < nb; ++j) norm_b[j] = static_cast<int32_t>(norms_b[j]);
+    std::vector<int32_t> d1(padded, std::numeric_limits<int32_t>::max()), d2 = d1, i1(padded, -1), i2 = i1;
+    FusedTwoNearestAvx2<kRows>(a16.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded,
+                               std::min(block_rows, na), d1.data(), d2.data(), i1.data(), i2.data(), a_to_b);
+    if (b_to_a != nullptr) {
+      for (int j = 0; j < nb; ++j) {
+        b_to_a->index[2 * j] = i1[j];
+        b_to_a->index[2 * j + 1] = i2[j];
+        b_to_a->d2[2 * j] = static_cast<float>(d1[j]);
+        b_to_a->d2[2 * j + 1] = static_cast<float>(d2[j]);
+      }
+    }
+    ZeroMissingDistances(a_to_b, b_to_a);
+    return;
   }
 #endif
+  const int rows = std::min(block_rows, na);
+  std::vector<float> dot(static_cast<size_t>(rows) * nb);
   const float* nbp = norms_b.data();
   // Column (b -> a) state, structure of arrays so that the update loop vectorises.
   const bool both = b_to_a != nullptr;
@@ -137,18 +225,13 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
   std::vector<float> d(nb);
   for (int r0 = 0; r0 < na; r0 += rows) {
     const int m = std::min(rows, na - r0);
-    // dot = a[r0 : r0 + m] * b^T (row-major m x nb, row stride padded).
-#ifdef PSFM_NN_X86
-    if (integer_kernel)
-      DotBlockAvx2(a16.data() + static_cast<size_t>(r0) * 128, m, packed.data(), padded, dot.data(), padded);
-    else
-#endif
+    // dot = a[r0 : r0 + m] * b^T (row-major m x nb).
     cblas_sgemm(CblasRowMajor, CblasNoTrans, CblasTrans, m, nb, 128, 1.0f, a.data() + static_cast<size_t>(r0) * 128,
-                128, b.data(), 128, 0.0f, dot.data(), padded);
+                128, b.data(), 128, 0.0f, dot.data(), nb);
     for (int r = 0; r < m; ++r) {
       const int i = r0 + r;
       const float ni = norms_a[i];
-      const float* row = dot.data() + static_cast<size_t>(r) * padded;
+      const float* row = dot.data() + static_cast<size_t>(r) * nb;
       // Exact: integers below 2^24 (see the header).
       for (int j = 0; j < nb; ++j) d[j] = ni + nbp[j] - 2.0f * row[j];
       if (both) {
@@ -208,12 +291,7 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
       b_to_a->d2[2 * j + 1] = c2[j];
     }
   }
-  // Distances of missing neighbours: report 0 as the FLANN adapter does (index -1).
-  for (TwoNearest* t : {a_to_b, b_to_a}) {
-    if (t == nullptr) continue;
-    for (size_t k = 0; k < t->index.size(); ++k)
-      if (t->index[k] < 0) t->d2[k] = 0.0f;
-  }
+  ZeroMissingDistances(a_to_b, b_to_a);
 }
 
 }  // namespace psfm
