@@ -4,6 +4,11 @@
 //
 //   PSFM_BENCH_DB=work/psfm.db [PSFM_BENCH_PAIR=1,2] build/matcher_engines_bench
 //
+// Engines: psfm's exact kernel (BM_ExactGemm: AVX2 int16 products fused with the two-nearest
+// bookkeeping; BM_ExactFloatGemm: the portable OpenBLAS float fallback, same result), FLANN,
+// hnswlib and, when built with libfaiss-dev (tools/install-deps.sh --bench), FAISS's brute force
+// (IndexFlatL2: BLAS sgemm + heap) and HNSW.
+//
 // Each benchmark is one pair matched both ways (ratio 0.8, mutual check), the per-image index
 // already built (psfm builds it once per image and reuses it over all the image's pairs;
 // "build_ms" is that one-off cost per image). Counters: recall = fraction of the exact engine's
@@ -18,6 +23,11 @@
 #include <sstream>
 
 #include <hnswlib/hnswlib.h>
+#ifdef PSFM_HAVE_FAISS
+#include <faiss/IndexFlat.h>
+#include <faiss/IndexHNSW.h>
+#include <omp.h>
+#endif
 
 #include "features/database.h"
 #include "features/matcher.h"
@@ -112,6 +122,21 @@ void BM_ExactGemm(benchmark::State& state) {
 }
 BENCHMARK(BM_ExactGemm)->Unit(benchmark::kMillisecond)->UseRealTime();
 
+// The portable fallback (OpenBLAS float GEMM + scalar bookkeeping): where the CPU has no AVX2.
+void BM_ExactFloatGemm(benchmark::State& state) {
+  const Data& d = GetData();
+  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
+  const Eigen::VectorXf n1 = SquaredRowNorms(d.f1), n2 = SquaredRowNorms(d.f2);
+  TwoNearest n12, n21;
+  std::vector<FeatureMatch> matches;
+  for (auto _ : state) {
+    ExactTwoNearest(d.f1, n1, d.f2, n2, &n12, &n21, 256, false);
+    matches = Mutual(n12, n21);
+  }
+  SetCounters(state, matches, n12, 0.0);
+}
+BENCHMARK(BM_ExactFloatGemm)->Unit(benchmark::kMillisecond)->UseRealTime();
+
 void BM_Flann(benchmark::State& state) {
   const Data& d = GetData();
   if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
@@ -173,6 +198,64 @@ void BM_Hnswlib(benchmark::State& state) {
 }
 BENCHMARK(BM_Hnswlib)->Args({16, 32})->Args({16, 64})->Args({32, 128})
     ->ArgNames({"M", "ef"})->Unit(benchmark::kMillisecond)->UseRealTime();
+
+#ifdef PSFM_HAVE_FAISS
+// FAISS k = 2 search of every row of q in index (one OpenMP thread: psfm runs one pair per thread).
+TwoNearest SearchFaiss(const faiss::Index& index, const FloatDescriptors& q) {
+  std::vector<float> distances(2 * q.rows());
+  std::vector<faiss::Index::idx_t> labels(2 * q.rows());
+  index.search(q.rows(), q.data(), 2, distances.data(), labels.data());
+  TwoNearest n;
+  n.index.assign(labels.begin(), labels.end());
+  n.d2 = std::move(distances);
+  for (size_t k = 0; k < n.index.size(); ++k)
+    if (n.index[k] < 0) n.d2[k] = 0;
+  return n;
+}
+
+// Brute force: IndexFlatL2 (exact up to float rounding of |a|^2 + |b|^2 - 2 a.b).
+void BM_FaissFlat(benchmark::State& state) {
+  const Data& d = GetData();
+  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
+  omp_set_num_threads(1);
+  auto t0 = std::chrono::steady_clock::now();
+  faiss::IndexFlatL2 i1(128), i2(128);
+  i1.add(d.f1.rows(), d.f1.data());
+  i2.add(d.f2.rows(), d.f2.data());
+  const double build_ms = Ms(t0) / 2;
+  TwoNearest n12, n21;
+  std::vector<FeatureMatch> matches;
+  for (auto _ : state) {
+    n12 = SearchFaiss(i2, d.f1);
+    n21 = SearchFaiss(i1, d.f2);
+    matches = Mutual(n12, n21);
+  }
+  SetCounters(state, matches, n12, build_ms);
+}
+BENCHMARK(BM_FaissFlat)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+void BM_FaissHnsw(benchmark::State& state) {
+  const Data& d = GetData();
+  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
+  omp_set_num_threads(1);
+  auto t0 = std::chrono::steady_clock::now();
+  faiss::IndexHNSWFlat i1(128, static_cast<int>(state.range(0))), i2(128, static_cast<int>(state.range(0)));
+  i1.add(d.f1.rows(), d.f1.data());
+  i2.add(d.f2.rows(), d.f2.data());
+  const double build_ms = Ms(t0) / 2;
+  i1.hnsw.efSearch = i2.hnsw.efSearch = static_cast<int>(state.range(1));
+  TwoNearest n12, n21;
+  std::vector<FeatureMatch> matches;
+  for (auto _ : state) {
+    n12 = SearchFaiss(i2, d.f1);
+    n21 = SearchFaiss(i1, d.f2);
+    matches = Mutual(n12, n21);
+  }
+  SetCounters(state, matches, n12, build_ms);
+}
+BENCHMARK(BM_FaissHnsw)->Args({32, 64})->Args({32, 128})->ArgNames({"M", "ef"})->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+#endif
 
 }  // namespace
 }  // namespace psfm

@@ -2,7 +2,8 @@
 # Installs every Debian 12 package psfm needs to build, test and run its demo.
 # Idempotent; run as root (or with sudo) on a fresh Debian 12 machine.
 #   tools/install-deps.sh          build + test + demo dependencies
-#   tools/install-deps.sh --bench  also COLMAP 3.8 (benchmark peer) and Chromium (report screenshots)
+#   tools/install-deps.sh --bench  also COLMAP 3.8 (benchmark peer), Chromium (report screenshots) and
+#                                  FAISS (a candidate engine in bench/matcher_engines_bench.cc)
 set -euo pipefail
 
 packages=(
@@ -15,7 +16,7 @@ packages=(
   slurmctld slurmd slurm-client munge openmpi-bin libopenmpi-dev bc
 )
 if [[ "${1:-}" == "--bench" ]]; then
-  packages+=(colmap chromium time)
+  packages+=(colmap chromium time libfaiss-dev)
 fi
 
 missing=()

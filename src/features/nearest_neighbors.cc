@@ -11,9 +11,6 @@
 #include <immintrin.h>
 #define PSFM_NN_X86 1
 #endif
-#ifndef PSFM_NN_ROWS
-#define PSFM_NN_ROWS 4
-#endif
 
 #include "core/check.h"
 
@@ -32,7 +29,7 @@ void UseOneBlasThread() {
 // dimensions multiplied and summed by vpmaddwd into int32 (exact), twice the multiply rate of
 // float FMA. B is packed in tiles of 16 columns: for dimension pair p, 16 x 2 int16 (64 bytes).
 constexpr int kCols = 16;   // columns per packed tile (two 8-lane int32 accumulators)
-constexpr int kRows = PSFM_NN_ROWS;    // rows per micro-kernel
+constexpr int kRows = 6;    // rows per micro-kernel (DotMicroTile)
 
 std::vector<int16_t> PackB(const FloatDescriptors& b, int padded) {
   std::vector<int16_t> packed(static_cast<size_t>(padded) * 128, 0);
@@ -63,6 +60,48 @@ __attribute__((target("avx2"), always_inline)) inline void store(int32_t* x, __m
   _mm256_storeu_si256(reinterpret_cast<__m256i*>(x), v);
 }
 
+// acc[k][h] = int32 dot products of A row arow[k] with the 16 columns of the packed B tile bp
+// (h = 0: columns 0-7, h = 1: 8-15), k < kRows = 6: 12 accumulators, the two B vectors, the
+// broadcast row pair and one product fill the 16 ymm registers. Each multiply-add is one asm
+// pair (vpmaddwd, then vpaddd into the accumulator) so that the accumulators stay in their
+// registers: GCC 12 otherwise rotates them through extra moves or spills them.
+#define PSFM_MADD_ACC(acc, a, b)                                                                 \
+  do {                                                                                          \
+    __m256i product;                                                                            \
+    asm("vpmaddwd %[bv], %[av], %[t]\n\tvpaddd %[t], %[c], %[c]"                                 \
+        : [c] "+x"(acc), [t] "=&x"(product)                                                     \
+        : [av] "x"(a), [bv] "x"(b));                                                            \
+  } while (0)
+__attribute__((target("avx2"), always_inline)) inline void DotMicroTile(const int16_t* const* arow, const int16_t* bp,
+                                                                        __m256i (*acc)[2]) {
+  const __m256i zero = _mm256_setzero_si256();
+  __m256i a00 = zero, a01 = zero, a10 = zero, a11 = zero, a20 = zero, a21 = zero;
+  __m256i a30 = zero, a31 = zero, a40 = zero, a41 = zero, a50 = zero, a51 = zero;
+  const int16_t *r0 = arow[0], *r1 = arow[1], *r2 = arow[2], *r3 = arow[3], *r4 = arow[4], *r5 = arow[5];
+  for (int p = 0; p < 64; ++p) {
+    const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols));
+    const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols + 16));
+    int32_t pair;
+#define PSFM_ROW_STEP(row, x0, x1)                   \
+  std::memcpy(&pair, row + 2 * p, sizeof(pair));      \
+  {                                                   \
+    const __m256i av = _mm256_set1_epi32(pair);       \
+    PSFM_MADD_ACC(x0, av, b0);                        \
+    PSFM_MADD_ACC(x1, av, b1);                        \
+  }
+    PSFM_ROW_STEP(r0, a00, a01)
+    PSFM_ROW_STEP(r1, a10, a11)
+    PSFM_ROW_STEP(r2, a20, a21)
+    PSFM_ROW_STEP(r3, a30, a31)
+    PSFM_ROW_STEP(r4, a40, a41)
+    PSFM_ROW_STEP(r5, a50, a51)
+#undef PSFM_ROW_STEP
+  }
+  acc[0][0] = a00, acc[0][1] = a01, acc[1][0] = a10, acc[1][1] = a11, acc[2][0] = a20, acc[2][1] = a21;
+  acc[3][0] = a30, acc[3][1] = a31, acc[4][0] = a40, acc[4][1] = a41, acc[5][0] = a50, acc[5][1] = a51;
+}
+#undef PSFM_MADD_ACC
+
 // Squared norm of the padding columns of B: larger than any real distance (< 2^25), so padding
 // is only ever a neighbour where fewer than two real ones exist (and is then dropped).
 constexpr int32_t kPaddingNorm = 1 << 29;
@@ -73,7 +112,6 @@ constexpr int32_t kPaddingNorm = 1 << 29;
 // all rows (col_* arrays, padded entries) and (2) the two smallest per row of A in 8 lanes
 // (lane l sees columns j = l mod 8 in increasing order), merged per row at the end of each
 // block of block_rows rows. B is visited in tiles of kTile columns (L2-resident) per row block.
-template <int R>
 __attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, const int32_t* norm_a, int na,
                                                         const int16_t* packed, const int32_t* norm_b, int nb,
                                                         int padded, int block_rows, int32_t* col_d1, int32_t* col_d2,
@@ -94,26 +132,14 @@ __attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, con
       __m256i c1a = load(col_d1 + j), c1b = load(col_d1 + j + 8), c2a = load(col_d2 + j), c2b = load(col_d2 + j + 8);
       __m256i ci1a = load(col_i1 + j), ci1b = load(col_i1 + j + 8), ci2a = load(col_i2 + j),
               ci2b = load(col_i2 + j + 8);
-      for (int r = 0; r < m; r += R) {
-        const int rows = std::min(R, m - r);
-        const int16_t* arow[R];
-        for (int k = 0; k < R; ++k) arow[k] = a16 + static_cast<size_t>(r0 + r + std::min(k, rows - 1)) * 128;
-        __m256i acc[R][2];
-        for (int k = 0; k < R; ++k) acc[k][0] = acc[k][1] = _mm256_setzero_si256();
-        for (int p = 0; p < 64; ++p) {
-          const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols));
-          const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + p * 2 * kCols + 16));
+      for (int r = 0; r < m; r += kRows) {
+        const int rows = std::min(kRows, m - r);
+        const int16_t* arow[kRows];
+        for (int k = 0; k < kRows; ++k) arow[k] = a16 + static_cast<size_t>(r0 + r + std::min(k, rows - 1)) * 128;
+        __m256i acc[kRows][2];
+        DotMicroTile(arow, bp, acc);
 #pragma GCC unroll 8
-          for (int k = 0; k < R; ++k) {
-            int32_t pair;
-            std::memcpy(&pair, arow[k] + 2 * p, sizeof(pair));
-            const __m256i av = _mm256_set1_epi32(pair);
-            acc[k][0] = _mm256_add_epi32(acc[k][0], _mm256_madd_epi16(av, b0));
-            acc[k][1] = _mm256_add_epi32(acc[k][1], _mm256_madd_epi16(av, b1));
-          }
-        }
-#pragma GCC unroll 8
-        for (int k = 0; k < R; ++k) {
+        for (int k = 0; k < kRows; ++k) {
           if (k >= rows) break;
           const __m256i norm_row = _mm256_set1_epi32(norm_a[r0 + r + k]);
           const __m256i d0 = _mm256_sub_epi32(_mm256_add_epi32(nb0, norm_row), _mm256_slli_epi32(acc[k][0], 1));
@@ -201,7 +227,7 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
     for (int i = 0; i < na; ++i) norm_a[i] = static_cast<int32_t>(norms_a[i]);
     for (int j = 0; j < nb; ++j) norm_b[j] = static_cast<int32_t>(norms_b[j]);
     std::vector<int32_t> d1(padded, std::numeric_limits<int32_t>::max()), d2 = d1, i1(padded, -1), i2 = i1;
-    FusedTwoNearestAvx2<kRows>(a16.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded,
+    FusedTwoNearestAvx2(a16.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded,
                                std::min(block_rows, na), d1.data(), d2.data(), i1.data(), i2.data(), a_to_b);
     if (b_to_a != nullptr) {
       for (int j = 0; j < nb; ++j) {

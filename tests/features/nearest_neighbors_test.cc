@@ -101,6 +101,101 @@ TEST(ExactTwoNearest, OneRowSetsHaveNoSecondNeighbour) {
   EXPECT_EQ(empty.index, std::vector<int>(2 * b.rows(), -1));
 }
 
+TEST(ExactTwoNearest, HandMadeDescriptorsGiveExactDistancesOnBothKernels) {
+  // a0 = 10 e0, a1 = 200 e5; b0 = 0, b1 = 13 e0, b2 = 10 e1, b3 = 10 e0 + e1.
+  Descriptors a = Descriptors::Zero(2, 128), b = Descriptors::Zero(4, 128);
+  a(0, 0) = 10;
+  a(1, 5) = 200;
+  b(1, 0) = 13;
+  b(2, 1) = 10;
+  b(3, 0) = 10;
+  b(3, 1) = 1;
+  for (bool integer_kernel : {true, false}) {
+    TwoNearest b_to_a;
+    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 256, integer_kernel);
+    // a0: b3 at 1, b1 at 9. a1: b0 at 40000, then b2 at 40100 (b2 before b1 and b3: 40169, 40201).
+    EXPECT_EQ(a_to_b.index, (std::vector<int>{3, 1, 0, 2})) << integer_kernel;
+    EXPECT_EQ(a_to_b.d2, (std::vector<float>{1, 9, 40000, 40100})) << integer_kernel;
+    // b0: a0 (100), a1 (40000); b1: a0 (9), a1 (40169); b2: a0 (200), a1 (40100); b3: a0 (1), a1 (40101).
+    EXPECT_EQ(b_to_a.index, (std::vector<int>{0, 1, 0, 1, 0, 1, 0, 1})) << integer_kernel;
+    EXPECT_EQ(b_to_a.d2, (std::vector<float>{100, 40000, 9, 40169, 200, 40100, 1, 40101})) << integer_kernel;
+  }
+}
+
+TEST(ExactTwoNearest, TiesGoToTheLowerIndexInBothDirections) {
+  // b rows 3, 7 and 20 are the same; a row 2 equals them: d = 0 three times.
+  Descriptors a, b;
+  MakeDescriptors(9, 23, 6, &a, &b);
+  b.row(7) = b.row(3);
+  b.row(20) = b.row(3);
+  a.row(2) = b.row(3);
+  a.row(5) = a.row(2);  // and two equal rows of a: every b row sees a tie between a2 and a5
+  for (bool integer_kernel : {true, false}) {
+    TwoNearest b_to_a;
+    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 4, integer_kernel);
+    EXPECT_EQ(a_to_b.index[4], 3);
+    EXPECT_EQ(a_to_b.index[5], 7);
+    EXPECT_EQ(a_to_b.d2[4], 0.0f);
+    EXPECT_EQ(a_to_b.d2[5], 0.0f);
+    for (int j : {3, 7, 20}) {
+      EXPECT_EQ(b_to_a.index[2 * j], 2) << j;
+      EXPECT_EQ(b_to_a.index[2 * j + 1], 5) << j;
+      EXPECT_EQ(b_to_a.d2[2 * j + 1], 0.0f) << j;
+    }
+    EXPECT_EQ(b_to_a.index, NaiveTwoNearest(b, a).index);
+    EXPECT_EQ(a_to_b.index, NaiveTwoNearest(a, b).index);
+  }
+}
+
+TEST(ExactTwoNearest, SizesAroundTheMicroTileAgreeWithTheNaiveReference) {
+  // The AVX2 kernel works on 6 rows x 16 columns; rows and columns beyond a multiple are padding.
+  uint64_t seed = 10;
+  for (int na : {1, 2, 5, 6, 7, 13})
+    for (int nb : {1, 2, 15, 16, 17, 33}) {
+      Descriptors a, b;
+      MakeDescriptors(na, nb, ++seed, &a, &b);
+      const TwoNearest ref12 = NaiveTwoNearest(a, b), ref21 = NaiveTwoNearest(b, a);
+      for (bool integer_kernel : {true, false}) {
+        TwoNearest got21;
+        const TwoNearest got12 = Exact(a, b, &got21, 5, integer_kernel);
+        EXPECT_EQ(got12.index, ref12.index) << na << " x " << nb << " int " << integer_kernel;
+        EXPECT_EQ(got12.d2, ref12.d2) << na << " x " << nb;
+        EXPECT_EQ(got21.index, ref21.index) << na << " x " << nb << " int " << integer_kernel;
+        EXPECT_EQ(got21.d2, ref21.d2) << na << " x " << nb;
+      }
+    }
+}
+
+TEST(ExactTwoNearest, FastKernelEqualsTheFallbackOnLargeRandomSets) {
+  // Rows with the full uint8 range (no overflow of the int32 distances) and several row blocks.
+  Descriptors a, b;
+  MakeDescriptors(1000, 1237, 77, &a, &b);
+  TwoNearest fast21, slow21;
+  const TwoNearest fast12 = Exact(a, b, &fast21, 256, true), slow12 = Exact(a, b, &slow21, 256, false);
+  EXPECT_EQ(fast12.index, slow12.index);
+  EXPECT_EQ(fast12.d2, slow12.d2);
+  EXPECT_EQ(fast21.index, slow21.index);
+  EXPECT_EQ(fast21.d2, slow21.d2);
+  // Only a -> b asked for: the same a -> b.
+  EXPECT_EQ(Exact(a, b, nullptr, 256, true).index, fast12.index);
+}
+
+TEST(ExactTwoNearest, OneColumnSetHasNoSecondNeighbour) {
+  Descriptors a, b;
+  MakeDescriptors(8, 3, 5, &a, &b);
+  for (bool integer_kernel : {true, false}) {
+    TwoNearest b_to_a;
+    const TwoNearest a_to_b = Exact(a, b.topRows(1), &b_to_a, 256, integer_kernel);
+    for (Eigen::Index i = 0; i < a.rows(); ++i) {
+      EXPECT_EQ(a_to_b.index[2 * i], 0);
+      EXPECT_EQ(a_to_b.index[2 * i + 1], -1);
+      EXPECT_EQ(a_to_b.d2[2 * i + 1], 0.0f);
+    }
+    EXPECT_EQ(b_to_a.index, NaiveTwoNearest(b.topRows(1), a).index);
+    EXPECT_EQ(b_to_a.d2, NaiveTwoNearest(b.topRows(1), a).d2);
+  }
+}
+
 // Real-like descriptors: SIFT of a rendered texture and of its warped copy.
 struct RenderedPair {
   SiftFeatures f1, f2;
