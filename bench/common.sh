@@ -1,6 +1,7 @@
 # Shared helpers of the benchmark scripts (sourced, not run).
-# run_timed NAME LOG CMD...: runs CMD under /usr/bin/time -v, records wall seconds and peak RSS
-# (MiB) in the variables WALL_<NAME> and RSS_<NAME>.
+# run_timed NAME LOG CMD...: runs CMD under /usr/bin/time -v, records wall seconds, CPU seconds
+# (user + system, all threads: less sensitive than wall time to other load on a shared machine)
+# and peak RSS (MiB) in the variables WALL_<NAME>, CPU_<NAME> and RSS_<NAME>.
 run_timed() {
   local name=$1 log=$2; shift 2
   local tfile; tfile=$(mktemp)
@@ -10,6 +11,7 @@ run_timed() {
   t1=$(date +%s.%N)
   printf -v "WALL_$name" '%s' "$(python3 -c "print(f'{$t1-$t0:.2f}')")"
   printf -v "RSS_$name" '%s' "$(awk '/Maximum resident set size/ {printf "%.0f", $6/1024}' "$tfile")"
+  printf -v "CPU_$name" '%s' "$(awk '/User time|System time/ {s += $NF} END {printf "%.2f", s}' "$tfile")"
   rm -f "$tfile"
   if [[ $rc -ne 0 ]]; then echo "$name failed (exit $rc), see $log" >&2; tail -5 "$log" >&2; fi
   return $rc

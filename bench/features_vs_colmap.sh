@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Issues 3 and 14 benchmark: feature extraction + matching, psfm vs COLMAP 3.8 (CPU), on the same
 # image folder and the same pairs in one invocation. Prints per-stage wall time and peak memory,
-# matching time per pair, the ratios COLMAP/psfm, feature counts, verified pairs and inliers
+# matching time per pair (wall, and CPU = user + system of all threads, which other load on a
+# shared machine disturbs less), the ratios COLMAP/psfm, feature counts, verified pairs and inliers
 # (also over the pairs both verified), and with MAP=1 the model `colmap mapper` builds from each
 # side's matches (registered images, points, reprojection error: the same mapper, so the
 # difference is the matches).
@@ -116,6 +117,9 @@ printf "%-30s %12s %12s %12s\n" "features per image (min)" "$p_feat ($p_min)" "$
 printf "%-30s %12s %12s %12s\n" "match+verify [s]" "$WALL_PMA" "$WALL_CMA" "$(r "$WALL_CMA" "$WALL_PMA")"
 printf "%-30s %12s %12s %12s\n" "per pair [ms]" "$(per_pair "$WALL_PMA" "$npairs")" "$(per_pair "$WALL_CMA" "$cpairs")" \
   "$(python3 -c "print(f'{($WALL_CMA/$cpairs)/($WALL_PMA/$npairs):.2f}')")"
+printf "%-30s %12s %12s %12s\n" "match+verify CPU [s]" "$CPU_PMA" "$CPU_CMA" "$(r "$CPU_CMA" "$CPU_PMA")"
+printf "%-30s %12s %12s %12s\n" "CPU per pair [ms]" "$(per_pair "$CPU_PMA" "$npairs")" "$(per_pair "$CPU_CMA" "$cpairs")" \
+  "$(python3 -c "print(f'{($CPU_CMA/$cpairs)/($CPU_PMA/$npairs):.2f}')")"
 printf "%-30s %12s %12s\n" "matching peak [MiB]" "$RSS_PMA" "$RSS_CMA"
 printf "%-30s %12s\n" "verification share (psfm)" "$share"
 printf "%-30s %12s %12s %12s\n" "verified pairs" "$p_pairs" "$c_pairs" "$(r "$p_pairs" "$c_pairs") (psfm/COLMAP)"

@@ -1,6 +1,7 @@
 // Putative feature matching and the matching + verification stage. Two nearest-neighbour
-// engines: exact search as a blocked float GEMM (nearest_neighbors.h, the default: on real
-// 8192-feature images it is faster than FLANN and has recall 1, see bench/matcher_engines_bench.cc)
+// engines: exact search as a blocked matrix product (nearest_neighbors.h, the default: on real
+// 10,000-feature images it is faster than FLANN, hnswlib and FAISS and has recall 1, see
+// bench/matcher_engines_bench.cc)
 // and randomized k-d trees (FLANN adapter: OpenCV's cvflann, see matcher.cc).
 //
 // Descriptor distance: L2 on RootSIFT, i.e. the Hellinger distance on the original SIFT

@@ -7,7 +7,7 @@
 #include <mutex>
 
 #include <cblas.h>
-#if defined(__x86_64__) || defined(__i386__)
+#if defined(__x86_64__)  // the AVX2 micro-tile needs the 16 ymm registers of x86-64
 #include <immintrin.h>
 #define PSFM_NN_X86 1
 #endif
@@ -106,12 +106,14 @@ __attribute__((target("avx2"), always_inline)) inline void DotMicroTile(const in
 // is only ever a neighbour where fewer than two real ones exist (and is then dropped).
 constexpr int32_t kPaddingNorm = 1 << 29;
 
-// Both directions of the two-nearest search, fused with the int16 product: for R rows of A and
-// 16 columns of B at a time, the int32 dot products stay in registers, become distances
-// d = |a|^2 + |b|^2 - 2 a.b (exact int32) and update (1) the two smallest per column of B over
-// all rows (col_* arrays, padded entries) and (2) the two smallest per row of A in 8 lanes
-// (lane l sees columns j = l mod 8 in increasing order), merged per row at the end of each
-// block of block_rows rows. B is visited in tiles of kTile columns (L2-resident) per row block.
+// Both directions of the two-nearest search, fused with the int16 product. For each block of
+// block_rows rows of A (int16, L2-resident) and each 16-column tile of B (4 KB, L1-resident), in
+// steps of kRows rows: the int32 dot products stay in registers (DotMicroTile), become
+// distances d = |a|^2 + |b|^2 - 2 a.b (exact int32) and update (1) the two smallest per column
+// of B over all rows (col_* arrays, padded entries; in registers during the tile) and (2) the
+// two smallest per row of A in 8 lanes (lane l sees columns j = l mod 8 in increasing order),
+// merged per row at the end of the block. Rows of A and columns of B are visited in increasing
+// order, so strict comparisons give ties to the lower index, as the float fallback does.
 __attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, const int32_t* norm_a, int na,
                                                         const int16_t* packed, const int32_t* norm_b, int nb,
                                                         int padded, int block_rows, int32_t* col_d1, int32_t* col_d2,

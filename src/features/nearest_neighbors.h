@@ -1,6 +1,9 @@
 // Exact two-nearest-neighbour search between two descriptor sets, both directions from one
-// blocked matrix product of the descriptors: an int16 AVX2 kernel where the CPU has AVX2 (checked
-// at run time), else a float GEMM (OpenBLAS adapter: the only file that includes cblas.h).
+// blocked matrix product of the descriptors. Where the CPU has AVX2 (checked at run time; the
+// code is compiled with per-function target attributes, no -mavx2/-march flag): int16 products
+// (vpmaddwd) in 6-row x 16-column register tiles, fused with the two-nearest bookkeeping of both
+// directions (int32 distances, never stored as a matrix). Elsewhere (the portable fallback): a
+// float GEMM (OpenBLAS adapter: the only file that includes cblas.h) and scalar bookkeeping.
 //
 // Descriptors are the uint8 RootSIFT rows of sift.h stored as float (values must be integers in
 // [0, 255]): every product and partial sum is an integer below 2^24, so both kernels are exact
@@ -28,8 +31,9 @@ Eigen::VectorXf SquaredRowNorms(const FloatDescriptors& descriptors);
 
 // Exact two nearest neighbours of every row of a in b (a_to_b) and of every row of b in a
 // (b_to_a, may be null). norms_* are SquaredRowNorms of each set. Works in blocks of
-// block_rows rows of a (scratch memory: block_rows x b.rows() floats, plus b as int16). Runs on
-// the calling thread (one BLAS thread: the caller parallelises over pairs).
+// block_rows rows of a (scratch memory: AVX2: a and b as int16 plus 16 bytes per row of b and
+// 128 per row of the block; fallback: block_rows x b.rows() floats). Runs on the calling thread
+// (one BLAS thread: the caller parallelises over pairs).
 // allow_integer_kernel = false forces the float GEMM (tests compare both).
 void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, const FloatDescriptors& b,
                      const Eigen::VectorXf& norms_b, TwoNearest* a_to_b, TwoNearest* b_to_a, int block_rows = 256,
