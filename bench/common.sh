@@ -1,6 +1,7 @@
 # Shared helpers of the benchmark scripts (sourced, not run).
-# run_timed NAME LOG CMD...: runs CMD under /usr/bin/time -v, records wall seconds, peak RSS
-# (MiB) and CPU seconds (user + system) in the variables WALL_<NAME>, RSS_<NAME> and CPU_<NAME>.
+# run_timed NAME LOG CMD...: runs CMD under /usr/bin/time -v, records wall seconds, CPU seconds
+# (user + system, all threads: less sensitive than wall time to other load on a shared machine)
+# and peak RSS (MiB) in the variables WALL_<NAME>, CPU_<NAME> and RSS_<NAME>.
 run_timed() {
   local name=$1 log=$2; shift 2
   local tfile; tfile=$(mktemp)
