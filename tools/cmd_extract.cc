@@ -9,6 +9,7 @@
 #include "features/database.h"
 #include "features/extraction.h"
 #include "tools/command.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -56,12 +57,10 @@ const RegisterCommand kRegisterExtract({"extract", "Extract SIFT features of an 
       ->required();
   app.add_option("--database", o->database_path, "Workspace database (COLMAP schema), created if missing")
       ->required();
-  app.add_option("--camera", o->extraction.camera_file,
-                 "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
-  AddSiftOptions(app, &o->extraction.sift);
+  AddFieldFlags(app, &o->extraction, ExtractionFieldFlags());
   AddThreadsOption(app, &o->extraction.num_threads);
   return [o]() { return RunExtract(*o); };
-}, SiftFlags()});
+}, FieldFlagNames<ExtractionOptions>(ExtractionFieldFlags())});
 
 }  // namespace
 }  // namespace psfm::cli

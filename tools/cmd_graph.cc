@@ -16,6 +16,7 @@
 #include "parallel/normalized_cut.h"
 #include "parallel/wcds.h"
 #include "tools/command.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -74,23 +75,15 @@ const RegisterCommand kRegisterGraph(
        app.add_option("--database", o->database_path, "Workspace database with verified matches")->required();
        app.add_option("--output", o->output_dir, "Folder for match_graph.json/.graphml, wcds.json, clusters.json")
            ->required();
-       app.add_option("--min-inliers", o->graph.min_num_inliers, "Pairs with fewer verified inliers are dropped")
-           ->capture_default_str();
-       app.add_option("--edge-weight-ratio", o->graph.edge_weight_ratio,
-                      "R_ew of Eq. 2: share of the inlier term in the edge weight, [0, 1]")
-           ->capture_default_str();
-       app.add_option("--vertex-weight-ratio", o->wcds.vertex_weight_ratio,
-                      "R_vw of Eq. 5: share of the white-neighbour term in WCDS, [0, 1] (1 = MCDS)")
-           ->capture_default_str();
-       app.add_option("--cluster-size", o->clustering.cluster_size, "Maximum images per normalized-cut cluster")
-           ->capture_default_str();
+       AddFieldFlags(app, &o->graph, MatchGraphFieldFlags());
+       AddFieldFlags(app, &o->wcds, WcdsFieldFlags());
+       AddFieldFlags(app, &o->clustering, ClusteringFieldFlags());
        AddThreadsOption(app, &o->graph.num_threads);
        return [o]() { return Run(*o); };
      },
-     {{"match graph option min_num_inliers", "--min-inliers"},
-      {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
-      {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
-      {"normalized cut option cluster_size", "--cluster-size"}}});
+     JoinFlagNames({FieldFlagNames<MatchGraphOptions>(MatchGraphFieldFlags()),
+                    FieldFlagNames<WcdsOptions>(WcdsFieldFlags()),
+                    FieldFlagNames<NormalizedCutOptions>(ClusteringFieldFlags())})});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -10,6 +10,7 @@
 #include "features/matcher.h"
 #include "features/pairs_io.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -63,6 +64,18 @@ int RunMatch(MatchCommandOptions o) {
   return 0;
 }
 
+// The matching options `match` exposes (tools/field_flags.h).
+const std::vector<FieldFlag>& MatchFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"matching.max_ratio", "--ratio", "Lowe ratio test: max nearest / second-nearest distance"},
+      {"matching.max_distance", "--max-distance", "Max descriptor distance (L2 between unit-norm RootSIFT)"},
+      {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
+      {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
+      {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
+  };
+  return table;
+}
+
 const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify image pairs of a database",
                                       [](CLI::App& app) {
   auto o = std::make_shared<MatchCommandOptions>();
@@ -73,27 +86,15 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
   app.add_option("--matcher", o->engine,
                  "Nearest-neighbour engine: exact (blocked GEMM, recall 1) or flann (approximate k-d trees)")
       ->capture_default_str();
-  app.add_option("--ratio", o->matching.matching.max_ratio, "Lowe ratio test: max nearest / second-nearest distance")
-      ->capture_default_str();
-  app.add_option("--max-distance", o->matching.matching.max_distance,
-                 "Max descriptor distance (L2 between unit-norm RootSIFT)")
-      ->capture_default_str();
+  AddFieldFlags(app, &o->matching, MatchFieldFlags());
   app.add_flag("!--no-guided", o->matching.guided_matching,
                "Keep the verified inliers of the putative matches only; by default the pair's features are "
                "re-matched among the candidates the verified geometry allows (guided matching)");
-  app.add_option("--min-inliers", o->matching.verification.min_num_inliers,
-                 "Verified pairs need at least this many inliers")
-      ->capture_default_str();
-  app.add_option("--max-error-px", o->matching.verification.max_error_px, "Verification inlier threshold, pixels")
-      ->capture_default_str();
-  app.add_option("--seed", o->matching.verification.seed, "Seed of the RANSAC and k-d tree streams")
-      ->capture_default_str();
   return [o]() {
     o->matching.matching.seed = o->matching.verification.seed;
     return RunMatch(*o);
   };
-}, {{"FeatureMatchingOptions.max_ratio", "--ratio"}, {"FeatureMatchingOptions.max_distance", "--max-distance"},
-    {"TwoViewOptions.min_num_inliers", "--min-inliers"}, {"TwoViewOptions.max_error_px", "--max-error-px"}}});
+}, FieldFlagNames<MatchingOptions>(MatchFieldFlags())});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -18,6 +18,7 @@
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
 #include "tools/command.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -51,6 +52,7 @@ int Run(const PairsCommandOptions& o) {
     o.retrieval.Check();
     o.auto_tree.Check();
   }
+  if (o.method == "gps" || o.method == "both") o.gps.Check();
   std::optional<VocabTree> tree;
   if (retrieval && !o.vocab_tree_path.empty()) tree = VocabTree::Read(o.vocab_tree_path);
   const Database db(o.database_path, DatabaseMode::kReadOnly);
@@ -102,6 +104,29 @@ int Run(const PairsCommandOptions& o) {
   return 0;
 }
 
+// The option tables of `pairs` beside the retrieval budget (tools/option_flags.h).
+const std::vector<FieldFlag>& PairsRetrievalFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_features", "--num-features", "Largest-scale features per image used for retrieval"}};
+  return table;
+}
+const std::vector<FieldFlag>& PairsGpsFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_neighbors", "--gps-neighbors", "GPS methods: nearest images per image"},
+      {"radius_ratio", "--gps-radius-ratio",
+       "GPS methods: also every image within this x the median distance to the k-th nearest"},
+      {"max_distance_m", "--gps-max-distance", "GPS methods: radius in metres instead of the automatic one (0: automatic)"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& PairsAutoTreeFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"max_descriptors", "--max-descriptors", "Descriptors sampled to train the tree when --vocab-tree is not given"},
+      {"tree.seed", "--seed", "Seed of the automatic tree training"},
+  };
+  return table;
+}
+
 const RegisterCommand kRegisterPairs(
     {"pairs", "Select image pairs to match (retrieval, GPS neighbours, both, exhaustive or sequential)", [](CLI::App& app) {
        auto o = std::make_shared<PairsCommandOptions>();
@@ -113,31 +138,12 @@ const RegisterCommand kRegisterPairs(
            ->capture_default_str();
        app.add_option("--vocab-tree", o->vocab_tree_path,
                       "Vocabulary tree file from `psfm vocab-train`; none: a tree is trained on this dataset");
-       app.add_option("--top-k", o->retrieval.top_k, "Images retrieved per query image (capped by N - 1)")
-           ->capture_default_str();
-  app.add_option("--score-ratio", o->retrieval.min_score_ratio,
-                 "Adaptive pair budget: beyond --min-top-k, a retrieved image is kept only if its score is at least "
-                 "this share of the query's best score (0: the paper's fixed top-K)")
-      ->capture_default_str();
-  app.add_option("--min-top-k", o->retrieval.min_top_k, "Adaptive pair budget: images kept per query whatever their score")
-      ->capture_default_str();
-       app.add_option("--num-features", o->retrieval.num_features,
-                      "Largest-scale features per image used for retrieval")
-           ->capture_default_str();
-       app.add_option("--gps-neighbors", o->gps.num_neighbors, "GPS methods: nearest images per image")
-           ->capture_default_str();
-       app.add_option("--gps-radius-ratio", o->gps.radius_ratio,
-                      "GPS methods: also every image within this x the median distance to the k-th nearest")
-           ->capture_default_str();
-       app.add_option("--gps-max-distance", o->gps.max_distance_m,
-                      "GPS methods: radius in metres instead of the automatic one (0: automatic)")
-           ->capture_default_str();
+       AddFieldFlags(app, &o->retrieval, RetrievalFieldFlags());
+       AddFieldFlags(app, &o->retrieval, PairsRetrievalFieldFlags());
+       AddFieldFlags(app, &o->gps, PairsGpsFieldFlags());
        app.add_option("--overlap", o->overlap, "Sequential method: pair each image with the next N by name")
            ->capture_default_str();
-       app.add_option("--max-descriptors", o->auto_tree.max_descriptors,
-                      "Descriptors sampled to train the tree when --vocab-tree is not given")
-           ->capture_default_str();
-       app.add_option("--seed", o->auto_tree.tree.seed, "Seed of the automatic tree training")->capture_default_str();
+       AddFieldFlags(app, &o->auto_tree, PairsAutoTreeFieldFlags());
        AddThreadsOption(app, &o->retrieval.num_threads);
        return [o]() {
          o->auto_tree.tree.num_threads = o->retrieval.num_threads;
@@ -145,9 +151,11 @@ const RegisterCommand kRegisterPairs(
          return Run(*o);
        };
      },
-     {{"retrieval option top_k", "--top-k"}, {"retrieval option min_score_ratio", "--score-ratio"},
-          {"retrieval option min_top_k", "--min-top-k"}, {"retrieval option num_features", "--num-features"},
-      {"auto tree option max_descriptors", "--max-descriptors"}, {"sequential pairs option overlap", "--overlap"}}});
+     JoinFlagNames({FieldFlagNames<RetrievalOptions>(RetrievalFieldFlags()),
+                    FieldFlagNames<RetrievalOptions>(PairsRetrievalFieldFlags()),
+                    FieldFlagNames<GpsPairOptions>(PairsGpsFieldFlags()),
+                    FieldFlagNames<AutoTreeOptions>(PairsAutoTreeFieldFlags()),
+                    {{"sequential pairs option overlap", "--overlap"}}})});
 
 }  // namespace
 }  // namespace psfm::cli

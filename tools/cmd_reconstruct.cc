@@ -20,6 +20,7 @@
 #include "tools/field_flags.h"
 #include "tools/executor.h"
 #include "tools/gcp_inputs.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 #include "tools/report_html.h"
 #include "core/timer.h"
@@ -404,19 +405,30 @@ const std::vector<FieldFlag>& SelfCalibrationFieldFlags() {
   return table;
 }
 
+const std::vector<FieldFlag>& GpsAlignmentFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"prior_sigma_m", "--gps-prior-sigma",
+       "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
+       "(0: off, the model is only similarity-aligned to the GPS)"}};
+  return table;
+}
+const std::vector<FieldFlag>& GpsPairFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_neighbors", "--gps-neighbors", "Nearest images by GPS added to the retrieval pairs of each image with GPS"}};
+  return table;
+}
+
 std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
-  std::vector<std::pair<std::string, std::string>> flags = SiftFlags();
-  for (const auto& names : {FieldFlagNames<AlignmentOptions>(MergeFieldFlags()),
-                            FieldFlagNames<SelfCalibrationOptions>(SelfCalibrationFieldFlags())})
-    flags.insert(flags.end(), names.begin(), names.end());
-  flags.insert(flags.end(), {{"match graph option min_num_inliers", "--min-inliers"},
-          {"match graph option edge_weight_ratio", "--edge-weight-ratio"},
-          {"WCDS option vertex_weight_ratio", "--vertex-weight-ratio"},
-          {"normalized cut option cluster_size", "--cluster-size"},
-          {"retrieval option top_k", "--top-k"}, {"retrieval option min_score_ratio", "--score-ratio"},
-          {"retrieval option min_top_k", "--min-top-k"},
-          {"georef: gcp_image_long_side_px", "--gcp-image-size"}});
-  return flags;
+  return JoinFlagNames({FieldFlagNames<ExtractionOptions>(ExtractionFieldFlags()),
+                        FieldFlagNames<NormalizedCutOptions>(ClusteringFieldFlags()),
+                        FieldFlagNames<WcdsOptions>(WcdsFieldFlags()),
+                        FieldFlagNames<MatchGraphOptions>(MatchGraphFieldFlags()),
+                        FieldFlagNames<RetrievalOptions>(RetrievalFieldFlags()),
+                        FieldFlagNames<AlignmentOptions>(MergeFieldFlags()),
+                        FieldFlagNames<SelfCalibrationOptions>(SelfCalibrationFieldFlags()),
+                        FieldFlagNames<GpsAlignmentOptions>(GpsAlignmentFieldFlags()),
+                        FieldFlagNames<GpsPairOptions>(GpsPairFieldFlags()),
+                        {{"georef: gcp_image_long_side_px", "--gcp-image-size"}}});
 }
 
 const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",
@@ -429,21 +441,13 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                  "clusters.json, report.json, jobs/; a new or empty folder, or an earlier reconstruct output "
                  "(resumed)");
   app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; none: <output>/database.db)");
-  app.add_option("--camera", p.extraction.camera_file, "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side");
-  AddSiftOptions(app, &p.extraction.sift);
+  AddFieldFlags(app, &p.extraction, ExtractionFieldFlags());
   app.add_option("--mode", o->mode, "parallel (WCDS + clusters + merging) or incremental (one mapper on all images)")
       ->check(CLI::IsMember({"parallel", "incremental"}));
-  app.add_option("--cluster-size", p.clustering.cluster_size, "Maximum images per normalized-cut cluster");
-  app.add_option("--vertex-weight-ratio", p.wcds.vertex_weight_ratio, "R_vw of Eq. 5 (1 = MCDS), in [0, 1]");
-  app.add_option("--edge-weight-ratio", p.graph.edge_weight_ratio, "R_ew of Eq. 2, in [0, 1]");
-  app.add_option("--min-inliers", p.graph.min_num_inliers, "Match-graph edges need this many verified inliers");
-  app.add_option("--top-k", p.retrieval.top_k, "Images retrieved per query image (vocabulary tree)");
-  app.add_option("--score-ratio", p.retrieval.min_score_ratio,
-                 "Adaptive pair budget: beyond --min-top-k, a retrieved image is kept only if its score is at least "
-                 "this share of the query's best score (0: the paper's fixed top-K)")
-      ->capture_default_str();
-  app.add_option("--min-top-k", p.retrieval.min_top_k, "Adaptive pair budget: images kept per query whatever their score")
-      ->capture_default_str();
+  AddFieldFlags(app, &p.clustering, ClusteringFieldFlags());
+  AddFieldFlags(app, &p.wcds, WcdsFieldFlags());
+  AddFieldFlags(app, &p.graph, MatchGraphFieldFlags());
+  AddFieldFlags(app, &p.retrieval, RetrievalFieldFlags());
   AddThreadsOption(app, &p.num_threads, "parallel jobs, and threads of single-job stages");
   app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
   AddFieldFlags(app, &p.merge.alignment, MergeFieldFlags());
@@ -464,13 +468,8 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
       ->capture_default_str();
   app.add_flag("--refine-intrinsics", o->refine_intrinsics, "Same as --intrinsics refine (deprecated)");
   AddFieldFlags(app, &p.mapper.self_calibration, SelfCalibrationFieldFlags());
-  app.add_option("--gps-prior-sigma", p.gps.prior_sigma_m,
-                 "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
-                 "(0: off, the model is only similarity-aligned to the GPS)")
-      ->capture_default_str();
-  app.add_option("--gps-neighbors", p.gps_pair.num_neighbors,
-                 "Nearest images by GPS added to the retrieval pairs of each image with GPS")
-      ->capture_default_str();
+  AddFieldFlags(app, &p.gps, GpsAlignmentFieldFlags());
+  AddFieldFlags(app, &p.gps_pair, GpsPairFieldFlags());
   app.add_flag("--no-gps", [&p](int64_t) { p.gps_pairs = false; p.gps.enabled = false; },
                "Ignore EXIF GPS: retrieval pairs only, model left in its own frame (default: GPS neighbours added "
                "to the pairs and the model aligned to the GPS in a local UTM frame, offset.txt)");

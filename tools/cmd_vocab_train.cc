@@ -13,6 +13,7 @@
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -56,29 +57,30 @@ int Run(VocabTrainCommandOptions o) {
   return 0;
 }
 
+// The training options `vocab-train` exposes (tools/field_flags.h).
+const std::vector<FieldFlag>& TrainFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"tree.branching", "--branching", "Children per node (k of the k-means)"},
+      {"tree.depth", "--depth", "Levels below the root (words <= branching^depth)"},
+      {"max_descriptors", "--max-descriptors", "Descriptors sampled (uniformly, seeded) for training"},
+      {"tree.max_iterations", "--max-iterations", "Lloyd iterations per k-means"},
+      {"tree.seed", "--seed", "Random seed (sampling and k-means++)"},
+  };
+  return table;
+}
+
 const RegisterCommand kRegisterVocabTrain(
     {"vocab-train", "Train a vocabulary tree on a database's descriptors", [](CLI::App& app) {
        auto o = std::make_shared<VocabTrainCommandOptions>();
        app.add_option("--database", o->database_path, "Workspace database (SQLite, COLMAP schema)")->required();
        app.add_option("--output", o->output_path, "Vocabulary tree file to write")->required();
-       app.add_option("--branching", o->train.tree.branching, "Children per node (k of the k-means)")
-           ->capture_default_str();
-       app.add_option("--depth", o->train.tree.depth, "Levels below the root (words <= branching^depth)")
-           ->capture_default_str();
-       app.add_option("--max-descriptors", o->train.max_descriptors,
-                      "Descriptors sampled (uniformly, seeded) for training")
-           ->capture_default_str();
+       AddFieldFlags(app, &o->train, TrainFieldFlags());
        app.add_option("--num-features", o->num_features, "Largest-scale features per image used for training")
            ->capture_default_str();
-       app.add_option("--max-iterations", o->train.tree.max_iterations, "Lloyd iterations per k-means")
-           ->capture_default_str();
-       app.add_option("--seed", o->train.tree.seed, "Random seed (sampling and k-means++)")->capture_default_str();
        AddThreadsOption(app, &o->train.tree.num_threads);
        return [o]() { return Run(*o); };
      },
-     {{"vocab tree options branching^depth", "--branching^--depth"}, {"vocab tree option branching", "--branching"},
-      {"vocab tree option depth", "--depth"}, {"vocab tree option max_iterations", "--max-iterations"},
-      {"auto tree option max_descriptors", "--max-descriptors"}}});
+     FieldFlagNames<AutoTreeOptions>(TrainFieldFlags())});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -36,25 +36,6 @@ CLI::Option* AddThreadsOption(CLI::App& app, int* value, const std::string& what
       ->capture_default_str();
 }
 
-void AddSiftOptions(CLI::App& app, SiftOptions* sift) {
-  app.add_option("--max-features", sift->max_num_features,
-                 "Keypoint locations kept per image (the largest scales), as COLMAP's max_num_features")
-      ->capture_default_str();
-  app.add_option("--max-orientations", sift->max_num_orientations,
-                 "Descriptors kept per keypoint location, one per dominant orientation (COLMAP: 2); 0: every "
-                 "descriptor counts against --max-features")
-      ->capture_default_str();
-  app.add_option("--max-image-size", sift->max_image_size,
-                 "Downscale images whose larger side exceeds this many pixels before detection")
-      ->capture_default_str();
-}
-
-std::vector<std::pair<std::string, std::string>> SiftFlags() {
-  return {{"SiftOptions.max_num_features", "--max-features"},
-          {"SiftOptions.max_num_orientations", "--max-orientations"},
-          {"SiftOptions.max_image_size", "--max-image-size"}};
-}
-
 Verbosity GetVerbosity() { return static_cast<Verbosity>(g_verbosity.load()); }
 void SetVerbosity(Verbosity v) { g_verbosity.store(static_cast<int>(v)); }
 

@@ -24,7 +24,6 @@
 #include <CLI/CLI.hpp>
 
 #include "core/progress.h"
-#include "features/sift.h"
 
 namespace psfm::cli {
 
@@ -47,12 +46,6 @@ inline constexpr const char* kThreadsHelp = "Worker threads, 0 = all cores";
 
 // Adds `--threads` bound to `value` (set to 0 = all cores, the convention of every command).
 CLI::Option* AddThreadsOption(CLI::App& app, int* value, const std::string& what = "");
-
-// Adds the feature-extraction flags `--max-features`, `--max-orientations` and
-// `--max-image-size` bound to `sift` (extract and reconstruct share them).
-void AddSiftOptions(CLI::App& app, SiftOptions* sift);
-// Their (library field, flag) pairs for CommandSpec::flags.
-std::vector<std::pair<std::string, std::string>> SiftFlags();
 
 std::vector<CommandSpec>& CommandTable();
 

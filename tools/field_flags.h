@@ -5,6 +5,7 @@
 // "IncrementalMapperOptions.min_num_matches").
 #pragma once
 
+#include <initializer_list>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -79,6 +80,14 @@ std::vector<std::pair<std::string, std::string>> FieldFlagNames(const std::vecto
     });
     if (!found) throw detail::NoSuchField(f.field);
   }
+  return out;
+}
+
+// The FieldFlagNames of several tables, in order, for one CommandSpec::flags.
+inline std::vector<std::pair<std::string, std::string>> JoinFlagNames(
+    std::initializer_list<std::vector<std::pair<std::string, std::string>>> lists) {
+  std::vector<std::pair<std::string, std::string>> out;
+  for (const auto& names : lists) out.insert(out.end(), names.begin(), names.end());
   return out;
 }
 

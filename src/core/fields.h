@@ -5,9 +5,9 @@
 //
 // which defines VisitFields(visit, s...): visit("loss", s.loss...) for one instance or several
 // in lockstep (e.g. to compare two), and FieldListName(const Type*) = "Type" (the prefix of the
-// struct's Check() messages, which the CLI replaces by flags: tools/field_flags.h). The job-spec JSON, the job reuse key and the round-trip
-// test are driven by these lists, so a new member is added in one place and cannot be
-// forgotten by one of them (tests/parallel/jobs_json_test.cc counts the members).
+// struct's Check() messages, "<Type>.<member> must be ...", which the CLI replaces by flags: tools/field_flags.h). The JSON
+// (parallel/fields_json.h), the job reuse key, the CLI flags and the round-trip tests are driven by these lists, so a new member
+// is added in one place and cannot be forgotten by one of them (tests/parallel/jobs_json_test.cc, option_fields_test.cc count).
 #pragma once
 
 #include <type_traits>

@@ -19,8 +19,8 @@ namespace fs = std::filesystem;
 
 void ExtractionOptions::Check() const {
   sift.Check();
-  if (min_image_side_px < 1) throw InputError("extraction: min_image_side_px must be >= 1 (pixels)");
-  if (min_num_features < 0) throw InputError("extraction: min_num_features must be >= 0");
+  if (min_image_side_px < 1) throw InputError("ExtractionOptions.min_image_side_px must be >= 1 (pixels)");
+  if (min_num_features < 0) throw InputError("ExtractionOptions.min_num_features must be >= 0");
 }
 
 std::vector<std::string> ListImageFiles(const std::string& image_dir) {

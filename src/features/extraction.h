@@ -32,6 +32,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "features/database.h"
 #include "features/exif.h"
@@ -47,6 +48,15 @@ struct ExtractionOptions {
   int min_num_features = 16;   // images with fewer features (count) are skipped as featureless
   void Check() const;       // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(ExtractionOptions) {
+  PSFM_FIELD(sift);
+  PSFM_FIELD(camera_file);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(min_image_side_px);
+  PSFM_FIELD(min_num_features);
+}
 
 struct ExtractionSummary {
   size_t num_files = 0;             // regular files found in the folder

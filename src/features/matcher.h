@@ -16,6 +16,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "features/database.h"
 #include "features/nearest_neighbors.h"
@@ -28,6 +29,7 @@ enum class MatcherEngine { kExact, kFlann };
 // "exact" / "flann" (command-line names); ParseMatcherEngine throws InputError for other names.
 const char* MatcherEngineName(MatcherEngine engine);
 MatcherEngine ParseMatcherEngine(const std::string& name);
+constexpr int EnumCount(MatcherEngine) { return 2; }  // values are 0 .. count - 1 (JSON range check)
 
 struct FeatureMatchingOptions {
   MatcherEngine engine = MatcherEngine::kExact;  // nearest-neighbour search
@@ -39,6 +41,17 @@ struct FeatureMatchingOptions {
   uint64_t seed = 0;          // kFlann: seeds the randomized trees (per image stream)
   void Check() const;         // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(FeatureMatchingOptions) {
+  PSFM_FIELD(engine);
+  PSFM_FIELD(max_ratio);
+  PSFM_FIELD(max_distance);
+  PSFM_FIELD(cross_check);
+  PSFM_FIELD(num_trees);
+  PSFM_FIELD(num_checks);
+  PSFM_FIELD(seed);
+}
 
 // One image's descriptors prepared for matching: float rows and their squared norms, plus a
 // randomized k-d tree forest for kFlann. Building is deterministic for (options.seed, stream);
@@ -91,6 +104,15 @@ struct MatchingOptions {
                                    // in blocks and each block is committed in one transaction
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(MatchingOptions) {
+  PSFM_FIELD(matching);
+  PSFM_FIELD(verification);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(guided_matching);
+  PSFM_FIELD(max_images_per_block);
+}
 
 struct MatchingSummary {
   size_t num_pairs_requested = 0;  // distinct pairs in the input

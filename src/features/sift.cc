@@ -20,7 +20,7 @@ void SiftOptions::Check() const {
   if (max_image_size < 16) throw InputError("SiftOptions.max_image_size must be >= 16 pixels");
   if (!(contrast_threshold > 0)) throw InputError("SiftOptions.contrast_threshold must be > 0");
   if (!(min_contrast_threshold > 0 && min_contrast_threshold <= contrast_threshold))
-    throw InputError("SiftOptions.min_contrast_threshold must be in (0, contrast_threshold]");
+    throw InputError("SiftOptions.min_contrast_threshold must be in (0, SiftOptions.contrast_threshold]");
   if (!(edge_threshold > 0)) throw InputError("SiftOptions.edge_threshold must be > 0");
   if (max_num_orientations < 0) throw InputError("SiftOptions.max_num_orientations must be >= 0");
   if (num_octave_layers < 1) throw InputError("SiftOptions.num_octave_layers must be >= 1");

@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "features/database.h"
 #include "features/image_reader.h"
 
@@ -36,6 +37,18 @@ struct SiftOptions {
   double sigma = 1.6;              // Gaussian sigma of the first octave, pixels
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(SiftOptions) {
+  PSFM_FIELD(max_num_features);
+  PSFM_FIELD(max_num_orientations);
+  PSFM_FIELD(max_image_size);
+  PSFM_FIELD(contrast_threshold);
+  PSFM_FIELD(min_contrast_threshold);
+  PSFM_FIELD(edge_threshold);
+  PSFM_FIELD(num_octave_layers);
+  PSFM_FIELD(sigma);
+}
 
 struct SiftFeatures {
   std::vector<Keypoint> keypoints;  // full-resolution pixels, sorted by scale descending

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "geometry/camera.h"
 #include "geometry/ransac.h"
 #include "geometry/rigid.h"
@@ -35,6 +36,18 @@ struct TwoViewOptions {
   // Throws InputError naming the bad field.
   void Check() const;
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(TwoViewOptions) {
+  PSFM_FIELD(max_error_px);
+  PSFM_FIELD(min_num_inliers);
+  PSFM_FIELD(confidence);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(use_known_intrinsics);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(min_e_f_inlier_ratio);
+  PSFM_FIELD(max_h_inlier_ratio);
+}
 
 struct TwoViewGeometry {
   TwoViewConfig config = TwoViewConfig::kUndefined;

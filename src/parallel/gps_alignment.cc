@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 
 #include "core/check.h"
+#include "parallel/fields_json.h"
 #include "geometry/geodesy.h"
 
 namespace psfm {
@@ -34,10 +35,10 @@ double SpreadRatio(const std::vector<Eigen::Vector3d>& enu) {
 }  // namespace
 
 void GpsAlignmentOptions::Check() const {
-  if (!(prior_sigma_m >= 0)) throw InputError("--gps-prior-sigma must be >= 0 (metres; 0: no GPS priors)");
-  if (!(inlier_m > 0)) throw InputError("GPS alignment option inlier_m must be > 0");
+  if (!(prior_sigma_m >= 0)) throw InputError("GpsAlignmentOptions.prior_sigma_m must be >= 0 (metres; 0: no GPS priors)");
+  if (!(inlier_m > 0)) throw InputError("GpsAlignmentOptions.inlier_m must be > 0");
   if (!(min_spread_ratio >= 0 && min_spread_ratio < 1))
-    throw InputError("GPS alignment option min_spread_ratio must be in [0, 1)");
+    throw InputError("GpsAlignmentOptions.min_spread_ratio must be in [0, 1)");
 }
 
 GpsAlignmentReport AlignModelToGps(const std::vector<ImageRecord>& images, const GpsAlignmentOptions& options,
@@ -107,14 +108,7 @@ GpsAlignmentReport AlignModelToGps(const std::vector<ImageRecord>& images, const
 }
 
 nlohmann::json GpsAlignmentReport::ToJson() const {
-  nlohmann::json j = {{"attempted", attempted},
-                      {"success", success},
-                      {"message", message},
-                      {"num_images_with_gps", num_images_with_gps},
-                      {"num_inliers", num_inliers},
-                      {"priors_in_ba", priors_in_ba},
-                      {"median_horizontal_m", median_horizontal_m},
-                      {"median_vertical_m", median_vertical_m}};
+  nlohmann::json j = FieldToJson(*this);
   if (success) {
     j["crs"] = georef.frame.crs;
     j["offset"] = {georef.frame.offset.x(), georef.frame.offset.y(), georef.frame.offset.z()};

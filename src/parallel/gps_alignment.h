@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "features/database.h"
 #include "georef/georeference.h"
 #include "scene/scene.h"
@@ -28,6 +29,15 @@ struct GpsAlignmentOptions {
   void Check() const;              // throws InputError naming the bad field
 };
 
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(GpsAlignmentOptions) {
+  PSFM_FIELD(enabled);
+  PSFM_FIELD(prior_sigma_m);
+  PSFM_FIELD(inlier_m);
+  PSFM_FIELD(min_spread_ratio);
+  PSFM_FIELD(crs);
+}
+
 struct GpsAlignmentReport {
   bool attempted = false;         // enabled and some registered image had GPS
   bool success = false;           // the model was transformed into the local frame
@@ -40,6 +50,19 @@ struct GpsAlignmentReport {
   GeoreferenceReport georef;       // frame, similarity, per-image residuals, BA summary
   nlohmann::json ToJson() const;   // the "gps_alignment" section of report.json
 };
+
+// The field list (core/fields.h) of the report's own figures (georef, written only on success,
+// has its own JSON): ToJson, round-trip test.
+PSFM_VISIT_FIELDS(GpsAlignmentReport) {
+  PSFM_FIELD(attempted);
+  PSFM_FIELD(success);
+  PSFM_FIELD(message);
+  PSFM_FIELD(num_images_with_gps);
+  PSFM_FIELD(num_inliers);
+  PSFM_FIELD(priors_in_ba);
+  PSFM_FIELD(median_horizontal_m);
+  PSFM_FIELD(median_vertical_m);
+}
 
 // Aligns *model (in place) to the GPS priors of `images` (matched by image id). Failures
 // (too few images, collinear positions, RANSAC) leave *model unchanged and report why.

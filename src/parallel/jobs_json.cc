@@ -1,76 +1,9 @@
 // JSON (de)serialisation of job specs and results (declared in jobs.h).
-#include <cstdint>
-#include <limits>
-#include <sstream>
-#include <type_traits>
-
 #include "core/check.h"
+#include "parallel/fields_json.h"
 #include "parallel/jobs.h"
 
 namespace psfm {
-namespace {
-
-// v as a T. nlohmann's get<int>() of 1e300 is undefined behaviour and get<uint32_t>() of -1 wraps
-// silently, so integer fields must hold integers in the field's range.
-template <typename T>
-T As(const nlohmann::json& v, const char* key) {
-  if constexpr (std::is_integral_v<T> && !std::is_same_v<T, bool>) {
-    const bool fits = v.is_number_unsigned()
-                          ? v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<T>::max())
-                          : v.is_number_integer() && v.get<int64_t>() >= static_cast<int64_t>(std::numeric_limits<T>::min()) &&
-                                (v.get<int64_t>() < 0 ||
-                                 static_cast<uint64_t>(v.get<int64_t>()) <= static_cast<uint64_t>(std::numeric_limits<T>::max()));
-    if (!fits)
-      throw InputError(std::string("job spec: '") + key + "' must be an integer in [" +
-                       std::to_string(std::numeric_limits<T>::min()) + ", " +
-                       std::to_string(std::numeric_limits<T>::max()) + "], got " + v.dump());
-  }
-  return v.get<T>();
-}
-
-// An enum stored as its integer value; values outside [0, EnumCount) are rejected.
-template <typename E>
-void GetEnum(const nlohmann::json& v, const char* key, E* value) {
-  const int count = EnumCount(E{});
-  const int i = As<int>(v, key);
-  if (i < 0 || i >= count)
-    throw InputError(std::string("job spec: '") + key + "' must be in [0, " + std::to_string(count - 1) + "], got " +
-                     std::to_string(i));
-  *value = static_cast<E>(i);
-}
-
-// A struct with a field list (core/fields.h) is an object of its fields, an enum its integer.
-template <typename T>
-nlohmann::json FieldToJson(const T& value) {
-  if constexpr (HasFields<T>::value) {
-    nlohmann::json j = nlohmann::json::object();
-    VisitFields([&j](const char* key, const auto& field) { j[key] = FieldToJson(field); }, value);
-    return j;
-  } else if constexpr (std::is_enum_v<T>) {
-    return static_cast<int>(value);
-  } else {
-    return value;
-  }
-}
-
-// Reads the fields `j` holds into *value; absent ones keep their value (the default).
-template <typename T>
-void FieldFromJson(const nlohmann::json& j, const char* key, T* value) {
-  if constexpr (HasFields<T>::value) {
-    if (!j.is_object()) throw InputError(std::string("job spec: '") + key + "' must be an object");
-    VisitFields(
-        [&j](const char* k, auto& field) {
-          if (j.contains(k)) FieldFromJson(j.at(k), k, &field);
-        },
-        *value);
-  } else if constexpr (std::is_enum_v<T>) {
-    GetEnum(j, key, value);
-  } else {
-    *value = As<T>(j, key);
-  }
-}
-
-}  // namespace
 
 nlohmann::json CameraToJson(const Camera& c) {
   return {{"camera_id", c.camera_id}, {"width", c.width}, {"height", c.height}, {"params", c.params}};
@@ -116,7 +49,7 @@ ReconstructionJob JobFromJson(const nlohmann::json& j) {
     job.database_path = j.at("database_path").get<std::string>();
     const nlohmann::json& ids = j.at("image_ids");
     if (!ids.is_array()) throw InputError("job spec: 'image_ids' must be an array of image ids");
-    for (const nlohmann::json& id : ids) job.image_ids.push_back(As<image_t>(id, "image_ids"));
+    for (const nlohmann::json& id : ids) job.image_ids.push_back(JsonAs<image_t>(id, "image_ids"));
     job.output_dir = j.at("output_dir").get<std::string>();
     if (j.contains("mapper")) job.mapper = MapperOptionsFromJson(j.at("mapper"));
     if (j.contains("cameras"))

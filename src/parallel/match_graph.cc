@@ -42,9 +42,9 @@ double HullArea(const std::vector<Eigen::Vector2f>& keypoints, const std::vector
 }  // namespace
 
 void MatchGraphOptions::Check() const {
-  if (min_num_inliers < 1) throw InputError("match graph option min_num_inliers must be >= 1");
+  if (min_num_inliers < 1) throw InputError("MatchGraphOptions.min_num_inliers must be >= 1");
   if (!(edge_weight_ratio >= 0 && edge_weight_ratio <= 1)) {
-    throw InputError("match graph option edge_weight_ratio must be in [0, 1]");
+    throw InputError("MatchGraphOptions.edge_weight_ratio must be in [0, 1]");
   }
 }
 

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "core/types.h"
 #include "features/database.h"
@@ -26,6 +27,13 @@ struct MatchGraphOptions {
   int num_threads = -1;            // hull computation threads when loading; <= 0 means all cores
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(MatchGraphOptions) {
+  PSFM_FIELD(min_num_inliers);
+  PSFM_FIELD(edge_weight_ratio);
+  PSFM_FIELD(num_threads);
+}
 
 struct MatchGraphVertex {
   image_t image_id = kInvalidImageId;

@@ -163,13 +163,13 @@ void MergeTinyClusters(const MatchGraph& graph, const NormalizedCutOptions& opti
 }  // namespace
 
 void NormalizedCutOptions::Check() const {
-  if (cluster_size < 1) throw InputError("normalized cut option cluster_size must be >= 1");
+  if (cluster_size < 1) throw InputError("NormalizedCutOptions.cluster_size must be >= 1");
   if (!(min_cluster_fraction >= 0 && min_cluster_fraction <= 1)) {
-    throw InputError("normalized cut option min_cluster_fraction must be in [0, 1]");
+    throw InputError("NormalizedCutOptions.min_cluster_fraction must be in [0, 1]");
   }
-  if (dense_max_vertices < 3) throw InputError("normalized cut option dense_max_vertices must be >= 3");
-  if (max_eigen_iterations < 1) throw InputError("normalized cut option max_eigen_iterations must be >= 1");
-  if (!(eigen_tolerance > 0)) throw InputError("normalized cut option eigen_tolerance must be > 0");
+  if (dense_max_vertices < 3) throw InputError("NormalizedCutOptions.dense_max_vertices must be >= 3");
+  if (max_eigen_iterations < 1) throw InputError("NormalizedCutOptions.max_eigen_iterations must be >= 1");
+  if (!(eigen_tolerance > 0)) throw InputError("NormalizedCutOptions.eigen_tolerance must be > 0");
 }
 
 double NormalizedCutValue(const MatchGraph& graph, const std::vector<int>& subset, const std::vector<char>& in_a) {

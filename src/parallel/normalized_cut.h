@@ -15,6 +15,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "parallel/match_graph.h"
 
 namespace psfm {
@@ -27,6 +28,15 @@ struct NormalizedCutOptions {
   double eigen_tolerance = 1e-8;      // relative eigenvalue tolerance of Spectra, > 0
   void Check() const;                 // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(NormalizedCutOptions) {
+  PSFM_FIELD(cluster_size);
+  PSFM_FIELD(min_cluster_fraction);
+  PSFM_FIELD(dense_max_vertices);
+  PSFM_FIELD(max_eigen_iterations);
+  PSFM_FIELD(eigen_tolerance);
+}
 
 struct ClusteringResult {
   std::vector<std::vector<int>> clusters;  // ascending vertex indices; ordered by first vertex

@@ -7,6 +7,7 @@
 #include <fstream>
 
 #include "core/check.h"
+#include "parallel/fields_json.h"
 
 namespace fs = std::filesystem;
 
@@ -48,19 +49,15 @@ ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, d
 }
 
 nlohmann::json StageToJson(const StageRecord& s) {
-  return {{"name", s.name}, {"time_s", s.time_s}, {"peak_memory_bytes", s.peak_memory_bytes},
-          {"peak_memory_mb", s.peak_memory_bytes / 1048576.0}, {"skipped", s.skipped}, {"summary", s.summary}};
+  nlohmann::json j = FieldToJson(s);
+  j["peak_memory_mb"] = s.peak_memory_bytes / 1048576.0;
+  return j;
 }
 
 nlohmann::json MetricsToJson(const ModelMetrics& m) {
-  return {{"time_s", m.time_s},
-          {"mean_reprojection_error_px", m.mean_reprojection_error_px},
-          {"num_images", m.num_images},
-          {"num_registered", m.num_registered},
-          {"registered_ratio", m.num_images == 0 ? 0.0 : double(m.num_registered) / m.num_images},
-          {"num_points3D", m.num_points3D},
-          {"num_observations", m.num_observations},
-          {"mean_track_length", m.mean_track_length}};
+  nlohmann::json j = FieldToJson(m);
+  j["registered_ratio"] = m.num_images == 0 ? 0.0 : double(m.num_registered) / m.num_images;
+  return j;
 }
 
 nlohmann::json MergeReportToJson(const MergeReport& r) {

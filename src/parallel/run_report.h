@@ -9,6 +9,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "mapper/self_calibration.h"
 #include "parallel/jobs.h"
 #include "parallel/merging.h"
@@ -29,6 +30,15 @@ struct StageRecord {
   std::string summary;           // one line for the log
 };
 
+// The field list (core/fields.h): report.json's "stages" (StageToJson), round-trip test.
+PSFM_VISIT_FIELDS(StageRecord) {
+  PSFM_FIELD(name);
+  PSFM_FIELD(time_s);
+  PSFM_FIELD(peak_memory_bytes);
+  PSFM_FIELD(skipped);
+  PSFM_FIELD(summary);
+}
+
 // The paper's Table 2 figures for one model.
 struct ModelMetrics {
   double time_s = 0;                  // end-to-end wall time of the run
@@ -40,8 +50,20 @@ struct ModelMetrics {
   double mean_track_length = 0;
 };
 
+// The field list (core/fields.h): report.json's "table2" (MetricsToJson), round-trip test.
+PSFM_VISIT_FIELDS(ModelMetrics) {
+  PSFM_FIELD(time_s);
+  PSFM_FIELD(mean_reprojection_error_px);
+  PSFM_FIELD(num_images);
+  PSFM_FIELD(num_registered);
+  PSFM_FIELD(num_points3D);
+  PSFM_FIELD(num_observations);
+  PSFM_FIELD(mean_track_length);
+}
+
 ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, double time_s);
 
+// The fields (field lists above) and a derived figure: peak_memory_mb, registered_ratio.
 nlohmann::json StageToJson(const StageRecord& stage);
 nlohmann::json MetricsToJson(const ModelMetrics& metrics);
 nlohmann::json MergeReportToJson(const MergeReport& report);

@@ -3,6 +3,7 @@
 #include <algorithm>
 
 #include "core/check.h"
+#include "parallel/fields_json.h"
 
 namespace psfm {
 namespace {
@@ -85,7 +86,7 @@ std::vector<int> ComponentWcds(const std::vector<int>& component, const WcdsOpti
 
 void WcdsOptions::Check() const {
   if (!(vertex_weight_ratio >= 0 && vertex_weight_ratio <= 1)) {
-    throw InputError("WCDS option vertex_weight_ratio must be in [0, 1]");
+    throw InputError("WcdsOptions.vertex_weight_ratio must be in [0, 1]");
   }
 }
 
@@ -153,9 +154,7 @@ std::vector<int> GreedyDominatingSet(const MatchGraph& graph) {
 }
 
 nlohmann::json WcdsToJson(const MatchGraph& graph, const WcdsResult& result, const WcdsOptions& options) {
-  nlohmann::json j;
-  j["vertex_weight_ratio"] = options.vertex_weight_ratio;
-  j["only_extending_vertices"] = options.only_extending_vertices;
+  nlohmann::json j = FieldToJson(options);
   j["greedy_dominating_set_size"] = GreedyDominatingSet(graph).size();
   j["num_images"] = graph.NumVertices();
   j["num_selected"] = result.vertices.size();

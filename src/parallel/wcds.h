@@ -26,6 +26,7 @@
 
 #include <vector>
 
+#include "core/fields.h"
 #include "core/types.h"
 #include "parallel/match_graph.h"
 
@@ -36,6 +37,12 @@ struct WcdsOptions {
   bool only_extending_vertices = true;  // step 3 candidates: gray vertices with a white neighbour
   void Check() const;                // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): wcds.json, the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(WcdsOptions) {
+  PSFM_FIELD(vertex_weight_ratio);
+  PSFM_FIELD(only_extending_vertices);
+}
 
 struct WcdsComponent {
   std::vector<int> vertices;  // the component, ascending vertex indices

@@ -11,9 +11,9 @@
 namespace psfm {
 
 void GpsPairOptions::Check() const {
-  if (num_neighbors < 1) throw InputError("GPS pair option num_neighbors must be >= 1");
-  if (!(radius_ratio >= 0)) throw InputError("GPS pair option radius_ratio must be >= 0");
-  if (!(max_distance_m >= 0)) throw InputError("GPS pair option max_distance_m must be >= 0");
+  if (num_neighbors < 1) throw InputError("GpsPairOptions.num_neighbors must be >= 1");
+  if (!(radius_ratio >= 0)) throw InputError("GpsPairOptions.radius_ratio must be >= 0");
+  if (!(max_distance_m >= 0)) throw InputError("GpsPairOptions.max_distance_m must be >= 0");
 }
 
 ImagePairList GpsNeighborPairs(const std::vector<image_t>& image_ids, const std::vector<Eigen::Vector3d>& enu,

@@ -12,6 +12,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "core/types.h"
 #include "features/database.h"
 #include "features/pairs_io.h"
@@ -30,6 +31,15 @@ struct GpsPairOptions {
   int num_threads = -1;        // <= 0: all cores
   void Check() const;          // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(GpsPairOptions) {
+  PSFM_FIELD(num_neighbors);
+  PSFM_FIELD(radius_ratio);
+  PSFM_FIELD(max_distance_m);
+  PSFM_FIELD(use_altitude);
+  PSFM_FIELD(num_threads);
+}
 
 // Pure kernel: pairs (id1 < id2, sorted, unique) of the given images at the given ENU
 // positions (metres, same order as ids). *radius_m receives the radius used when not null.

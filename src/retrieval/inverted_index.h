@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/fields.h"
 #include "core/types.h"
 #include "retrieval/vocab_tree.h"
 
@@ -36,6 +37,11 @@ struct InvertedIndexOptions {
   // own statistics); when false the tree's stored idf is used.
   bool idf_from_index = true;
 };
+
+// The field list (core/fields.h): round-trip test.
+PSFM_VISIT_FIELDS(InvertedIndexOptions) {
+  PSFM_FIELD(idf_from_index);
+}
 
 // Inverted file: per word, the (image, weight) postings of the indexed images.
 // Usage: Add() every image, Finalize() once, then Query() (thread-safe after Finalize()).

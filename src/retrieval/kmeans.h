@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fields.h"
 #include "retrieval/vocab_tree.h"
 
 namespace psfm {
@@ -16,6 +17,15 @@ struct KMeansOptions {
   uint64_t seed = 1;              // k-means++ random stream
   int num_threads = -1;           // assignment threads; <= 0 means all cores
 };
+
+// The field list (core/fields.h): round-trip test.
+PSFM_VISIT_FIELDS(KMeansOptions) {
+  PSFM_FIELD(num_clusters);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(convergence_tol);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(num_threads);
+}
 
 struct KMeansResult {
   FloatDescriptors centroids;   // num_clusters rows (fewer when there are fewer distinct points)

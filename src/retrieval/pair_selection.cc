@@ -15,11 +15,11 @@
 namespace psfm {
 
 void RetrievalOptions::Check() const {
-  if (top_k < 1) throw InputError("retrieval option top_k must be >= 1");
-  if (num_features < 1) throw InputError("retrieval option num_features must be >= 1");
+  if (top_k < 1) throw InputError("RetrievalOptions.top_k must be >= 1");
+  if (num_features < 1) throw InputError("RetrievalOptions.num_features must be >= 1");
   if (!(min_score_ratio >= 0 && min_score_ratio <= 1))
-    throw InputError("retrieval option min_score_ratio must be in [0, 1]");
-  if (min_top_k < 1) throw InputError("retrieval option min_top_k must be >= 1");
+    throw InputError("RetrievalOptions.min_score_ratio must be in [0, 1]");
+  if (min_top_k < 1) throw InputError("RetrievalOptions.min_top_k must be >= 1");
 }
 
 size_t AdaptiveCut(const std::vector<RetrievalResult>& results, double floor_score, const RetrievalOptions& options) {
@@ -31,8 +31,8 @@ size_t AdaptiveCut(const std::vector<RetrievalResult>& results, double floor_sco
 }
 void AutoTreeOptions::Check() const {
   tree.Check();
-  if (max_descriptors < 1) throw InputError("auto tree option max_descriptors must be >= 1");
-  if (!(min_descriptors_per_word > 0)) throw InputError("auto tree option min_descriptors_per_word must be > 0");
+  if (max_descriptors < 1) throw InputError("AutoTreeOptions.max_descriptors must be >= 1");
+  if (!(min_descriptors_per_word > 0)) throw InputError("AutoTreeOptions.min_descriptors_per_word must be > 0");
 }
 
 Descriptors SelectTopScaleFeatures(const std::vector<Keypoint>& keypoints, const Descriptors& descriptors,

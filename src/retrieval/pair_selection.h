@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "core/types.h"
 #include "features/database.h"
@@ -35,6 +36,15 @@ struct RetrievalOptions {
   void Check() const;       // throws InputError naming the bad field
 };
 
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(RetrievalOptions) {
+  PSFM_FIELD(top_k);
+  PSFM_FIELD(min_score_ratio);
+  PSFM_FIELD(min_top_k);
+  PSFM_FIELD(num_features);
+  PSFM_FIELD(num_threads);
+}
+
 // Training of a tree on the dataset's own descriptors when no tree is given.
 struct AutoTreeOptions {
   VocabTreeOptions tree;                  // branching, iterations, seed; depth is the maximum depth
@@ -45,6 +55,14 @@ struct AutoTreeOptions {
   bool adapt_depth = true;                // false: keep tree.depth whatever the sample size
   void Check() const;
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(AutoTreeOptions) {
+  PSFM_FIELD(tree);
+  PSFM_FIELD(max_descriptors);
+  PSFM_FIELD(min_descriptors_per_word);
+  PSFM_FIELD(adapt_depth);
+}
 
 // The `num_features` rows of `descriptors` with the largest Keypoint::scale (ties: lower row
 // first), in that order. Keypoints and descriptors must have the same length.

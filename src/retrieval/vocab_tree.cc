@@ -40,13 +40,13 @@ void ReadRaw(std::ifstream& in, const std::string& path, T* data, size_t count) 
 }  // namespace
 
 void VocabTreeOptions::Check() const {
-  if (branching < 2) throw InputError("vocab tree option branching must be >= 2");
-  if (depth < 1) throw InputError("vocab tree option depth must be >= 1");
+  if (branching < 2) throw InputError("VocabTreeOptions.branching must be >= 2");
+  if (depth < 1) throw InputError("VocabTreeOptions.depth must be >= 1");
   if (std::pow(static_cast<double>(branching), depth) > 1e9) {
-    throw InputError("vocab tree options branching^depth must be <= 1e9 words");
+    throw InputError("VocabTreeOptions.branching ^ VocabTreeOptions.depth must be <= 1e9 words");
   }
-  if (max_iterations < 1) throw InputError("vocab tree option max_iterations must be >= 1");
-  if (!(convergence_tol >= 0)) throw InputError("vocab tree option convergence_tol must be >= 0");
+  if (max_iterations < 1) throw InputError("VocabTreeOptions.max_iterations must be >= 1");
+  if (!(convergence_tol >= 0)) throw InputError("VocabTreeOptions.convergence_tol must be >= 0");
 }
 
 FloatDescriptors ToFloatDescriptors(const Descriptors& descriptors) { return descriptors.cast<float>(); }

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "features/database.h"
 
@@ -34,6 +35,16 @@ struct VocabTreeOptions {
   int num_threads = -1;      // assignment threads; <= 0 means all cores
   void Check() const;        // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): the CLI flags (tools/field_flags.h), round-trip test.
+PSFM_VISIT_FIELDS(VocabTreeOptions) {
+  PSFM_FIELD(branching);
+  PSFM_FIELD(depth);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(convergence_tol);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(num_threads);
+}
 
 struct VocabTreeNode {
   int32_t first_child = -1;   // index of the first child in VocabTree::nodes(), -1 for a leaf

@@ -386,6 +386,23 @@ TEST(cli, OptionErrorsNameTheFlag) {
       {{"map", "--database", Db(), "--output", t / "o", "--min-num-matches", "0"}, "--min-num-matches"},
       {{"map", "--database", Db(), "--output", t / "o", "--local-ba-images", "0"}, "--local-ba-images"},
       {{"reconstruct", "--database", Db(), "--output", t / "o", "--merge-max-error", "0"}, "--merge-max-error"},
+      {{"extract", "--images", Survey() + "/images", "--database", t / "d.db", "--max-image-size", "8"}, "--max-image-size"},
+      {{"graph", "--database", Db(), "--output", t / "o", "--min-inliers", "0"}, "--min-inliers"},
+      {{"graph", "--database", Db(), "--output", t / "o", "--vertex-weight-ratio", "2"}, "--vertex-weight-ratio"},
+      {{"graph", "--database", Db(), "--output", t / "o", "--cluster-size", "0"}, "--cluster-size"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--top-k", "0"}, "--top-k"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--score-ratio", "2"}, "--score-ratio"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--num-features", "0"}, "--num-features"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--max-descriptors", "0"}, "--max-descriptors"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--method", "gps", "--gps-neighbors", "0"}, "--gps-neighbors"},
+      {{"pairs", "--database", Db(), "--output", t / "o", "--method", "both", "--gps-radius-ratio", "-1"},
+       "--gps-radius-ratio"},
+      {{"vocab-train", "--database", Db(), "--output", t / "v.bin", "--depth", "10"}, "--branching ^ --depth"},
+      {{"vocab-train", "--database", Db(), "--output", t / "v.bin", "--max-iterations", "0"}, "--max-iterations"},
+      {{"reconstruct", "--database", Db(), "--output", t / "o", "--min-top-k", "0"}, "--min-top-k"},
+      {{"reconstruct", "--database", Db(), "--output", t / "o", "--edge-weight-ratio", "-1"}, "--edge-weight-ratio"},
+      {{"reconstruct", "--database", Db(), "--output", t / "o", "--gps-neighbors", "0"}, "--gps-neighbors"},
+      {{"reconstruct", "--database", Db(), "--output", t / "o", "--gps-prior-sigma", "-1"}, "--gps-prior-sigma"},
   };
   for (const auto& [args, flag] : cases) {
     const Result r = Psfm(args);

@@ -1,0 +1,83 @@
+// The shared FieldFlag tables (tools/option_flags.h) bind every flag to the field they name:
+// each flag given a non-default value on the command line sets exactly its field, field by
+// field, and FieldFlagNames gives the "<Struct>.<member>" text of the Check() errors.
+#include <algorithm>
+#include <sstream>
+#include <string>
+#include <type_traits>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "features/extraction.h"
+#include "parallel/match_graph.h"
+#include "parallel/normalized_cut.h"
+#include "parallel/wcds.h"
+#include "retrieval/pair_selection.h"
+#include "testing/fields_testing.h"
+#include "tools/option_flags.h"
+
+namespace psfm::cli {
+namespace {
+
+using namespace psfm::fields_testing;
+
+// The value of the member at `path` of s, as command-line text.
+template <typename S>
+std::string ValueText(S& s, const std::string& path) {
+  std::string text;
+  detail::VisitPath(s, path, [&](const char*, const char*, auto& member) {
+    using M = std::remove_reference_t<decltype(member)>;
+    std::ostringstream out;
+    out.precision(17);
+    if constexpr (!std::is_same_v<M, bool>) out << member;  // a bool is a flag without a value
+    text = out.str();
+  });
+  return text;
+}
+
+// Parses every flag of `table` with the value of NonDefault<S>() and checks that exactly the
+// table's fields changed, to those values.
+template <typename S>
+void ExpectFlagsSetTheirFields(const std::vector<FieldFlag>& table) {
+  S expected = NonDefault<S>();
+  S parsed{};
+  CLI::App app;
+  AddFieldFlags(app, &parsed, table);
+  std::vector<std::string> args = {"psfm"};
+  std::vector<std::string> fields;
+  for (const FieldFlag& f : table) {
+    args.push_back(f.flag);
+    const std::string value = ValueText(expected, f.field);
+    if (!value.empty()) args.push_back(value);
+    fields.push_back(f.field);
+  }
+  std::vector<const char*> argv;
+  for (const std::string& a : args) argv.push_back(a.c_str());
+  app.parse(static_cast<int>(argv.size()), argv.data());
+  std::vector<std::string> changed = DifferingFields(parsed, S{});
+  std::sort(changed.begin(), changed.end());
+  std::sort(fields.begin(), fields.end());
+  EXPECT_EQ(changed, fields);
+  for (const std::string& f : fields) EXPECT_EQ(ValueText(parsed, f), ValueText(expected, f)) << f;
+}
+
+TEST(FieldFlags, SharedTablesSetTheirFields) {
+  ExpectFlagsSetTheirFields<ExtractionOptions>(ExtractionFieldFlags());
+  ExpectFlagsSetTheirFields<MatchGraphOptions>(MatchGraphFieldFlags());
+  ExpectFlagsSetTheirFields<WcdsOptions>(WcdsFieldFlags());
+  ExpectFlagsSetTheirFields<NormalizedCutOptions>(ClusteringFieldFlags());
+  ExpectFlagsSetTheirFields<RetrievalOptions>(RetrievalFieldFlags());
+}
+
+TEST(FieldFlags, NamesAreThoseOfTheCheckMessages) {
+  const auto names = FieldFlagNames<ExtractionOptions>(ExtractionFieldFlags());
+  ASSERT_EQ(names.size(), 4u);
+  EXPECT_EQ(names[0], std::make_pair(std::string("ExtractionOptions.camera_file"), std::string("--camera")));
+  EXPECT_EQ(names[1], std::make_pair(std::string("SiftOptions.max_num_features"), std::string("--max-features")));
+  EXPECT_EQ(FieldFlagNames<MatchGraphOptions>(MatchGraphFieldFlags())[0].first, "MatchGraphOptions.min_num_inliers");
+  EXPECT_THROW(FieldFlagNames<WcdsOptions>({{"no_such_field", "--x", ""}}), std::logic_error);
+}
+
+}  // namespace
+}  // namespace psfm::cli
