@@ -85,7 +85,8 @@ TEST(OptionFields, GpsAlignmentReportRoundTrips) {
 // report.json keeps its keys: the fields plus the derived figures.
 TEST(OptionFields, ReportJsonKeys) {
   std::vector<std::string> keys;
-  for (const auto& [key, value] : StageToJson(StageRecord{}).items()) keys.push_back(key);
+  const nlohmann::json stage = StageToJson(StageRecord{});
+  for (const auto& [key, value] : stage.items()) keys.push_back(key);
   EXPECT_EQ(keys, (std::vector<std::string>{"name", "peak_memory_bytes", "peak_memory_mb", "skipped", "summary",
                                             "time_s"}));
   ModelMetrics m = NonDefault<ModelMetrics>();
