@@ -214,6 +214,19 @@ TwoNearest SearchFaiss(const faiss::Index& index, const FloatDescriptors& q) {
 }
 
 // Brute force: IndexFlatL2 (exact up to float rounding of |a|^2 + |b|^2 - 2 a.b).
+// The timed loop of the FAISS engines: both directions' two nearest neighbours, mutual matches.
+void TimeFaissPair(benchmark::State& state, const Data& d, const faiss::Index& i1, const faiss::Index& i2,
+                   double build_ms) {
+  TwoNearest n12, n21;
+  std::vector<FeatureMatch> matches;
+  for (auto _ : state) {
+    n12 = SearchFaiss(i2, d.f1);
+    n21 = SearchFaiss(i1, d.f2);
+    matches = Mutual(n12, n21);
+  }
+  SetCounters(state, matches, n12, build_ms);
+}
+
 void BM_FaissFlat(benchmark::State& state) {
   const Data& d = GetData();
   if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
@@ -223,14 +236,7 @@ void BM_FaissFlat(benchmark::State& state) {
   i1.add(d.f1.rows(), d.f1.data());
   i2.add(d.f2.rows(), d.f2.data());
   const double build_ms = Ms(t0) / 2;
-  TwoNearest n12, n21;
-  std::vector<FeatureMatch> matches;
-  for (auto _ : state) {
-    n12 = SearchFaiss(i2, d.f1);
-    n21 = SearchFaiss(i1, d.f2);
-    matches = Mutual(n12, n21);
-  }
-  SetCounters(state, matches, n12, build_ms);
+  TimeFaissPair(state, d, i1, i2, build_ms);
 }
 BENCHMARK(BM_FaissFlat)->Unit(benchmark::kMillisecond)->UseRealTime();
 
@@ -244,14 +250,7 @@ void BM_FaissHnsw(benchmark::State& state) {
   i2.add(d.f2.rows(), d.f2.data());
   const double build_ms = Ms(t0) / 2;
   i1.hnsw.efSearch = i2.hnsw.efSearch = static_cast<int>(state.range(1));
-  TwoNearest n12, n21;
-  std::vector<FeatureMatch> matches;
-  for (auto _ : state) {
-    n12 = SearchFaiss(i2, d.f1);
-    n21 = SearchFaiss(i1, d.f2);
-    matches = Mutual(n12, n21);
-  }
-  SetCounters(state, matches, n12, build_ms);
+  TimeFaissPair(state, d, i1, i2, build_ms);
 }
 BENCHMARK(BM_FaissHnsw)->Args({32, 64})->Args({32, 128})->ArgNames({"M", "ef"})->Unit(benchmark::kMillisecond)
     ->UseRealTime();
