@@ -11,6 +11,7 @@
 #   tools/run-sanitizers.sh asan-all   ASan + UBSan on the whole suite (slow: ~30 min of tests).
 #   SAN_BUILD_ONLY=1 tools/run-sanitizers.sh LANE   build only
 #   SAN_EXCLUDE=REGEX tools/run-sanitizers.sh LANE  leave out the ctest tests REGEX matches
+#   SAN_TIMEOUT=S tools/run-sanitizers.sh LANE     per-test timeout (1200 s; tsan 3600 s)
 #
 # A sanitizer report fails the test that triggered it (halt_on_error / exitcode), so ctest's
 # summary lists it. No suppression file is used: psfm's own findings are fixed, not suppressed;
@@ -18,6 +19,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 lane=${1:-asan}
+timeout=${SAN_TIMEOUT:-1200}  # per test, seconds
 
 layers=() extra_targets=() extra_regex=""
 case "$lane" in
@@ -36,6 +38,8 @@ case "$lane" in
     ;;
   tsan)
     sanitize=thread BUILD_DIR=${BUILD_DIR:-build-tsan}
+    # Under TSan the pipeline tests' shared set-up alone takes ~500 s on a busy 2-core machine.
+    timeout=${SAN_TIMEOUT:-3600}
     # The tests that run code on several threads: ParallelFor, the match graph, concurrent
     # reconstruction jobs, merging (multi-threaded BA) and the whole pipeline.
     extra_targets=(core_thread_pool_test parallel_match_graph_test parallel_jobs_test parallel_merging_test
@@ -79,9 +83,9 @@ if [[ $lane == asan-all ]]; then
 else
   if [[ ${#layers[@]} -gt 0 ]]; then
     label_regex=$(IFS='|'; echo "^(${layers[*]})\$")
-    ctest --output-on-failure -j "$(nproc)" --timeout 1200 -L "$label_regex" "${exclude[@]}" || rc=$?
+    ctest --output-on-failure -j "$(nproc)" --timeout "$timeout" -L "$label_regex" "${exclude[@]}" || rc=$?
   fi
-  ctest --output-on-failure -j "$(nproc)" --timeout 1200 -R "$extra_regex" "${exclude[@]}" || rc=$?
+  ctest --output-on-failure -j "$(nproc)" --timeout "$timeout" -R "$extra_regex" "${exclude[@]}" || rc=$?
 fi
 echo "run-sanitizers: $lane tests took $((SECONDS - start)) s"
 exit $rc
