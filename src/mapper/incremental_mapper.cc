@@ -32,7 +32,8 @@ BundleAdjustmentOptions GlobalBAOptions(const IncrementalMapperOptions& o) {
 int SelfCalibratingGlobalBA(const IncrementalMapperOptions& options, MapperState* s) {
   std::set<camera_t> changed;
   const BundleAdjustmentSummary summary = SelfCalibratingBundleAdjust(
-      GlobalBAOptions(options), options.self_calibration, s->input->cameras, &s->frozen_cameras, &s->rec, &changed);
+      GlobalBAOptions(options), options.self_calibration, s->input->cameras, &s->frozen_cameras, &s->rec, &changed,
+      &s->principal_point);
   UpdateNormalizedFeatures(changed, options.num_threads, s);
   return summary.num_iterations;
 }

@@ -35,6 +35,8 @@ struct MapperState {
   size_t num_registered = 0;
   // Cameras that left their self-calibration bounds: reset to the prior and fixed.
   std::set<camera_t> frozen_cameras;
+  // Automatic principal-point refinement of this model (mapper/self_calibration.h).
+  PrincipalPointState principal_point;
 };
 
 // Builds the state for a new model over `input` (all images unregistered). `used` marks the

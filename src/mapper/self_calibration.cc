@@ -18,6 +18,9 @@ void SelfCalibrationOptions::Check() const {
   if (!(max_abs_k1 >= 0)) fail("max_abs_k1", ">= 0");
   if (!(max_abs_k2 >= 0)) fail("max_abs_k2", ">= 0");
   if (!(max_principal_point_shift >= 0)) fail("max_principal_point_shift", ">= 0");
+  if (principal_point_min_num_images < 2) fail("principal_point_min_num_images", ">= 2");
+  if (!(principal_point_retry_growth >= 1)) fail("principal_point_retry_growth", ">= 1");
+  if (!(principal_point_min_gain >= 0 && principal_point_min_gain < 1)) fail("principal_point_min_gain", "in [0, 1)");
 }
 
 namespace {
@@ -86,21 +89,22 @@ std::map<camera_t, size_t> CountCameraObservations(const Reconstruction& rec) {
   return counts;
 }
 
-BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOptions& ba,
-                                                    const SelfCalibrationOptions& options,
-                                                    const std::map<camera_t, Camera>& priors,
-                                                    std::set<camera_t>* frozen, Reconstruction* rec,
-                                                    std::set<camera_t>* changed) {
-  PSFM_CHECK(frozen != nullptr && rec != nullptr);
-  const std::map<camera_t, Camera> before = rec->cameras;
-  BundleAdjustmentConfig config;
-  for (image_t id : RegisteredImageIds(*rec)) config.variable_images.insert(id);
+namespace {
+
+// The calibrating BA of SelfCalibratingBundleAdjust with the principal point refined or not:
+// cameras that leave their bounds are frozen (reset to the prior, fixed) and the BA is solved
+// again without them.
+BundleAdjustmentSummary SolveWithBounds(const BundleAdjustmentOptions& ba, const SelfCalibrationOptions& options,
+                                        bool refine_principal_point, const std::map<camera_t, Camera>& priors,
+                                        const BundleAdjustmentConfig& images, std::set<camera_t>* frozen,
+                                        Reconstruction* rec, bool* any_variable) {
+  BundleAdjustmentConfig config = images;
   const std::map<camera_t, size_t> observations = CountCameraObservations(*rec);
   BundleAdjustmentSummary summary;
   // At most one extra solve per camera: each pass either keeps every camera or freezes one more.
   for (size_t pass = 0; pass <= rec->cameras.size(); ++pass) {
     config.constant_cameras.clear();
-    bool any_variable = false;
+    *any_variable = false;
     for (const auto& [id, camera] : rec->cameras) {
       auto obs = observations.find(id);
       const bool eligible = options.enabled &&
@@ -109,17 +113,17 @@ BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOption
                             static_cast<int>(obs->second) >= options.min_num_observations &&
                             !options.fixed_camera_ids.count(id) && !frozen->count(id) && priors.count(id);
       if (eligible)
-        any_variable = true;
+        *any_variable = true;
       else
         config.constant_cameras.insert(id);
     }
     BundleAdjustmentOptions ba_options = ba;
-    ba_options.refine_intrinsics = any_variable;
-    ba_options.refine_principal_point = options.refine_principal_point;
+    ba_options.refine_intrinsics = *any_variable;
+    ba_options.refine_principal_point = refine_principal_point;
     // Snapshot of poses and points, so a camera that leaves its bounds is undone whole.
-    const Reconstruction snapshot = any_variable ? *rec : Reconstruction();
+    const Reconstruction snapshot = *any_variable ? *rec : Reconstruction();
     summary = MakeBundleAdjuster(ba_options)->Solve(config, rec);
-    if (!any_variable) break;
+    if (!*any_variable) break;
     bool reset = false;
     for (const auto& [id, camera] : rec->cameras) {
       if (config.constant_cameras.count(id)) continue;
@@ -133,6 +137,68 @@ BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOption
     *rec = snapshot;
     for (camera_t id : *frozen)
       if (rec->cameras.count(id) && priors.count(id)) rec->cameras.at(id) = priors.at(id);
+  }
+  return summary;
+}
+
+}  // namespace
+
+BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOptions& ba,
+                                                    const SelfCalibrationOptions& options,
+                                                    const std::map<camera_t, Camera>& priors,
+                                                    std::set<camera_t>* frozen, Reconstruction* rec,
+                                                    std::set<camera_t>* changed, PrincipalPointState* principal_point) {
+  PSFM_CHECK(frozen != nullptr && rec != nullptr);
+  const std::map<camera_t, Camera> before = rec->cameras;
+  BundleAdjustmentConfig config;
+  for (image_t id : RegisteredImageIds(*rec)) config.variable_images.insert(id);
+  const bool auto_pp = principal_point != nullptr && options.enabled && options.auto_principal_point &&
+                       !options.refine_principal_point;
+  const bool refine_pp = options.refine_principal_point || (auto_pp && principal_point->refined);
+  bool any_variable = false;
+  BundleAdjustmentSummary summary =
+      SolveWithBounds(ba, options, refine_pp, priors, config, frozen, rec, &any_variable);
+  const size_t num_images = config.variable_images.size();
+  if (auto_pp && !principal_point->refined && any_variable && summary.success &&
+      static_cast<int>(num_images) >= options.principal_point_min_num_images &&
+      (principal_point->last_trial_images == 0 ||
+       num_images >= options.principal_point_retry_growth * principal_point->last_trial_images)) {
+    // The trial: the converged BA again with cx, cy variable; kept only if it pays.
+    PrincipalPointTrial& trial = principal_point->last_trial;
+    trial = PrincipalPointTrial();
+    trial.tried = true;
+    trial.num_images = num_images;
+    principal_point->last_trial_images = num_images;
+    const Reconstruction snapshot = *rec;
+    std::set<camera_t> trial_frozen = *frozen;
+    const BundleAdjustmentSummary s =
+        SolveWithBounds(ba, options, true, priors, config, &trial_frozen, rec, &any_variable);
+    trial.rmse_before_px = summary.final_rmse_px;
+    trial.rmse_after_px = s.final_rmse_px;
+    trial.num_iterations = s.num_iterations;
+    const double gain = summary.final_rmse_px > 0 ? 1 - s.final_rmse_px / summary.final_rmse_px : 0;
+    std::ostringstream why;
+    why << num_images << " images, reprojection RMSE " << summary.final_rmse_px << " -> " << s.final_rmse_px
+        << " px";
+    if (!s.success) {
+      why << ": not kept, the BA failed (" << s.message << ")";
+    } else if (trial_frozen.size() != frozen->size()) {
+      why << ": not kept, a camera left its bounds";
+    } else if (!(gain >= options.principal_point_min_gain)) {
+      why << ": not kept, a gain of " << 100 * gain << "% (< " << 100 * options.principal_point_min_gain << "%)";
+    } else {
+      trial.kept = true;
+      principal_point->refined = true;
+      why << ": kept, refined from now on";
+    }
+    trial.reason = why.str();
+    if (trial.kept) {
+      summary.num_iterations += s.num_iterations;
+      summary.final_rmse_px = s.final_rmse_px;
+      summary.time_s += s.time_s;
+    } else {
+      *rec = snapshot;
+    }
   }
   if (changed != nullptr)
     for (const auto& [id, camera] : rec->cameras) {

@@ -33,8 +33,16 @@ struct SelfCalibrationOptions {
   double max_focal_ratio = 1.5;       // refined focal within [prior / r, prior * r] (r > 1)
   double max_abs_k1 = 0.5;            // |k1| bound (dimensionless; real lenses are within ~0.3)
   double max_abs_k2 = 0.5;            // |k2| bound
-  bool refine_principal_point = false;     // also refine cx, cy (off: a UAV block hardly fixes it)
+  bool refine_principal_point = false;     // also refine cx, cy in every calibrating BA
   double max_principal_point_shift = 0.05; // bound on the shift from the prior, fraction of max side
+  // Without refine_principal_point: cx, cy are tried in a calibrating BA once the model has
+  // principal_point_min_num_images images (again each time it has grown by
+  // principal_point_retry_growth) and refined from then on when they stay within the bounds and
+  // the reprojection RMSE drops by >= principal_point_min_gain (see PrincipalPointState).
+  bool auto_principal_point = true;
+  int principal_point_min_num_images = 8;
+  double principal_point_retry_growth = 1.5;
+  double principal_point_min_gain = 0.05;
   std::set<camera_t> fixed_camera_ids;     // never refined (e.g. calibrated on the WCDS model)
   void Check() const;                 // throws InputError naming the bad field
 };
@@ -49,8 +57,40 @@ PSFM_VISIT_FIELDS(SelfCalibrationOptions) {
   PSFM_FIELD(max_abs_k2);
   PSFM_FIELD(refine_principal_point);
   PSFM_FIELD(max_principal_point_shift);
+  PSFM_FIELD(auto_principal_point);
+  PSFM_FIELD(principal_point_min_num_images);
+  PSFM_FIELD(principal_point_retry_growth);
+  PSFM_FIELD(principal_point_min_gain);
   PSFM_FIELD(fixed_camera_ids);
 }
+
+// The principal point of a nadir block over flat ground is not observable: a shift of it is
+// absorbed by moving every camera sideways by shift x height / focal (one GSD per pixel), so
+// growing a model with it free lets it drift. Where relief and the flight pattern constrain it,
+// a fixed, wrong principal point bends the model by about its offset in GSD (with serpentine
+// strips the sideways shifts flip with the heading, so no similarity removes them), and
+// refining it only in the last BA is too late: the observations the wrong value made look like
+// outliers have been filtered by then. So, with auto_principal_point, a calibrating BA of a
+// model of >= principal_point_min_num_images images (after its usual solve, principal point
+// fixed) solves again with cx, cy variable too, and keeps that result only if no camera leaves
+// its bounds and the reprojection RMSE falls by >= principal_point_min_gain (an unobservable
+// principal point explains next to nothing); from then on the model's BAs refine it.
+struct PrincipalPointTrial {
+  bool tried = false;        // a trial BA with cx, cy variable was solved
+  bool kept = false;         // its result was kept (else the model is as before the trial)
+  size_t num_images = 0;     // registered images of the model at the trial
+  double rmse_before_px = 0; // reprojection RMSE with the principal point fixed
+  double rmse_after_px = 0;  // ... with it refined (the trial)
+  int num_iterations = 0;    // of the trial BA
+  std::string reason;        // why not kept, or what was kept
+};
+
+// State of the automatic principal-point refinement of one model (MapperState, the merge).
+struct PrincipalPointState {
+  bool refined = false;           // a trial was kept: the model's calibrating BAs refine cx, cy
+  size_t last_trial_images = 0;   // registered images at the last trial (0: none yet)
+  PrincipalPointTrial last_trial; // the last trial's outcome
+};
 
 // Outcome of one camera's calibration so far.
 struct CameraCalibration {
@@ -72,13 +112,15 @@ std::map<camera_t, size_t> CountCameraObservations(const Reconstruction& rec);
 // header comment): cameras are eligible when self-calibration is enabled, the model has enough
 // images, the camera enough observations and it is neither fixed nor in *frozen. Cameras that
 // leave the bounds are reset to `priors`, added to *frozen, and the BA is run again with them
-// fixed. *calibration (optional) receives each camera's state. Returns the last BA's summary;
-// *changed (optional) the cameras whose parameters differ from before the call.
+// fixed. Returns the last BA's summary; *changed (optional) the cameras whose parameters differ
+// from before the call. With *principal_point (optional) the principal point is refined or tried
+// as PrincipalPointTrial describes (without it, only with options.refine_principal_point).
 BundleAdjustmentSummary SelfCalibratingBundleAdjust(const BundleAdjustmentOptions& ba,
                                                     const SelfCalibrationOptions& options,
                                                     const std::map<camera_t, Camera>& priors,
                                                     std::set<camera_t>* frozen, Reconstruction* rec,
-                                                    std::set<camera_t>* changed = nullptr);
+                                                    std::set<camera_t>* changed = nullptr,
+                                                    PrincipalPointState* principal_point = nullptr);
 
 // Per camera of `rec`: prior (from `priors`), current values, observations, refined / frozen.
 std::map<camera_t, CameraCalibration> DescribeCalibration(const Reconstruction& rec,

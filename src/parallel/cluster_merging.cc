@@ -176,8 +176,15 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
     ba.refine_intrinsics = false;
     SelfCalibrationOptions calibration = options.self_calibration;
     calibration.min_num_images = 2;  // the merged model is complete: only per-camera rules apply
-    report.final_ba = SelfCalibratingBundleAdjust(ba, calibration, priors, &frozen, merged);
+    // A principal point the WCDS model (or the cluster it came from) already refined stays
+    // refined; else the final BA tries it (mapper/self_calibration.h).
+    PrincipalPointState principal_point;
+    for (const auto& [id, camera] : merged->cameras)
+      if (priors.count(id) && (camera.cx() != priors.at(id).cx() || camera.cy() != priors.at(id).cy()))
+        principal_point.refined = true;
+    report.final_ba = SelfCalibratingBundleAdjust(ba, calibration, priors, &frozen, merged, nullptr, &principal_point);
     report.frozen_cameras = frozen;
+    report.principal_point = principal_point;
     FilterObservations(options.filter_max_reproj_error_px, merged);
   }
   UpdateReprojectionErrors(merged);

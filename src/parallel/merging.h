@@ -145,6 +145,7 @@ struct MergeReport {
   TrackCompletionReport track_completion;
   BundleAdjustmentSummary final_ba;
   std::set<camera_t> frozen_cameras;            // left the final BA's self-calibration bounds
+  PrincipalPointState principal_point;          // the final BA's principal point: refined, trial
   std::map<image_t, std::string> missing;       // expected image -> why it is not in the model
   size_t num_common_point_queries = 0;
   size_t num_matches_loaded = 0;                // summed over all queries

@@ -146,12 +146,13 @@ TEST_F(PipelineTest, ResumeReusesFinishedJobs) {
   EXPECT_LT(testing::MaxCenterDistance(again, parallel_model_), 1e-6 * workspace_->block.gsd_m * 1000);
 }
 
+
 // Issue 13's acceptance test at track level: the block's true cameras have Brown distortion
 // (k1 = -0.05, k2 = 0.02, small p1, p2, principal point a few px off centre), the database
 // holds a prior 10% off in focal with no distortion (what EXIF gives), and no camera file:
 // the pipeline self-calibrates on the WCDS model, runs the clusters with those intrinsics
-// fixed and refines again in the final BA. Measured (2 threads): 80/80, focal 0.09% off,
-// centre RMSE 0.43 GSD (calibrated camera, fixed: 0.24 GSD), 0.31 px, 10 s CPU.
+// fixed and refines again in the final BA, with default options (no refine_principal_point).
+// Measured (2 threads): 80/80, focal 0.086% off, centre RMSE 0.397 GSD, 0.315 px.
 TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   SyntheticBlockOptions options;
   options.num_images = 80;
@@ -175,9 +176,10 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
     o.num_threads = 2;
     o.seed = 3;
     o.mapper.self_calibration.enabled = calibrate;
-    // The block's principal point is (4, -2) px off the prior's image centre: without refining
-    // it the centres come out 2.7 GSD RMSE from the truth (focal 0.24% off); with it 0.43 GSD.
-    o.mapper.self_calibration.refine_principal_point = true;
+    // Default options: the block's principal point is (4, -2) px off the prior's image centre;
+    // with it never refined the centres came out 2.70 GSD RMSE from the truth, with the prior at
+    // the true principal point (fixed) 0.43 GSD. The automatic principal-point trial keeps it
+    // from 8 images on (RMSE gains 10-15%): 0.397 GSD, as with --refine-principal-point.
     return RunReconstructionPipeline(o, model);
   };
   Reconstruction model;
