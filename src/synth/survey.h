@@ -14,6 +14,9 @@
 //   ground_truth/gps.txt        "name latitude longitude altitude" (deg, deg, m) of the noisy
 //                               GPS positions written into EXIF, then the exact local centres
 //   ground_truth/offset.txt     CRS and offset: geo = local + offset (m)
+//   ground_truth/overlap_pairs.txt
+//                               "name1 name2 overlap" of every pair sharing >= 10% of its
+//                               footprint (synth/overlap.h): the truth for pair selection
 // World frame = local frame: x east, y north, z up (m); geo = local + geo_offset in geo_crs.
 #pragma once
 

@@ -16,6 +16,7 @@
 #include "core/timer.h"
 #include "features/exif.h"
 #include "scene/colmap_io.h"
+#include "synth/overlap.h"
 #include "synth/survey.h"
 
 namespace psfm {
@@ -81,6 +82,21 @@ void WriteGpsTxt(const Survey& s, const fs::path& path) {
     const auto& g = s.gps_lat_lon_alt[k];
     std::snprintf(buf, sizeof(buf), "%s %.10f %.10f %.4f\n", s.plan.images[k].name.c_str(), g[0], g[1], g[2]);
     out << buf;
+  }
+  CloseOut(&out, path);
+}
+
+// The truth for pair selection: every pair sharing >= kMinListedOverlap of its footprint.
+constexpr double kMinListedOverlap = 0.1;
+
+void WriteOverlapPairsTxt(const Survey& s, const TerrainRenderer& renderer, int num_threads, const fs::path& path) {
+  std::ofstream out = OpenOut(path);
+  out << "# Truly overlapping image pairs: NAME1 NAME2 OVERLAP, the mean two-way share of one image's\n"
+         "# footprint that the other sees (ray-cast on the rendered scene, occlusion-aware), >= 0.1\n";
+  char buf[64];
+  for (const OverlapPair& p : OverlappingPairs(s, renderer, kMinListedOverlap, num_threads)) {
+    std::snprintf(buf, sizeof(buf), " %.3f\n", p.overlap);
+    out << s.plan.images[p.i].name << " " << s.plan.images[p.j].name << buf;
   }
   CloseOut(&out, path);
 }
@@ -165,6 +181,7 @@ SurveyReport WriteSurvey(const SurveyOptions& options, const std::string& output
     WriteColmapModel(survey.ground_truth, (tmp / "ground_truth").string(), ColmapFormat::kText);
     WriteGpsTxt(survey, tmp / "ground_truth" / "gps.txt");
     WriteOffsetTxt(options.geo_crs, options.geo_offset, tmp / "ground_truth" / "offset.txt");
+    WriteOverlapPairsTxt(survey, *renderer, options.num_threads, tmp / "ground_truth" / "overlap_pairs.txt");
     {  // The GSD for `psfm compare` (same file name and key as `psfm synth-block`).
       std::ofstream meta(tmp / "ground_truth" / "synth_block.json");
       meta.precision(17);

@@ -12,6 +12,7 @@
 #include "features/sift.h"
 #include "geometry/geodesy.h"
 #include "retrieval/gps_pairs.h"
+#include "synth/overlap.h"
 #include "synth/survey.h"
 #include "testing/retrieval_synthetic.h"
 
@@ -49,26 +50,6 @@ TEST(RetrievalPairs, RecallsOverlappingPairsOnSyntheticGrid) {
   // Same pairs with another thread count.
   options.num_threads = 1;
   EXPECT_EQ(RetrievalPairs(tree, scene.image_ids, scene.descriptors, options), pairs);
-}
-
-// Fraction of a 16 x 12 grid of image i's pixels whose ground point is visible in image j.
-double RenderedOverlap(const Survey& survey, const TerrainRenderer& renderer, size_t i, size_t j) {
-  const Camera& camera = survey.camera;
-  const Rigid3d& pose_i = survey.plan.images[i].cam_from_world;
-  const Eigen::Vector3d center_i = ProjectionCenter(pose_i);
-  int hits = 0, seen = 0;
-  for (int gy = 0; gy < 12; ++gy) {
-    for (int gx = 0; gx < 16; ++gx) {
-      const Eigen::Vector2d uv((gx + 0.5) * camera.width / 16, (gy + 0.5) * camera.height / 12);
-      const Eigen::Vector3d ray = pose_i.rotation.inverse() * ImageToNormalized(camera, uv).homogeneous();
-      const std::optional<RayHit> hit = renderer.CastRay(center_i, ray);
-      if (!hit) continue;
-      ++hits;
-      Eigen::Vector2d pixel;
-      seen += renderer.IsVisible(camera, survey.plan.images[j].cam_from_world, hit->point, 0, 0.05, &pixel);
-    }
-  }
-  return hits > 0 ? static_cast<double>(seen) / hits : 0;
 }
 
 // The acceptance of issue 3 on real pixels: a rendered nadir survey (48 images, 80% forward and
@@ -109,10 +90,8 @@ const RenderedRetrievalCase& RenderedCase() {
       out.top_scale[k] = SelectTopScaleFeatures(features.keypoints, features.descriptors, 1500);
       out.ids.push_back(static_cast<image_t>(k + 1));
     }
-    for (size_t i = 0; i < n; ++i)
-      for (size_t j = i + 1; j < n; ++j)
-        if (0.5 * (RenderedOverlap(survey, *renderer, i, j) + RenderedOverlap(survey, *renderer, j, i)) >= 0.3)
-          out.overlapping.insert({out.ids[i], out.ids[j]});
+    for (const OverlapPair& p : OverlappingPairs(survey, *renderer, 0.3))
+      out.overlapping.insert({out.ids[p.i], out.ids[p.j]});
     return out;
   }();
   return c;
@@ -176,25 +155,6 @@ TEST(RetrievalPairs, AdaptiveBudgetOnRenderedSurvey) {
   EXPECT_GE(pairs.size(), c.overlapping.size());
 }
 
-// Truly overlapping pairs of a survey (>= min_overlap of the footprint, mean of both
-// directions). Pairs whose centres are more than max_distance_m apart are not ray-cast.
-std::set<std::pair<image_t, image_t>> OverlappingPairs(const Survey& survey, const TerrainRenderer& renderer,
-                                                       const std::vector<image_t>& ids, double min_overlap,
-                                                       double max_distance_m) {
-  std::set<std::pair<image_t, image_t>> overlapping;
-  const size_t n = survey.plan.images.size();
-  for (size_t i = 0; i < n; ++i) {
-    for (size_t j = i + 1; j < n; ++j) {
-      const Eigen::Vector3d d = ProjectionCenter(survey.plan.images[i].cam_from_world) -
-                                ProjectionCenter(survey.plan.images[j].cam_from_world);
-      if (d.head<2>().norm() > max_distance_m) continue;
-      if (0.5 * (RenderedOverlap(survey, renderer, i, j) + RenderedOverlap(survey, renderer, j, i)) >= min_overlap)
-        overlapping.insert({ids[i], ids[j]});
-    }
-  }
-  return overlapping;
-}
-
 // Issue 13 item 3a: GPS neighbours recall >= 0.95 of the truly overlapping pairs (>= 30% of the
 // footprint shared, as for retrieval above) of a rendered nadir survey whose GPS has sigma 3 m
 // horizontally and 5 m vertically, with the default neighbour rule, at 80/70% and 85/80%
@@ -221,8 +181,8 @@ TEST(GpsNeighborPairs, RecallsOverlappingPairsOfNoisyGpsSurvey) {
     const size_t n = survey.plan.images.size();
     std::vector<image_t> ids;
     for (size_t k = 0; k < n; ++k) ids.push_back(static_cast<image_t>(k + 1));
-    // Nadir footprints (114 x 86 m at 100 m) cannot overlap beyond their diagonal.
-    const auto overlapping = OverlappingPairs(survey, *renderer, ids, 0.3, 1.5 * survey_options.flight.flight_height_m);
+    std::set<std::pair<image_t, image_t>> overlapping;
+    for (const OverlapPair& p : OverlappingPairs(survey, *renderer, 0.3)) overlapping.insert({ids[p.i], ids[p.j]});
     ASSERT_GT(overlapping.size(), 3 * n);
     const std::vector<Eigen::Vector3d> enu = Wgs84ToEnuAtMean(survey.gps_lat_lon_alt);
     for (int k : {10, 15, 20, 30, 50}) {
