@@ -8,6 +8,8 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
+#include <string>
 
 #include "core/timer.h"
 
@@ -47,49 +49,61 @@ void Verbose(const std::string& msg) {
 }
 void Warn(const std::string& msg) { std::cerr << "warning: " << msg << "\n"; }
 
+std::optional<std::string> ProgressLines::Next(const std::string& stage, size_t done, size_t total, double now) {
+  const bool finished = total > 0 && done >= total;
+  auto it = started_.find(stage);
+  if (it != started_.end() && it->second.finished) {
+    if (finished) return std::nullopt;  // the finished line of this run was printed
+    started_.erase(it);                 // the stage runs again
+    it = started_.end();
+  }
+  if (it == started_.end()) it = started_.emplace(stage, Run{now, false}).first;
+  const double elapsed = now - it->second.start;
+  const double min_interval = tty_ ? 0.1 : 5.0;
+  if (!finished && now - last_print_ < min_interval) return std::nullopt;
+  last_print_ = now;
+  it->second.finished = finished;
+  // A rate needs a measured interval: a stage whose first report is already its last has none.
+  const bool timed = elapsed >= 1e-3;
+  const double rate = timed ? done / elapsed : 0.0;
+  char line[256];
+  if (total > 0) {
+    const double frac = std::min(1.0, static_cast<double>(done) / total);
+    char rate_eta[64] = "";
+    if (timed)
+      std::snprintf(rate_eta, sizeof(rate_eta), ", %.1f/s, ETA %.0fs",
+                    rate, rate > 0 ? (total - std::min(done, total)) / rate : 0.0);
+    if (tty_) {
+      const int width = 30, filled = static_cast<int>(frac * width);
+      std::string bar(filled, '#');
+      bar.resize(width, '.');
+      std::snprintf(line, sizeof(line), "\r%-22s [%s] %zu/%zu %5.1f%%%s   %s", stage.c_str(), bar.c_str(), done,
+                    total, 100 * frac, rate_eta, finished ? "\n" : "");
+    } else {
+      std::snprintf(line, sizeof(line), "%s: %zu/%zu (%.1f%%%s)\n", stage.c_str(), done, total, 100 * frac,
+                    rate_eta);
+    }
+  } else {
+    std::snprintf(line, sizeof(line), tty_ ? "\r%-22s %zu (%.1f/s)   " : "%s: %zu (%.1f/s)\n", stage.c_str(), done,
+                  rate);
+  }
+  return std::string(line);
+}
+
 ProgressCallback MakeProgress() {
   struct State {
     std::mutex mutex;
-    std::map<std::string, psfm::Timer> started;
-    double last_print = -1e9;
+    ProgressLines lines{isatty(fileno(stderr)) != 0};
     psfm::Timer clock;
-    bool tty = isatty(fileno(stderr)) != 0;
   };
   auto state = std::make_shared<State>();
   return [state](const std::string& stage, size_t done, size_t total) {
     if (GetVerbosity() == Verbosity::kQuiet) return;
     std::lock_guard<std::mutex> lock(state->mutex);
-    auto it = state->started.find(stage);
-    if (it == state->started.end()) it = state->started.emplace(stage, psfm::Timer()).first;
-    const double elapsed = it->second.ElapsedSeconds();
-    const double now = state->clock.ElapsedSeconds();
-    const bool finished = total > 0 && done >= total;
-    const double min_interval = state->tty ? 0.1 : 5.0;
-    if (!finished && now - state->last_print < min_interval) return;
-    state->last_print = now;
-    const double rate = elapsed > 0 ? done / elapsed : 0.0;
-    char line[256];
-    if (total > 0) {
-      const double frac = std::min(1.0, static_cast<double>(done) / total);
-      const double eta = rate > 0 ? (total - std::min(done, total)) / rate : 0.0;
-      if (state->tty) {
-        const int width = 30, filled = static_cast<int>(frac * width);
-        std::string bar(filled, '#');
-        bar.resize(width, '.');
-        std::snprintf(line, sizeof(line), "\r%-22s [%s] %zu/%zu %5.1f%% %.1f/s ETA %.0fs   ", stage.c_str(),
-                      bar.c_str(), done, total, 100 * frac, rate, eta);
-      } else {
-        std::snprintf(line, sizeof(line), "%s: %zu/%zu (%.1f%%, %.1f/s, ETA %.0fs)\n", stage.c_str(), done, total,
-                      100 * frac, rate, eta);
-      }
-    } else {
-      std::snprintf(line, sizeof(line), state->tty ? "\r%-22s %zu (%.1f/s)   " : "%s: %zu (%.1f/s)\n",
-                    stage.c_str(), done, rate);
+    if (const auto line = state->lines.Next(stage, done, total, state->clock.ElapsedSeconds())) {
+      std::cerr << *line;
+      std::cerr.flush();
     }
-    std::cerr << line;
-    if (state->tty && finished) std::cerr << "\n";
-    std::cerr.flush();
-    if (finished) state->started.erase(stage);
   };
 }
 

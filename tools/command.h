@@ -18,6 +18,8 @@
 #pragma once
 
 #include <functional>
+#include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -62,6 +64,26 @@ void SetVerbosity(Verbosity v);
 void Info(const std::string& msg);
 void Verbose(const std::string& msg);
 void Warn(const std::string& msg);
+
+// The lines of a progress display, one stage at a time (MakeProgress's logic, testable): a bar
+// with count, rate and ETA on a terminal (tty), a plain line every 5 s otherwise. The finished
+// line of a stage is printed once, however often the stage reports completion; a stage that
+// reports again from below its total starts a new run. No rate is shown without a measured
+// interval. `now` is in seconds.
+class ProgressLines {
+ public:
+  explicit ProgressLines(bool tty) : tty_(tty) {}
+  std::optional<std::string> Next(const std::string& stage, size_t done, size_t total, double now);
+
+ private:
+  struct Run {
+    double start = 0;
+    bool finished = false;
+  };
+  bool tty_;
+  std::map<std::string, Run> started_;
+  double last_print_ = -1e9;
+};
 
 // A progress callback that draws a bar with count, rate and ETA when stderr is a terminal, and
 // prints a plain line every few seconds otherwise (CI logs). Silent with --quiet.
