@@ -1,9 +1,13 @@
 #include "geometry/essential.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
+
+#include "core/check.h"
 
 namespace psfm {
 
@@ -82,6 +86,36 @@ std::optional<Rigid3d> PoseFromEssential(const Eigen::Matrix3d& E, const std::ve
   if (num_in_front) *num_in_front = best_count;
   if (best < 0 || best_count < min_in_front) return std::nullopt;
   return candidates[best];
+}
+
+std::optional<Eigen::Matrix3d> EightPointEssential(const std::vector<Eigen::Vector3d>& bearings1,
+                                                   const std::vector<Eigen::Vector3d>& bearings2,
+                                                   const std::vector<size_t>& indices) {
+  PSFM_CHECK(indices.size() >= 8);
+  PSFM_CHECK(bearings1.size() == bearings2.size());
+  // Row i: b2 (x) b1, so that row . vec_rowmajor(E) = b2^T E b1. At least 9 rows (a zero row
+  // pads the 8-point case) so that R below is square.
+  const Eigen::Index rows = std::max<Eigen::Index>(9, static_cast<Eigen::Index>(indices.size()));
+  Eigen::Matrix<double, Eigen::Dynamic, 9> A = Eigen::Matrix<double, Eigen::Dynamic, 9>::Zero(rows, 9);
+  for (size_t r = 0; r < indices.size(); ++r) {
+    PSFM_CHECK(indices[r] < bearings1.size());
+    const Eigen::Vector3d& b1 = bearings1[indices[r]];
+    const Eigen::Vector3d& b2 = bearings2[indices[r]];
+    for (int i = 0; i < 3; ++i)
+      for (int j = 0; j < 3; ++j) A(static_cast<Eigen::Index>(r), 3 * i + j) = b2[i] * b1[j];
+  }
+  if (!A.allFinite()) return std::nullopt;
+  const Eigen::HouseholderQR<Eigen::Ref<Eigen::Matrix<double, Eigen::Dynamic, 9>>> qr(A);  // in place
+  const Eigen::Matrix<double, 9, 9> R = A.topRows<9>().triangularView<Eigen::Upper>();
+  const Eigen::JacobiSVD<Eigen::Matrix<double, 9, 9>> system(R, Eigen::ComputeFullV);
+  const Eigen::Matrix<double, 9, 1> e = system.matrixV().col(8);
+  Eigen::Matrix3d E_linear;
+  E_linear << e[0], e[1], e[2], e[3], e[4], e[5], e[6], e[7], e[8];
+  if (!E_linear.allFinite() || !(E_linear.norm() > 0)) return std::nullopt;
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(E_linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::Matrix3d E = svd.matrixU() * Eigen::Vector3d(1, 1, 0).asDiagonal() * svd.matrixV().transpose();
+  if (!E.allFinite() || !(E.norm() > 0)) return std::nullopt;
+  return Eigen::Matrix3d(E / E.norm());
 }
 
 }  // namespace psfm

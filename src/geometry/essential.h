@@ -41,4 +41,13 @@ std::optional<Rigid3d> PoseFromEssential(const Eigen::Matrix3d& E, const std::ve
                                          const std::vector<size_t>& indices, size_t min_in_front,
                                          size_t* num_in_front = nullptr);
 
+// Linear eight-point essential matrix (>= 8 indices; Longuet-Higgins 1981, Hartley 1997) on unit
+// bearings: the E minimising sum_i (b2_i^T E b1_i)^2 over |E| = 1, projected onto the essential
+// manifold (singular values 1, 1, 0), unit Frobenius norm, b2^T E b1 = 0. The N x 9 system is
+// reduced by a Householder QR to its 9 x 9 triangle before the SVD (same right singular vectors
+// as the SVD of the full system), so the cost is O(N) time and memory; nullopt if not finite.
+std::optional<Eigen::Matrix3d> EightPointEssential(const std::vector<Eigen::Vector3d>& bearings1,
+                                                   const std::vector<Eigen::Vector3d>& bearings2,
+                                                   const std::vector<size_t>& indices);
+
 }  // namespace psfm

@@ -5,7 +5,6 @@
 #include <opengv/relative_pose/CentralRelativeAdapter.hpp>
 #include <opengv/relative_pose/methods.hpp>
 
-#include <Eigen/SVD>
 
 #include "core/check.h"
 
@@ -58,20 +57,6 @@ std::vector<Eigen::Matrix3d> FivePointEssentials(const std::vector<Eigen::Vector
     essentials.push_back(real.transpose() / norm);
   }
   return essentials;
-}
-
-std::optional<Eigen::Matrix3d> EightPointEssential(const std::vector<Eigen::Vector3d>& bearings1,
-                                                   const std::vector<Eigen::Vector3d>& bearings2,
-                                                   const std::vector<size_t>& indices) {
-  PSFM_CHECK(indices.size() >= 8);
-  const auto b1 = Gather<opengv::bearingVectors_t>(bearings1, indices);
-  const auto b2 = Gather<opengv::bearingVectors_t>(bearings2, indices);
-  opengv::relative_pose::CentralRelativeAdapter adapter(b1, b2);
-  const Eigen::Matrix3d E_gv = opengv::relative_pose::eightpt(adapter, Iota(indices.size()));
-  if (!AllFinite(E_gv) || !(E_gv.norm() > 0)) return std::nullopt;
-  Eigen::JacobiSVD<Eigen::Matrix3d> svd(E_gv.transpose(), Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix3d E = svd.matrixU() * Eigen::Vector3d(1, 1, 0).asDiagonal() * svd.matrixV().transpose();
-  return E / E.norm();
 }
 
 std::vector<Rigid3d> P3PKneip(const std::vector<Eigen::Vector3d>& bearings,

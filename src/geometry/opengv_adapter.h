@@ -21,12 +21,6 @@ std::vector<Eigen::Matrix3d> FivePointEssentials(const std::vector<Eigen::Vector
                                                  const std::vector<Eigen::Vector3d>& bearings2,
                                                  const std::vector<size_t>& indices);
 
-// Linear eight-point essential matrix (>= 8 indices), projected onto the essential manifold
-// (singular values 1, 1, 0), same convention as FivePointEssentials.
-std::optional<Eigen::Matrix3d> EightPointEssential(const std::vector<Eigen::Vector3d>& bearings1,
-                                                   const std::vector<Eigen::Vector3d>& bearings2,
-                                                   const std::vector<size_t>& indices);
-
 // P3P (Kneip et al. 2011) from 3 bearing / world-point pairs: up to 4 cam_from_world poses.
 std::vector<Rigid3d> P3PKneip(const std::vector<Eigen::Vector3d>& bearings,
                               const std::vector<Eigen::Vector3d>& points_world, const std::vector<size_t>& indices);

@@ -1,5 +1,6 @@
 #include "geometry/essential.h"
 
+#include <Eigen/SVD>
 #include <gtest/gtest.h>
 
 #include "testing/geometry_synthetic.h"
@@ -74,6 +75,42 @@ TEST(SquaredSampsonAngularError, GrowsWithAngularOffset) {
   // Only b2 is off the plane: the Sampson split gives angle^2 / 2 for two equal gradients.
   EXPECT_NEAR(SquaredSampsonAngularError(E, b1, b2), angle * angle / 2, 1e-10);
   EXPECT_NEAR(SquaredSampsonAngularError(E, b1, b1), 0.0, 1e-20);
+}
+
+TEST(EightPointEssential, ExactOnNoiseFreeData) {
+  const auto s = MakeSyntheticTwoView(2, 20, 0.0, 0.0);
+  std::vector<size_t> idx(20);
+  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  const auto E = EightPointEssential(s.bearings1, s.bearings2, idx);
+  ASSERT_TRUE(E.has_value());
+  Eigen::Matrix3d truth = EssentialFromPose(s.cam2_from_cam1);
+  truth /= truth.norm();
+  EXPECT_LT(std::min((*E - truth).norm(), (*E + truth).norm()), 1e-8);
+}
+
+// The QR-reduced solve equals the textbook one (SVD of the whole N x 9 system) on noisy data
+// with outliers, for 8 (the padded case), 9 and many correspondences.
+TEST(EightPointEssential, EqualsTheFullSystemSvd) {
+  const auto s = MakeSyntheticTwoView(5, 600, 0.2, 1.0);
+  for (size_t n : {size_t{8}, size_t{9}, size_t{57}, size_t{600}}) {
+    std::vector<size_t> idx;
+    for (size_t i = 0; i < n; ++i) idx.push_back((i * 7) % 600);
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(std::max<size_t>(n, 9)), 9);
+    for (size_t r = 0; r < n; ++r)
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j < 3; ++j)
+          A(static_cast<Eigen::Index>(r), 3 * i + j) = s.bearings2[idx[r]][i] * s.bearings1[idx[r]][j];
+    const Eigen::JacobiSVD<Eigen::MatrixXd> full(A, Eigen::ComputeFullV);
+    Eigen::Matrix3d linear;
+    for (int k = 0; k < 9; ++k) linear(k / 3, k % 3) = full.matrixV()(k, 8);
+    const Eigen::JacobiSVD<Eigen::Matrix3d> svd(linear, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    Eigen::Matrix3d reference = svd.matrixU() * Eigen::Vector3d(1, 1, 0).asDiagonal() * svd.matrixV().transpose();
+    reference /= reference.norm();
+    const auto E = EightPointEssential(s.bearings1, s.bearings2, idx);
+    ASSERT_TRUE(E.has_value()) << n;
+    EXPECT_NEAR(E->norm(), 1.0, 1e-12);
+    EXPECT_LT(std::min((*E - reference).norm(), (*E + reference).norm()), 1e-9) << n;
+  }
 }
 
 }  // namespace

@@ -30,17 +30,6 @@ TEST(FivePointEssentials, ContainsTrueEssentialInOurConvention) {
   EXPECT_LT(best, 1e-8);
 }
 
-TEST(EightPointEssential, ExactOnNoiseFreeData) {
-  const auto s = MakeSyntheticTwoView(2, 20, 0.0, 0.0);
-  std::vector<size_t> idx(20);
-  for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
-  const auto E = EightPointEssential(s.bearings1, s.bearings2, idx);
-  ASSERT_TRUE(E.has_value());
-  Eigen::Matrix3d truth = EssentialFromPose(s.cam2_from_cam1);
-  truth /= truth.norm();
-  EXPECT_LT(std::min((*E - truth).norm(), (*E + truth).norm()), 1e-8);
-}
-
 // OpenGV returns [R_world_from_cam | C]; the adapter must return cam_from_world.
 TEST(P3PKneip, ReturnsCamFromWorld) {
   const auto s = MakeSyntheticAbsolute(3, 3, 0.0, 0.0);
