@@ -6,9 +6,9 @@
 // says where its match is. Here, for every feature of image 1, the candidates are the features of
 // image 2 within max_error_px of its epipolar line (F) or of its transfer (H), and the same way
 // back; the ratio test, the distance test and the cross check are run among those candidates
-// only. Candidates are found through a grid over image 2 (resp. 1), so the cost is about the
-// number of features times the number of features in one epipolar band (a few dozen), a small
-// fraction of the putative matcher's all-pairs product.
+// only. Candidates come from an index of image 2's points about the epipole (guided_candidates.h),
+// so the cost is about the number of features times the number of features in one epipolar band
+// (a few dozen), a small fraction of the putative matcher's all-pairs product.
 //
 // Coordinates are undistorted pixels (geometry/two_view.h UndistortedPixels), the frame in
 // which VerifyTwoView's F and H are estimated.
