@@ -186,7 +186,8 @@ MatchingSummary MatchAndVerifyPairs(const Database& db, const std::vector<std::p
   const int threads = ResolveThreads(options.num_threads);
   std::atomic<size_t> done{0};
   // Per-task times, summed after each block (no locking).
-  std::vector<double> match_seconds(tasks.size(), 0.0), verify_seconds(tasks.size(), 0.0);
+  std::vector<double> match_seconds(tasks.size(), 0.0), verify_seconds(tasks.size(), 0.0),
+      guided_seconds(tasks.size(), 0.0);
   if (!tasks.empty()) ReportProgress(progress, "match", 0, tasks.size());
 
   for (const auto& [begin, end] : MakeBlocks(tasks, options.max_images_per_block)) {
@@ -234,9 +235,11 @@ MatchingSummary MatchAndVerifyPairs(const Database& db, const std::vector<std::p
       const Camera& camera2 = cameras.at(camera_of.at(task.id2));
       task.geometry = Verify(camera1, camera2, keypoints.at(task.id1), keypoints.at(task.id2), task.matches,
                              verification);
+      const Timer guided_timer;
       if (options.guided_matching)
         GuideInliers(camera1, camera2, undistorted.at(task.id1), descriptors.at(task.id1), undistorted.at(task.id2),
                      descriptors.at(task.id2), options, &task.geometry);
+      guided_seconds[t] = guided_timer.ElapsedSeconds();
       verify_seconds[t] = verify_timer.ElapsedSeconds();
       ReportProgress(progress, "match", ++done, tasks.size());
     });
@@ -250,6 +253,7 @@ MatchingSummary MatchAndVerifyPairs(const Database& db, const std::vector<std::p
       summary.num_pairs_verified += task.geometry.inliers.empty() ? 0 : 1;
       summary.matching_seconds += match_seconds[t];
       summary.verification_seconds += verify_seconds[t];
+      summary.guided_seconds += guided_seconds[t];
       block.push_back(std::move(task));  // the task's memory goes with the block
     }
     sink(&block);

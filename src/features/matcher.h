@@ -124,7 +124,8 @@ struct MatchingSummary {
   size_t num_inliers = 0;          // verified inliers of the processed pairs
   double seconds = 0;              // wall time
   double matching_seconds = 0;     // thread-seconds in putative matching (index builds included)
-  double verification_seconds = 0; // thread-seconds in geometric verification
+  double verification_seconds = 0; // thread-seconds in geometric verification (guided matching included)
+  double guided_seconds = 0;       // of verification_seconds: thread-seconds in guided matching
   size_t peak_memory_bytes = 0;    // PeakMemoryBytes() at the end (since the caller's last
                                    // ResetPeakMemory(), e.g. per stage)
 };
