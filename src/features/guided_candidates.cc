@@ -197,6 +197,8 @@ void FundamentalCandidates(const PairTest& test, const Eigen::Matrix3d& F, std::
     for (int copy = 0; copy < 3; ++copy) rings[k].sweep.Add(phi + copy * kPi, static_cast<int>(j));
     rings[k].min_radius = std::min(rings[k].min_radius, r);
   }
+  rings.erase(std::remove_if(rings.begin(), rings.end(), [](const Ring& ring) { return ring.sweep.size() == 0; }),
+              rings.end());
   // Half-width of each ring's angular window; a ring too close to E for a window (every angle
   // within reach) is visited whole, each point once.
   std::vector<double> window;
@@ -215,7 +217,7 @@ void FundamentalCandidates(const PairTest& test, const Eigen::Matrix3d& F, std::
     for (size_t k = 0; k < rings.size(); ++k) {
       if (window[k] < 0) {
         for (int j : whole[k]) visit(j);
-      } else if (rings[k].sweep.size() > 0) {
+      } else {
         rings[k].sweep.Sweep(center - window[k], center + window[k], visit);
       }
     }
@@ -281,6 +283,7 @@ std::vector<std::pair<int, int>> GuidedCandidates(const std::vector<Eigen::Vecto
   std::vector<std::pair<int, int>> out;
   if (points1.empty() || points2.empty() || !UsableGeometry(geometry)) return out;
   const PairTest test(points1, points2, geometry, max_error_px);
+  out.reserve(16 * points1.size());  // a few dozen candidates per feature on real images
   if (geometry.use_homography) HomographyCandidates(test, &out);
   else FundamentalCandidates(test, geometry.F, &out);
   return out;
