@@ -9,6 +9,7 @@
 #include <memory>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,7 @@
 #include "scene/colmap_io.h"
 #include "synth/model_compare.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -106,6 +108,16 @@ int Run(const CompareCommandOptions& o) {
   return c.success ? 0 : 1;
 }
 
+// The ModelCompareOptions flags (tools/field_flags.h).
+const std::vector<FieldFlag>& CompareFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"max_alignment_error_gsd", "--max-alignment-error-gsd",
+       "Alignment inlier threshold on camera-centre distance (GSD units)"},
+      {"ransac.seed", "--seed", "Seed of the alignment RANSAC"},
+  };
+  return table;
+}
+
 const RegisterCommand kRegisterCompare(
     {"compare", "Compare a reconstruction with a ground-truth model", [](CLI::App& app) {
        auto o = std::make_shared<CompareCommandOptions>();
@@ -116,13 +128,10 @@ const RegisterCommand kRegisterCompare(
                       "Ground sampling distance of the ground truth (m/pixel); 0: from <ground-truth>/synth_block.json");
        app.add_option("--output", o->output_path,
                       "JSON output file; none: <model>/comparison.json, or <model>/statistics.json without ground truth");
-       app.add_option("--max-alignment-error-gsd", o->compare.max_alignment_error_gsd,
-                      "Alignment inlier threshold on camera-centre distance (GSD units)");
-       app.add_option("--seed", o->compare.ransac.seed, "Seed of the alignment RANSAC");
+       AddFieldFlags(app, &o->compare, CompareFieldFlags());
        return [o]() { return Run(*o); };
      },
-     {{"ModelCompareOptions.max_alignment_error_gsd", "--max-alignment-error-gsd"},
-      {"CompareToGroundTruth: gsd_m", "--gsd"}}});
+     JoinFlagNames({FieldFlagNames<ModelCompareOptions>(CompareFieldFlags()), {{"CompareToGroundTruth: gsd_m", "--gsd"}}})});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -11,8 +11,10 @@
 #include "georef/georeference.h"
 #include "scene/colmap_io.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/gcp_inputs.h"
 #include "tools/georef_plot.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -141,27 +143,13 @@ RegisterCommand reg({"georef", "Geo-reference a model with GCPs (gcp_list.txt) o
   app.add_option("--database", o->database_path, "Workspace database with the images' EXIF GPS (GPS mode); none: --gcps is required");
   app.add_option("--output", o->output_dir, "Output folder: geo-referenced model, offset.txt, residuals, report, plots")
       ->required();
-  app.add_option("--gcp-sigma-m", o->georef.gcp_sigma_m, "Std. dev. of the surveyed control points, metres")
-      ->capture_default_str();
-  app.add_option("--gcp-image-size", o->georef.gcp_image_long_side_px,
-                 "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on "
-                 "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
-      ->capture_default_str();
-  app.add_option("--gps-sigma-m", o->georef.gps_sigma_m, "Std. dev. of the GPS positions, metres")
-      ->capture_default_str();
-  app.add_option("--gps-inlier-m", o->georef.gps_ransac.max_error,
-                 "RANSAC inlier distance between camera centre and GPS position, metres")
-      ->capture_default_str();
-  app.add_option("--gps-crs", o->georef.gps_crs, "Metric CRS for GPS mode (none: UTM zone of the images)");
-  app.add_option("--gsd", o->georef.gsd_m, "Ground sampling distance for the GSD columns, metres (0: from the model)")
-      ->capture_default_str();
+  AddFieldFlags(app, &o->georef, GeoreferenceFieldFlags());
   app.add_flag("--no-ba", [o](int64_t) { o->georef.run_ba = false; o->georef.gps_priors_in_ba = false; },
                "Similarity only, no absolute bundle adjustment");
   AddThreadsOption(app, &o->georef.ba.num_threads, "Ceres threads of the absolute BA");
   app.add_flag("--text", o->text, "Write the model as COLMAP text files instead of binary");
   return [o]() { return RunGeoref(*o); };
-}, {{"georef: gcp_sigma_m", "--gcp-sigma-m"}, {"georef: gps_sigma_m", "--gps-sigma-m"}, {"georef: gsd_m", "--gsd"},
-    {"georef: gcp_image_long_side_px", "--gcp-image-size"}, {"georef: gps_ransac.max_error", "--gps-inlier-m"}}});
+}, FieldFlagNames<GeoreferenceOptions>(GeoreferenceFieldFlags())});
 
 }  // namespace
 }  // namespace psfm::cli

@@ -19,6 +19,7 @@
 #include "core/timer.h"
 #include "features/database.h"
 #include "mapper/incremental_mapper.h"
+#include "parallel/fields_json.h"
 #include "scene/colmap_io.h"
 #include "scene/mapper_input.h"
 #include "scene/ply.h"
@@ -102,21 +103,8 @@ nlohmann::json StatsJson(const MapperResult& result, size_t num_input_images, do
     mj["mean_reprojection_error_px"] = UpdateReprojectionErrors(&copy);
     j["models"].push_back(mj);
   }
-  const MapperStats& s = result.stats;
-  j["time_s"] = {{"load", load_s},
-                 {"registration", s.time_registration_s},
-                 {"triangulation", s.time_triangulation_s},
-                 {"local_ba", s.time_local_ba_s},
-                 {"global_ba", s.time_global_ba_s},
-                 {"mapper_total", s.time_total_s}};
-  j["num_local_ba"] = s.num_local_ba;
-  j["num_global_ba"] = s.num_global_ba;
-  j["num_local_ba_iterations"] = s.num_local_ba_iterations;
-  j["num_global_ba_iterations"] = s.num_global_ba_iterations;
-  j["num_registration_failures"] = s.num_registration_failures;
-  j["num_initial_pair_trials"] = s.num_initial_pair_trials;
-  j["num_points_merged"] = s.num_points_merged;
-  j["num_observations_filtered"] = s.num_points_filtered;
+  for (const auto& [key, value] : ReportToJson(result.stats).items()) j[key] = value;  // MapperStats' keys
+  j["time_s"]["load"] = load_s;
   nlohmann::json un = nlohmann::json::object();
   for (const auto& [id, reason] : result.unregistered) un[std::to_string(id)] = reason;
   j["unregistered"] = un;

@@ -37,8 +37,8 @@ struct ReconstructCommandOptions {
   PipelineOptions pipeline;
   std::string mode = "parallel";
   std::string gcp_path;
-  double gcp_image_long_side_px = 0;  // see GeoreferenceOptions
   std::string control_path;
+  GeoreferenceOptions georef;  // of the final model, with --gcps
   std::string job_spec_path;
   std::string intrinsics = "auto";
   std::string track_completion = "cross";
@@ -108,9 +108,7 @@ void PrintSummary(const PipelineReport& report) {
 
 int Georeference(const ReconstructCommandOptions& o, const GcpList& gcps, const std::vector<std::string>& control,
                  const Reconstruction& model) {
-  GeoreferenceOptions options;
-  options.gcp_image_long_side_px = o.gcp_image_long_side_px;
-  const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, options);
+  const GeoreferenceResult result = GeoreferenceWithGcps(model, gcps, control, o.georef);
   for (const auto& w : result.report.warnings) Warn(w);
   if (!result.report.success) {
     std::fprintf(stderr, "psfm reconstruct: geo-referencing failed: %s\n", result.report.message.c_str());
@@ -454,7 +452,7 @@ std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
                         FieldFlagNames<SelfCalibrationOptions>(SelfCalibrationFieldFlags()),
                         FieldFlagNames<GpsAlignmentOptions>(GpsAlignmentFieldFlags()),
                         FieldFlagNames<GpsPairOptions>(GpsPairFieldFlags()),
-                        {{"georef: gcp_image_long_side_px", "--gcp-image-size"}}});
+                        FieldFlagNames<GeoreferenceOptions>(GcpImageSizeFieldFlags())});
 }
 
 const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters + merging) from images or a database",
@@ -501,10 +499,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                "to the pairs and the model aligned to the GPS in a local UTM frame, offset.txt)");
   app.add_option("--gcps", o->gcp_path, "GCP file (gcp_list.txt); geo-references the final model into <output>/georef; none: no geo-referencing");
   app.add_option("--control", o->control_path, "Names of the control points, one per line (others are check points); none: all GCPs are control points");
-  app.add_option("--gcp-image-size", o->gcp_image_long_side_px,
-                 "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on "
-                 "resized copies (e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates")
-      ->capture_default_str();
+  AddFieldFlags(app, &o->georef, GcpImageSizeFieldFlags());
   app.add_option("--job", o->job_spec_path, "Run one job spec (jobs/<name>.spec.json) and exit, for batch/MPI runners; none: the whole pipeline");
   AddExecutorOptions(app, o.get());
   return [o, &app]() {

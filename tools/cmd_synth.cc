@@ -4,10 +4,12 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "core/check.h"
 #include "synth/survey.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -54,6 +56,43 @@ int RunSynth(SynthCommandOptions o) {
   return r.success ? 0 : 1;
 }
 
+// The SurveyOptions flags (tools/field_flags.h), in three runs around the flags that are not
+// plain fields (--texel-m, --no-distortion, --no-exif), so --help keeps its order.
+const std::vector<FieldFlag>& SurveyFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_images", "--images", "Approximate number of images (rounded to full strips)"},
+      {"flight.image_width", "--width", "Image width, pixels"},
+      {"flight.image_height", "--height", "Image height, pixels (the flight height is --height-m)"},
+      {"flight.focal_px", "--focal-px", "Focal length, pixels"},
+      {"flight.flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
+      {"flight.forward_overlap", "--forward-overlap", "Forward overlap of nadir footprints (0..1)"},
+      {"flight.side_overlap", "--side-overlap", "Side overlap of nadir footprints (0..1)"},
+      {"flight.pose_jitter_deg", "--pose-jitter-deg", "Std dev of the attitude jitter, degrees"},
+      {"num_gcps", "--num-gcps", "Number of ground control targets painted into the scene"},
+      {"num_control", "--num-control", "Number of GCPs listed as control points in control.txt (the rest: check points)"},
+      {"gps_sigma_horizontal_m", "--gps-sigma-m", "Std dev of the simulated GPS noise east/north, metres"},
+      {"terrain.relief_m", "--relief-m", "Peak-to-peak height of the terrain relief, metres"},
+      {"terrain.building_density", "--building-density", "Fraction of the area covered by buildings"},
+      {"terrain.max_building_height_m", "--max-building-height-m", "Tallest building, metres"},
+      {"render.noise_sigma_dn", "--noise-dn", "Std dev of the sensor noise, 8-bit digital numbers"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& SurveyImageFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"image_format", "--format", "Image format: jpg (with EXIF GPS) or png"},
+      {"jpeg_quality", "--quality", "JPEG quality (1..100)"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& SurveySeedFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"seed", "--seed", "Seed of the flight jitter, GCP placement, GPS and sensor noise"},
+      {"terrain.seed", "--terrain-seed", "Seed of the terrain (relief, buildings, texture)"},
+  };
+  return table;
+}
+
 const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey with ground truth and GCPs",
                                       [](CLI::App& app) {
   auto o = std::make_shared<SynthCommandOptions>();
@@ -64,57 +103,26 @@ const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey wi
       ->required();
   app.add_option("--rig", o->rig, "Camera rig: nadir (one camera) or oblique (nadir + four 45 deg cameras)")
       ->capture_default_str();
-  app.add_option("--images", s.num_images, "Approximate number of images (rounded to full strips)")
-      ->capture_default_str();
-  app.add_option("--width", s.flight.image_width, "Image width, pixels")->capture_default_str();
-  app.add_option("--height", s.flight.image_height, "Image height, pixels (the flight height is --height-m)")
-      ->capture_default_str();
-  app.add_option("--focal-px", s.flight.focal_px, "Focal length, pixels")->capture_default_str();
-  app.add_option("--height-m", s.flight.flight_height_m, "Flight height above the mean ground, metres")
-      ->capture_default_str();
-  app.add_option("--forward-overlap", s.flight.forward_overlap, "Forward overlap of nadir footprints (0..1)")
-      ->capture_default_str();
-  app.add_option("--side-overlap", s.flight.side_overlap, "Side overlap of nadir footprints (0..1)")
-      ->capture_default_str();
+  AddFieldFlags(app, &s, SurveyFieldFlags());
+  app.add_option("--texel-m", o->texel_m, "Baked texture resolution, metres (0: 0.8 x GSD)")->capture_default_str();
+  AddFieldFlags(app, &s, SurveyImageFieldFlags());
+  app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras (no Brown distortion)");
+  app.add_flag("--no-exif", o->no_exif, "Do not write EXIF GPS / focal length into the JPEGs");
+  AddFieldFlags(app, &s, SurveySeedFieldFlags());
   // Deprecated spellings, hidden from --help.
   app.add_option("--overlap-forward", s.flight.forward_overlap)->group("");
   app.add_option("--overlap-side", s.flight.side_overlap)->group("");
-  app.add_option("--pose-jitter-deg", s.flight.pose_jitter_deg, "Std dev of the attitude jitter, degrees")
-      ->capture_default_str();
-  app.add_option("--num-gcps", s.num_gcps, "Number of ground control targets painted into the scene")
-      ->capture_default_str();
-  app.add_option("--num-control", s.num_control,
-                 "Number of GCPs listed as control points in control.txt (the rest: check points)")
-      ->capture_default_str();
   app.add_option("--gcps", s.num_gcps)->group("");        // deprecated: a count here, a file elsewhere
   app.add_option("--control", s.num_control)->group("");  // deprecated: likewise
-  app.add_option("--gps-sigma-m", s.gps_sigma_horizontal_m, "Std dev of the simulated GPS noise east/north, metres")
-      ->capture_default_str();
-  app.add_option("--relief-m", s.terrain.relief_m, "Peak-to-peak height of the terrain relief, metres")
-      ->capture_default_str();
-  app.add_option("--building-density", s.terrain.building_density, "Fraction of the area covered by buildings")
-      ->capture_default_str();
-  app.add_option("--max-building-height-m", s.terrain.max_building_height_m, "Tallest building, metres")
-      ->capture_default_str();
-  app.add_option("--noise-dn", s.render.noise_sigma_dn, "Std dev of the sensor noise, 8-bit digital numbers")
-      ->capture_default_str();
-  app.add_option("--texel-m", o->texel_m, "Baked texture resolution, metres (0: 0.8 x GSD)")->capture_default_str();
-  app.add_option("--format", s.image_format, "Image format: jpg (with EXIF GPS) or png")->capture_default_str();
-  app.add_option("--quality", s.jpeg_quality, "JPEG quality (1..100)")->capture_default_str();
-  app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras (no Brown distortion)");
-  app.add_flag("--no-exif", o->no_exif, "Do not write EXIF GPS / focal length into the JPEGs");
-  app.add_option("--seed", s.seed, "Seed of the flight jitter, GCP placement, GPS and sensor noise")
-      ->capture_default_str();
-  app.add_option("--terrain-seed", s.terrain.seed, "Seed of the terrain (relief, buildings, texture)")
-      ->capture_default_str();
   AddThreadsOption(app, &s.num_threads, "images rendered in parallel");
   // Deprecated: an earlier survey of psfm synth is replaced without it; nothing else ever is.
   app.add_flag("--overwrite", o->overwrite)->group("");
   return [o]() { return RunSynth(*o); };
 },
-{{"SurveyOptions.num_images", "--images"}, {"SurveyOptions.num_gcps", "--num-gcps"},
- {"SurveyOptions.num_control", "--num-control"}, {"SurveyOptions.gps_sigma_horizontal_m / gps_sigma_vertical_m", "--gps-sigma-m"},
- {"SurveyOptions.image_format", "--format"}, {"SurveyOptions.jpeg_quality", "--quality"}}});
+// The one message naming both GPS sigmas first, then the fields of the tables.
+JoinFlagNames({{{"SurveyOptions.gps_sigma_horizontal_m / gps_sigma_vertical_m", "--gps-sigma-m"}},
+               FieldFlagNames<SurveyOptions>(SurveyFieldFlags()), FieldFlagNames<SurveyOptions>(SurveyImageFieldFlags()),
+               FieldFlagNames<SurveyOptions>(SurveySeedFieldFlags())})});
 
 }  // namespace
 }  // namespace psfm::cli

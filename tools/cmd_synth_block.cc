@@ -7,6 +7,7 @@
 #include <fstream>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -17,6 +18,7 @@
 #include "scene/ply.h"
 #include "synth/synthetic_block.h"
 #include "tools/command.h"
+#include "tools/field_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -91,33 +93,48 @@ int Run(SynthBlockCommandOptions& o) {
   return 0;
 }
 
+// The SyntheticBlockOptions flags (tools/field_flags.h), in runs around the flags that are not
+// plain fields (--rig, --no-distortion, --threads), so --help keeps its order.
+const std::vector<FieldFlag>& BlockSizeFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_images", "--images", "Approximate number of images (rounded to full strips)"}};
+  return table;
+}
+const std::vector<FieldFlag>& BlockFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"noise_px", "--noise-px", "Std dev of the Gaussian noise on observations (pixels)"},
+      {"outlier_ratio", "--outlier-ratio", "Fraction of wrong matches in every pair (0..0.9)"},
+      {"points_per_image", "--points-per-image", "Approximate visible 3D points per image"},
+      {"flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
+      {"forward_overlap", "--forward-overlap", "Along-strip overlap (0..1)"},
+      {"side_overlap", "--side-overlap", "Across-strip overlap (0..1)"},
+      {"min_pair_matches", "--min-pair-matches", "Drop pairs sharing fewer true points"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& BlockSeedFieldFlags() {
+  static const std::vector<FieldFlag> table = {{"seed", "--seed", "Seed of the generator (same seed, same block)"}};
+  return table;
+}
+
 const RegisterCommand kRegisterSynthBlock(
     {"synth-block", "Generate a synthetic UAV block (tracks, no images) with ground truth", [](CLI::App& app) {
        auto o = std::make_shared<SynthBlockCommandOptions>();
        app.add_option("--output", o->output_dir, "Output folder: database.db and ground_truth/ (COLMAP model)")
            ->required();
-       app.add_option("--images", o->block.num_images, "Approximate number of images (rounded to full strips)");
+       AddFieldFlags(app, &o->block, BlockSizeFieldFlags());
        app.add_option("--rig", o->rig, "Camera rig: nadir (one camera) or oblique (nadir + four 45° cameras)");
-       app.add_option("--noise-px", o->block.noise_px, "Std dev of the Gaussian noise on observations (pixels)");
-       app.add_option("--outlier-ratio", o->block.outlier_ratio, "Fraction of wrong matches in every pair (0..0.9)");
-       app.add_option("--points-per-image", o->block.points_per_image, "Approximate visible 3D points per image");
-       app.add_option("--height-m", o->block.flight_height_m, "Flight height above the mean ground, metres");
+       AddFieldFlags(app, &o->block, BlockFieldFlags());
        app.add_option("--height", o->block.flight_height_m)->group("");  // deprecated: pixels in synth
-       app.add_option("--forward-overlap", o->block.forward_overlap, "Along-strip overlap (0..1)");
-       app.add_option("--side-overlap", o->block.side_overlap, "Across-strip overlap (0..1)");
-       app.add_option("--min-pair-matches", o->block.min_pair_matches, "Drop pairs sharing fewer true points");
        app.add_flag("--no-distortion", o->no_distortion, "Pinhole cameras without Brown distortion");
        AddThreadsOption(app, &o->block.num_threads);
-       app.add_option("--seed", o->block.seed, "Seed of the generator (same seed, same block)");
+       AddFieldFlags(app, &o->block, BlockSeedFieldFlags());
        app.add_flag("--overwrite", o->overwrite)->group("");  // deprecated: an earlier output is replaced anyway
        return [o]() { return Run(*o); };
      },
-     {{"SyntheticBlockOptions.num_images", "--images"},
-      {"SyntheticBlockOptions.points_per_image", "--points-per-image"},
-      {"SyntheticBlockOptions.noise_px", "--noise-px"},
-      {"SyntheticBlockOptions.outlier_ratio", "--outlier-ratio"},
-      {"SyntheticBlockOptions.min_pair_matches", "--min-pair-matches"},
-      {"SyntheticBlockOptions.flight_height_m", "--height-m"}}});
+     JoinFlagNames({FieldFlagNames<SyntheticBlockOptions>(BlockSizeFieldFlags()),
+                    FieldFlagNames<SyntheticBlockOptions>(BlockFieldFlags()),
+                    FieldFlagNames<SyntheticBlockOptions>(BlockSeedFieldFlags())})});
 
 }  // namespace
 }  // namespace psfm::cli

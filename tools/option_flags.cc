@@ -52,4 +52,25 @@ const std::vector<FieldFlag>& RetrievalFieldFlags() {
   return table;
 }
 
+const std::vector<FieldFlag>& GcpImageSizeFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"gcp_image_long_side_px", "--gcp-image-size",
+       "Long side in pixels of the images the GCP pixel coordinates refer to, if they were picked on resized copies "
+       "(e.g. 2400 for older OpenDroneMap runs); 0: full-resolution coordinates"},
+  };
+  return table;
+}
+
+const std::vector<FieldFlag>& GeoreferenceFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"gcp_sigma_m", "--gcp-sigma-m", "Std. dev. of the surveyed control points, metres"},
+      GcpImageSizeFieldFlags().front(),
+      {"gps_sigma_m", "--gps-sigma-m", "Std. dev. of the GPS positions, metres"},
+      {"gps_ransac.max_error", "--gps-inlier-m", "RANSAC inlier distance between camera centre and GPS position, metres"},
+      {"gps_crs", "--gps-crs", "Metric CRS for GPS mode (none: UTM zone of the images)"},
+      {"gsd_m", "--gsd", "Ground sampling distance for the GSD columns, metres (0: from the model)"},
+  };
+  return table;
+}
+
 }  // namespace psfm::cli

@@ -1,7 +1,8 @@
 // The FieldFlag tables (tools/field_flags.h) of the library options that several commands
 // expose: one entry per flag, so the flag name, its help and the flag named in Check() errors
 // are written once for extract and reconstruct (feature extraction), graph and reconstruct
-// (match graph, WCDS, clusters), pairs and reconstruct (retrieval budget).
+// (match graph, WCDS, clusters), pairs and reconstruct (retrieval budget), georef and
+// reconstruct (GCP image size).
 #pragma once
 
 #include <vector>
@@ -21,5 +22,10 @@ const std::vector<FieldFlag>& WcdsFieldFlags();
 const std::vector<FieldFlag>& ClusteringFieldFlags();
 // RetrievalOptions: --top-k, --score-ratio, --min-top-k.
 const std::vector<FieldFlag>& RetrievalFieldFlags();
+// GeoreferenceOptions: --gcp-image-size (georef and reconstruct).
+const std::vector<FieldFlag>& GcpImageSizeFieldFlags();
+// GeoreferenceOptions of psfm georef: --gcp-sigma-m, --gcp-image-size, --gps-sigma-m,
+// --gps-inlier-m, --gps-crs, --gsd.
+const std::vector<FieldFlag>& GeoreferenceFieldFlags();
 
 }  // namespace psfm::cli

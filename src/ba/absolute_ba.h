@@ -26,6 +26,9 @@ struct AbsoluteBundleAdjustmentOptions : BundleAdjustmentOptions {
   }
 };
 
+// The field list (core/fields.h): the base's fields (only the defaults differ).
+PSFM_VISIT_FIELDS(AbsoluteBundleAdjustmentOptions) { PSFM_BASE_FIELDS(BundleAdjustmentOptions); }
+
 // Fewer control-point priors + camera-centre priors than this: no datum, nothing is solved.
 constexpr size_t kMinDatumPriors = 3;
 

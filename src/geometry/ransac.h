@@ -17,6 +17,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/fields.h"
+
 namespace psfm {
 
 struct RansacOptions {
@@ -35,6 +37,18 @@ struct RansacOptions {
   // min_inlier_ratio in (0, 1], 0 <= min_iterations <= max_iterations, max_iterations >= 1).
   void Check() const;
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(RansacOptions) {
+  PSFM_FIELD(max_error);
+  PSFM_FIELD(confidence);
+  PSFM_FIELD(min_inlier_ratio);
+  PSFM_FIELD(min_iterations);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(refit_on_inliers);
+  PSFM_FIELD(min_num_inliers);
+}
 
 // Number of iterations needed to draw one all-inlier minimal sample of size `sample_size` with
 // probability `confidence` when a fraction `inlier_ratio` of the data are inliers:

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "geometry/rigid.h"
 
 namespace psfm {
@@ -19,6 +20,13 @@ struct TriangulationOptions {
   // Throws InputError naming the bad field (min_angle_deg in [0, 180), max_error_normalized >= 0).
   void Check() const;
 };
+
+// The field list (core/fields.h).
+PSFM_VISIT_FIELDS(TriangulationOptions) {
+  PSFM_FIELD(min_angle_deg);
+  PSFM_FIELD(max_error_normalized);
+  PSFM_FIELD(refine);
+}
 
 // cams_from_world[i] and points_normalized[i] (undistorted, z = 1) are one view. Returns the
 // world point if it lies in front of every camera and passes the options' checks.

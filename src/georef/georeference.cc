@@ -183,15 +183,17 @@ std::string FormatStats(const char* what, const ResidualStatistics& s) {
 }  // namespace
 
 void GeoreferenceOptions::Check() const {
-  if (!(gcp_sigma_m > 0)) throw InputError("georef: gcp_sigma_m must be > 0 (metres)");
-  if (!(gps_sigma_m > 0)) throw InputError("georef: gps_sigma_m must be > 0 (metres)");
-  if (!(gsd_m >= 0)) throw InputError("georef: gsd_m must be >= 0 (metres; 0 = estimate)");
+  if (!(gcp_sigma_m > 0)) throw InputError("GeoreferenceOptions.gcp_sigma_m must be > 0 (metres)");
+  if (!(gps_sigma_m > 0)) throw InputError("GeoreferenceOptions.gps_sigma_m must be > 0 (metres)");
+  if (!(gsd_m >= 0)) throw InputError("GeoreferenceOptions.gsd_m must be >= 0 (metres; 0 = estimate)");
   if (!(gcp_image_long_side_px >= 0))
-    throw InputError("georef: gcp_image_long_side_px must be >= 0 (pixels; 0 = full resolution)");
-  if (!(gps_ransac.max_error > 0)) throw InputError("georef: gps_ransac.max_error must be > 0 (metres)");
-  if (!(triangulation.min_angle_deg >= 0)) throw InputError("georef: triangulation.min_angle_deg must be >= 0");
-  if (!(outlier_ratio > 1)) throw InputError("georef: outlier_ratio must be > 1 (x the median residual)");
-  if (!(outlier_min_gsd >= 0)) throw InputError("georef: outlier_min_gsd must be >= 0 (GSD)");
+    throw InputError("GeoreferenceOptions.gcp_image_long_side_px must be >= 0 (pixels; 0 = full resolution)");
+  // Nested fields are named by their struct (tools/field_flags.h maps them to flags).
+  if (!(gps_ransac.max_error > 0)) throw InputError("RansacOptions.max_error must be > 0 (GPS inliers, metres)");
+  if (!(triangulation.min_angle_deg >= 0))
+    throw InputError("TriangulationOptions.min_angle_deg must be >= 0 (GCP triangulation)");
+  if (!(outlier_ratio > 1)) throw InputError("GeoreferenceOptions.outlier_ratio must be > 1 (x the median residual)");
+  if (!(outlier_min_gsd >= 0)) throw InputError("GeoreferenceOptions.outlier_min_gsd must be >= 0 (GSD)");
   ba.Check();
 }
 

@@ -18,6 +18,7 @@
 #include <Eigen/Core>
 
 #include "ba/absolute_ba.h"
+#include "core/fields.h"
 #include "geometry/ransac.h"
 #include "geometry/rigid.h"
 #include "geometry/triangulation.h"
@@ -61,6 +62,24 @@ struct GeoreferenceOptions {
   }
   void Check() const;  // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags (psfm georef, psfm reconstruct --gcp-image-size),
+// round-trip test. Check() names fields as "GeoreferenceOptions.<member>".
+PSFM_VISIT_FIELDS(GeoreferenceOptions) {
+  PSFM_FIELD(gcp_sigma_m);
+  PSFM_FIELD(gps_sigma_m);
+  PSFM_FIELD(gps_priors_in_ba);
+  PSFM_FIELD(run_ba);
+  PSFM_FIELD(gsd_m);
+  PSFM_FIELD(gcp_image_long_side_px);
+  PSFM_FIELD(gps_crs);
+  PSFM_FIELD(gps_ransac);
+  PSFM_FIELD(triangulation);
+  PSFM_FIELD(outlier_ratio);
+  PSFM_FIELD(outlier_min_gsd);
+  PSFM_FIELD(refit_without_flagged);
+  PSFM_FIELD(ba);
+}
 
 // One GCP (or, in GPS mode, one image's GPS position) compared with the model.
 struct PointResidual {

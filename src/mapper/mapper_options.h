@@ -99,4 +99,21 @@ PSFM_VISIT_FIELDS(MapperStats) {
   PSFM_FIELD(num_points_filtered);
 }
 
+// Its keys in stats.json of psfm map (which adds time_s/load and the per-model figures).
+PSFM_REPORT_FIELDS(MapperStats) {
+  PSFM_KEY(time_registration_s, "time_s/registration");
+  PSFM_KEY(time_triangulation_s, "time_s/triangulation");
+  PSFM_KEY(time_local_ba_s, "time_s/local_ba");
+  PSFM_KEY(time_global_ba_s, "time_s/global_ba");
+  PSFM_KEY(time_total_s, "time_s/mapper_total");
+  PSFM_KEY(num_local_ba, "num_local_ba");
+  PSFM_KEY(num_global_ba, "num_global_ba");
+  PSFM_KEY(num_local_ba_iterations, "num_local_ba_iterations");
+  PSFM_KEY(num_global_ba_iterations, "num_global_ba_iterations");
+  PSFM_KEY(num_registration_failures, "num_registration_failures");
+  PSFM_KEY(num_initial_pair_trials, "num_initial_pair_trials");
+  PSFM_KEY(num_points_merged, "num_points_merged");
+  PSFM_KEY(num_points_filtered, "num_observations_filtered");
+}
+
 }  // namespace psfm

@@ -163,6 +163,77 @@ struct MergeReport {
   std::string message;
 };
 
+// The keys of the "merge" section of report.json (run_report.h: MergeReportToJson /
+// MergeReportFromJson). frozen_cameras and missing are written elsewhere (intrinsics,
+// missing_images); register_remaining.failed and the counts not listed are not written.
+PSFM_REPORT_FIELDS(MergeStep) {
+  PSFM_KEY(name, "cluster");
+  PSFM_KEY(round, "round");
+  PSFM_KEY(num_common_points, "common_points");
+  PSFM_KEY(num_inliers, "inliers");
+  PSFM_KEY(rms_error_px, "rms_error_px");
+  PSFM_KEY(ref_from_source.scale, "scale");
+  PSFM_KEY(fuse.num_new_images, "new_images");
+  PSFM_KEY(fuse.num_merged_points, "fused_points");
+  PSFM_KEY(fuse.num_new_points, "new_points");
+}
+PSFM_REPORT_FIELDS(AlignmentSummary) {
+  PSFM_KEY(message, "reason");
+  PSFM_KEY(num_common_points, "common_points");
+  PSFM_KEY(num_unique_common_points, "one_to_one_common_points");
+  PSFM_KEY(num_inliers, "similarity_inliers");
+  PSFM_KEY(rms_error_px, "inlier_rms_error_px");
+  PSFM_KEY(median_error_px, "median_error_px");
+  PSFM_KEY(scale, "scale");
+  PSFM_KEY(loose_threshold_px, "loose_threshold_px");
+  PSFM_KEY(num_loose_inliers, "loose_inliers");
+  PSFM_KEY(loose_median_error_px, "loose_median_error_px");
+}
+PSFM_REPORT_FIELDS(MergeReport) {
+  PSFM_KEY(success, "success");
+  PSFM_KEY(message, "message");
+  PSFM_KEY(merges, "merges");
+  PSFM_KEY(unmerged, "unmerged");
+  PSFM_KEY(unmerged_details, "unmerged_details");
+  PSFM_KEY(num_failed_attempts, "failed_attempts");
+  PSFM_KEY(num_retry_rounds, "retry_rounds");
+  PSFM_KEY(register_remaining.registered, "resected_images");
+  PSFM_KEY(register_remaining.num_new_points, "resection_new_points");
+  PSFM_KEY(track_completion.num_pairs, "track_completion/pairs");
+  PSFM_KEY(track_completion.num_matches, "track_completion/matches");
+  PSFM_KEY(track_completion.num_merged, "track_completion/merged_points");
+  PSFM_KEY(track_completion.num_continued, "track_completion/continued_observations");
+  PSFM_KEY(track_completion.num_created, "track_completion/created_points");
+  PSFM_KEY(track_completion.num_points_before, "track_completion/points_before");
+  PSFM_KEY(track_completion.num_points_after, "track_completion/points_after");
+  PSFM_KEY(track_completion.time_s, "track_completion/time_s");
+  PSFM_KEY(final_ba.success, "final_ba/success");
+  PSFM_KEY(final_ba.initial_rmse_px, "final_ba/initial_rmse_px");
+  PSFM_KEY(final_ba.final_rmse_px, "final_ba/final_rmse_px");
+  PSFM_KEY(final_ba.num_iterations, "final_ba/iterations");
+  PSFM_KEY(final_ba.solver, "final_ba/solver");
+  PSFM_KEY(final_ba.covisibility, "final_ba/covisibility");
+  PSFM_KEY(final_ba.time_s, "final_ba/time_s");
+  PSFM_KEY(num_common_point_queries, "common_point_queries");
+  PSFM_KEY(num_matches_loaded, "matches_loaded");
+  PSFM_KEY(query_rows_read, "query_io/rows_read");
+  PSFM_KEY(query_bytes_read, "query_io/bytes_read");
+  PSFM_KEY(max_query_rows_read, "query_io/max_rows_per_query");
+  PSFM_KEY(max_query_bytes_read, "query_io/max_bytes_per_query");
+  PSFM_KEY(io.index_rows, "match_source_io/index_rows");
+  PSFM_KEY(io.index_bytes, "match_source_io/index_bytes");
+  PSFM_KEY(io.rows_read, "match_source_io/rows_read");
+  PSFM_KEY(io.bytes_read, "match_source_io/bytes_read");
+  PSFM_KEY(io.cache_hits, "match_source_io/cache_hits");
+  PSFM_KEY(io.num_queries, "match_source_io/queries");
+  PSFM_KEY(io.max_rows_per_query, "match_source_io/max_rows_per_query");
+  PSFM_KEY(io.peak_cache_bytes, "match_source_io/peak_cache_bytes");
+  PSFM_KEY(time_s, "time_s");
+  PSFM_KEY(time_common_points_s, "time_common_points_s");
+  PSFM_KEY(time_alignment_s, "time_alignment_s");
+  PSFM_KEY(peak_memory_bytes, "peak_memory_bytes");
+}
+
 // Algorithm 1 ClusterMerging. `global` is M's start (the WCDS model); `expected_images` are
 // all images that should end in the model (for the missing list); `reasons` are known causes
 // for images (e.g. from the jobs' unregistered lists) used when they stay missing.

@@ -60,78 +60,16 @@ nlohmann::json MetricsToJson(const ModelMetrics& m) {
   return j;
 }
 
-nlohmann::json MergeReportToJson(const MergeReport& r) {
-  nlohmann::json merges = nlohmann::json::array();
-  for (const MergeStep& s : r.merges)
-    merges.push_back({{"cluster", s.name},
-                      {"round", s.round},
-                      {"common_points", s.num_common_points},
-                      {"inliers", s.num_inliers},
-                      {"rms_error_px", s.rms_error_px},
-                      {"scale", s.ref_from_source.scale},
-                      {"new_images", s.fuse.num_new_images},
-                      {"fused_points", s.fuse.num_merged_points},
-                      {"new_points", s.fuse.num_new_points}});
-  nlohmann::json unmerged = nlohmann::json::object();
-  for (const auto& [name, why] : r.unmerged) unmerged[name] = why;
-  nlohmann::json details = nlohmann::json::object();
-  for (const auto& [name, a] : r.unmerged_details)
-    details[name] = {{"reason", a.message},
-                     {"common_points", a.num_common_points},
-                     {"one_to_one_common_points", a.num_unique_common_points},
-                     {"similarity_inliers", a.num_inliers},
-                     {"inlier_rms_error_px", a.rms_error_px},
-                     {"median_error_px", a.median_error_px},
-                     {"scale", a.scale},
-                     {"loose_threshold_px", a.loose_threshold_px},
-                     {"loose_inliers", a.num_loose_inliers},
-                     {"loose_median_error_px", a.loose_median_error_px}};
-  return {{"success", r.success},
-          {"message", r.message},
-          {"merges", merges},
-          {"unmerged", unmerged},
-          {"unmerged_details", details},
-          {"failed_attempts", r.num_failed_attempts},
-          {"retry_rounds", r.num_retry_rounds},
-          {"resected_images", r.register_remaining.registered},
-          {"resection_new_points", r.register_remaining.num_new_points},
-          {"track_completion",
-           {{"pairs", r.track_completion.num_pairs},
-            {"matches", r.track_completion.num_matches},
-            {"merged_points", r.track_completion.num_merged},
-            {"continued_observations", r.track_completion.num_continued},
-            {"created_points", r.track_completion.num_created},
-            {"points_before", r.track_completion.num_points_before},
-            {"points_after", r.track_completion.num_points_after},
-            {"time_s", r.track_completion.time_s}}},
-          {"final_ba",
-           {{"success", r.final_ba.success},
-            {"initial_rmse_px", r.final_ba.initial_rmse_px},
-            {"final_rmse_px", r.final_ba.final_rmse_px},
-            {"iterations", r.final_ba.num_iterations},
-            {"solver", r.final_ba.solver},
-            {"covisibility", r.final_ba.covisibility},
-            {"time_s", r.final_ba.time_s}}},
-          {"common_point_queries", r.num_common_point_queries},
-          {"matches_loaded", r.num_matches_loaded},
-          {"query_io",
-           {{"rows_read", r.query_rows_read},
-            {"bytes_read", r.query_bytes_read},
-            {"max_rows_per_query", r.max_query_rows_read},
-            {"max_bytes_per_query", r.max_query_bytes_read}}},
-          {"match_source_io",
-           {{"index_rows", r.io.index_rows},
-            {"index_bytes", r.io.index_bytes},
-            {"rows_read", r.io.rows_read},
-            {"bytes_read", r.io.bytes_read},
-            {"cache_hits", r.io.cache_hits},
-            {"queries", r.io.num_queries},
-            {"max_rows_per_query", r.io.max_rows_per_query},
-            {"peak_cache_bytes", r.io.peak_cache_bytes}}},
-          {"time_s", r.time_s},
-          {"time_common_points_s", r.time_common_points_s},
-          {"time_alignment_s", r.time_alignment_s},
-          {"peak_memory_bytes", r.peak_memory_bytes}};
+nlohmann::json MergeReportToJson(const MergeReport& r) { return ReportToJson(r); }
+
+MergeReport MergeReportFromJson(const nlohmann::json& j) {
+  MergeReport r;
+  try {
+    ReportFromJson(j, "merge", &r);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError(std::string("merge report: ") + e.what());
+  }
+  return r;
 }
 
 namespace {

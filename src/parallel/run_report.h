@@ -66,7 +66,10 @@ ModelMetrics ComputeModelMetrics(const Reconstruction& rec, size_t num_images, d
 // The fields (field lists above) and a derived figure: peak_memory_mb, registered_ratio.
 nlohmann::json StageToJson(const StageRecord& stage);
 nlohmann::json MetricsToJson(const ModelMetrics& metrics);
+// The "merge" section, from MergeReport's report field list (parallel/merging.h), and back
+// (InputError for a value of the wrong kind).
 nlohmann::json MergeReportToJson(const MergeReport& report);
+MergeReport MergeReportFromJson(const nlohmann::json& j);
 // {"mode": "self-calibrated" | "fixed", "cameras": [{camera_id, width, height, num_observations,
 //  refined, frozen, prior: {...}, final: {...}, focal_change_percent, ...}]}, a camera as
 // {focal_px, fx, fy, cx, cy, k1, k2, k3, p1, p2}.

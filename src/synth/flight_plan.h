@@ -15,11 +15,13 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "geometry/rigid.h"
 
 namespace psfm {
 
 enum class RigType { kNadir, kOblique5 };
+constexpr int EnumCount(RigType) { return 2; }  // values are 0 .. count - 1 (JSON range check)
 
 // Number of cameras (rig slots) of a rig: 1 or 5.
 int NumRigSlots(RigType rig);
@@ -43,6 +45,26 @@ struct FlightPlanOptions {
   uint64_t seed = 1;
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(FlightPlanOptions) {
+  PSFM_FIELD(min_x_m);
+  PSFM_FIELD(min_y_m);
+  PSFM_FIELD(max_x_m);
+  PSFM_FIELD(max_y_m);
+  PSFM_FIELD(flight_height_m);
+  PSFM_FIELD(forward_overlap);
+  PSFM_FIELD(side_overlap);
+  PSFM_FIELD(image_width);
+  PSFM_FIELD(image_height);
+  PSFM_FIELD(focal_px);
+  PSFM_FIELD(rig);
+  PSFM_FIELD(oblique_tilt_deg);
+  PSFM_FIELD(pose_jitter_deg);
+  PSFM_FIELD(position_jitter_m);
+  PSFM_FIELD(image_extension);
+  PSFM_FIELD(seed);
+}
 
 struct PlannedImage {
   Rigid3d cam_from_world;          // exact pose of this camera

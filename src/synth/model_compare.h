@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "core/fields.h"
 #include "geometry/ransac.h"
 #include "geometry/rigid.h"
 #include "scene/scene.h"
@@ -18,6 +19,13 @@ struct ModelCompareOptions {
   RansacOptions ransac;              // max_error is overwritten from max_alignment_error_gsd
   void Check() const;                // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(ModelCompareOptions) {
+  PSFM_FIELD(max_alignment_error_gsd);
+  PSFM_FIELD(min_common_images);
+  PSFM_FIELD(ransac);
+}
 
 struct ModelComparison {
   bool success = false;              // alignment found (errors below are meaningful)

@@ -24,6 +24,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "geometry/camera.h"
 #include "geometry/rigid.h"
 #include "synth/terrain.h"
@@ -44,6 +45,21 @@ struct RenderOptions {
   uint64_t seed = 1;                   // seed of the sensor noise
   void Check() const;                  // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(RenderOptions) {
+  PSFM_FIELD(texel_m);
+  PSFM_FIELD(max_texture_dim);
+  PSFM_FIELD(bake_supersample);
+  PSFM_FIELD(height_cell_m);
+  PSFM_FIELD(sun_direction);
+  PSFM_FIELD(ambient);
+  PSFM_FIELD(gain);
+  PSFM_FIELD(noise_sigma_dn);
+  PSFM_FIELD(sky_rgb);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(seed);
+}
 
 // A ground control target painted into the texture: a black/white 2x2 checker square centred
 // on center_xy (the GCP position), axis-aligned, side size_m, on the ground surface.

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "georef/gcp.h"
 #include "scene/scene.h"
@@ -56,6 +57,31 @@ struct SurveyOptions {
   uint64_t seed = 1;                    // flight jitter, GCP placement, GPS and sensor noise
   void Check() const;                   // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(SurveyOptions) {
+  PSFM_FIELD(num_images);
+  PSFM_FIELD(flight);
+  PSFM_FIELD(terrain);
+  PSFM_FIELD(render);
+  PSFM_FIELD(auto_texel);
+  PSFM_FIELD(texel_per_gsd);
+  PSFM_FIELD(terrain_margin_m);
+  PSFM_FIELD(distortion);
+  PSFM_FIELD(num_gcps);
+  PSFM_FIELD(num_control);
+  PSFM_FIELD(gcp_size_m);
+  PSFM_FIELD(gcp_border_px);
+  PSFM_FIELD(geo_crs);
+  PSFM_FIELD(geo_offset);
+  PSFM_FIELD(gps_sigma_horizontal_m);
+  PSFM_FIELD(gps_sigma_vertical_m);
+  PSFM_FIELD(image_format);
+  PSFM_FIELD(jpeg_quality);
+  PSFM_FIELD(write_exif_gps);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(seed);
+}
 
 // One simulated survey in memory (no images): everything but the pixels.
 struct Survey {

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fields.h"
 #include "features/database.h"
 #include "scene/mapper_input.h"
 #include "scene/scene.h"
@@ -40,6 +41,30 @@ struct SyntheticBlockOptions {
   TerrainOptions terrain;          // sized automatically to the flight when extent is 0
   void Check() const;              // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(SyntheticBlockOptions) {
+  PSFM_FIELD(num_images);
+  PSFM_FIELD(rig);
+  PSFM_FIELD(flight_height_m);
+  PSFM_FIELD(forward_overlap);
+  PSFM_FIELD(side_overlap);
+  PSFM_FIELD(image_width);
+  PSFM_FIELD(image_height);
+  PSFM_FIELD(focal_px);
+  PSFM_FIELD(distortion);
+  PSFM_FIELD(pose_jitter_deg);
+  PSFM_FIELD(position_jitter_m);
+  PSFM_FIELD(points_per_image);
+  PSFM_FIELD(noise_px);
+  PSFM_FIELD(outlier_ratio);
+  PSFM_FIELD(min_pair_matches);
+  PSFM_FIELD(distractor_ratio);
+  PSFM_FIELD(oblique_tilt_deg);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(terrain);
+}
 
 // What the generator produced (for tests and the CLI summary).
 struct SyntheticBlockStats {

@@ -15,6 +15,8 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
+
 namespace psfm {
 
 struct TerrainOptions {
@@ -27,6 +29,19 @@ struct TerrainOptions {
   uint64_t seed = 7;
   void Check() const;               // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): CLI flags, round-trip test.
+PSFM_VISIT_FIELDS(TerrainOptions) {
+  PSFM_FIELD(min_x_m);
+  PSFM_FIELD(min_y_m);
+  PSFM_FIELD(max_x_m);
+  PSFM_FIELD(max_y_m);
+  PSFM_FIELD(relief_m);
+  PSFM_FIELD(building_density);
+  PSFM_FIELD(max_building_height_m);
+  PSFM_FIELD(building_cell_m);
+  PSFM_FIELD(seed);
+}
 
 struct Building {
   Eigen::Vector2d min_xy, max_xy;  // axis-aligned footprint
