@@ -9,7 +9,6 @@
 #include <memory>
 #include <sstream>
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -19,6 +18,7 @@
 #include "synth/model_compare.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -106,16 +106,6 @@ int Run(const CompareCommandOptions& o) {
   std::printf("compare: %zu points, mean track length %.2f, mean reprojection error %.3f px; JSON in %s\n",
               c.num_points3D, c.mean_track_length, c.mean_reprojection_error_px, out.c_str());
   return c.success ? 0 : 1;
-}
-
-// The ModelCompareOptions flags (tools/field_flags.h).
-const std::vector<FieldFlag>& CompareFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"max_alignment_error_gsd", "--max-alignment-error-gsd",
-       "Alignment inlier threshold on camera-centre distance (GSD units)"},
-      {"ransac.seed", "--seed", "Seed of the alignment RANSAC"},
-  };
-  return table;
 }
 
 const RegisterCommand kRegisterCompare(

@@ -72,6 +72,9 @@ const std::vector<FieldFlag>& MatchFieldFlags() {
       {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
       {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
       {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
+      {"guided_matching", "!--no-guided",
+       "Keep the verified inliers of the putative matches only; by default the pair's features are re-matched among "
+       "the candidates the verified geometry allows (guided matching)"},
   };
   return table;
 }
@@ -87,9 +90,6 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
                  "Nearest-neighbour engine: exact (blocked GEMM, recall 1) or flann (approximate k-d trees)")
       ->capture_default_str();
   AddFieldFlags(app, &o->matching, MatchFieldFlags());
-  app.add_flag("!--no-guided", o->matching.guided_matching,
-               "Keep the verified inliers of the putative matches only; by default the pair's features are "
-               "re-matched among the candidates the verified geometry allows (guided matching)");
   return [o]() {
     o->matching.matching.seed = o->matching.verification.seed;
     return RunMatch(*o);

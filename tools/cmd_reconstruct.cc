@@ -364,56 +364,33 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
 }
 
 void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
-  SlurmOptions& s = o->slurm;
   app.add_option("--executor", o->executor,
                  "Where the reconstruction jobs run: threads (this process), slurm (one job array + a merge job "
                  "with afterok, on a shared file system; with --images the stages before the jobs are Slurm jobs "
                  "too, see --slurm-prepare), mpi (under mpirun: rank 0 plans and merges, the other ranks run the "
                  "jobs)")
       ->check(CLI::IsMember({"threads", "slurm", "mpi"}));
-  app.add_flag("--wait", s.wait,
-               "slurm: block until the merge job ends, printing done/running/failed elements; without it psfm "
-               "prints the Slurm job ids and returns");
+  AddFieldFlags(app, &o->slurm, SlurmWaitFieldFlags());
   app.add_option("--resume", o->resume_dir,
                  "slurm: resubmit the elements of the earlier run in this output folder that have no finished "
                  "job, and the merge (or only --wait if it is still under way); none: plan and submit a new run");
   app.add_flag("--merge-only", o->merge_only,
                "Only merge finished jobs (jobs/<name>/job.json of the planned specs; any missing one: exit "
                "without merging); the Slurm merge job runs this, with the database read only");
-  app.add_option("--slurm-partition", s.partition, "slurm: sbatch --partition of every job; none: the default");
-  app.add_option("--slurm-account", s.account, "slurm: sbatch --account of every job; none: the default");
-  app.add_option("--slurm-time", s.time_limit, "slurm: sbatch --time of every job, e.g. 4:00:00; none: the default");
-  app.add_option("--slurm-options", s.extra, "slurm: more sbatch options for every job, e.g. --qos=long; none: only psfm's own");
-  app.add_option("--slurm-max-running", s.max_running, "slurm: array elements at once (--array=...%K); 0: no limit");
-  app.add_option("--slurm-mem", s.mem_per_job_mb,
-                 "slurm: --mem of an array element in MiB; 0: estimated from the largest job's keypoints");
-  app.add_option("--slurm-merge-mem", s.merge_mem_mb,
-                 "slurm: --mem of the merge job in MiB; 0: estimated from all keypoints");
+  AddFieldFlags(app, &o->slurm, SlurmJobFieldFlags());
   app.add_option("--slurm-prepare", o->slurm_prepare,
                  "slurm with --images: where extraction, pairs, matching, graph, WCDS and clusters run: slurm "
                  "(extraction and matching as job arrays over shards, pairs and the plan as single jobs, afterok "
                  "chain) or here (in this process, then only the jobs and the merge go to Slurm)")
       ->check(CLI::IsMember({"slurm", "here"}))
       ->capture_default_str();
-  app.add_option("--slurm-extract-shards", s.extract_shards,
-                 "slurm: extraction array elements (image slices); 0: shards of about 10 min of --slurm-shard-cpus "
-                 "(1 s of one CPU per megapixel of an image; measured 0.71 s), at least --slurm-max-running");
-  app.add_option("--slurm-match-shards", s.match_shards,
-                 "slurm: matching array elements (pair slices); 0: shards of about 10 min of --slurm-shard-cpus "
-                 "(1.5 s of one CPU per pair at 8192 features, x (features/8192)^2; measured 0.93 s), at least "
-                 "--slurm-max-running");
-  app.add_option("--slurm-shard-cpus", s.shard_cpus,
-                 "slurm: --cpus-per-task (threads) of an extraction or matching element")
-      ->capture_default_str();
-  app.add_option("--slurm-shard-mem", s.shard_mem_mb,
-                 "slurm: --mem of an extraction or matching element in MiB; 0: estimated (image size, features)");
+  AddFieldFlags(app, &o->slurm, SlurmShardFieldFlags());
   app.add_option("--slurm-estimate", o->slurm_estimate,
                  "internal: print the --mem (MiB) psfm asks for one element, e.g. extract:PIXELS:THREADS "
                  "(bench/slurm_memory_estimates.sh)")
       ->group("");
   app.add_option("--slurm-step", o->slurm_step, "internal: run one step of the Slurm preparation")->group("");
   app.add_option("--slurm-shard", o->slurm_shard, "internal: the step's shard")->group("");
-  app.add_option("--slurm-poll", s.poll_s, "slurm: seconds between two looks at the markers and the queue (--wait)");
 }
 
 // The merge and mapper options `reconstruct` exposes (tools/field_flags.h).

@@ -4,12 +4,12 @@
 #include <map>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include "core/check.h"
 #include "synth/survey.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -54,43 +54,6 @@ int RunSynth(SynthCommandOptions o) {
                 r.render_seconds, r.num_images > 0 ? r.render_seconds / r.num_images : 0.0, r.total_seconds);
   std::printf("%s\n", line);
   return r.success ? 0 : 1;
-}
-
-// The SurveyOptions flags (tools/field_flags.h), in three runs around the flags that are not
-// plain fields (--texel-m, --no-distortion, --no-exif), so --help keeps its order.
-const std::vector<FieldFlag>& SurveyFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"num_images", "--images", "Approximate number of images (rounded to full strips)"},
-      {"flight.image_width", "--width", "Image width, pixels"},
-      {"flight.image_height", "--height", "Image height, pixels (the flight height is --height-m)"},
-      {"flight.focal_px", "--focal-px", "Focal length, pixels"},
-      {"flight.flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
-      {"flight.forward_overlap", "--forward-overlap", "Forward overlap of nadir footprints (0..1)"},
-      {"flight.side_overlap", "--side-overlap", "Side overlap of nadir footprints (0..1)"},
-      {"flight.pose_jitter_deg", "--pose-jitter-deg", "Std dev of the attitude jitter, degrees"},
-      {"num_gcps", "--num-gcps", "Number of ground control targets painted into the scene"},
-      {"num_control", "--num-control", "Number of GCPs listed as control points in control.txt (the rest: check points)"},
-      {"gps_sigma_horizontal_m", "--gps-sigma-m", "Std dev of the simulated GPS noise east/north, metres"},
-      {"terrain.relief_m", "--relief-m", "Peak-to-peak height of the terrain relief, metres"},
-      {"terrain.building_density", "--building-density", "Fraction of the area covered by buildings"},
-      {"terrain.max_building_height_m", "--max-building-height-m", "Tallest building, metres"},
-      {"render.noise_sigma_dn", "--noise-dn", "Std dev of the sensor noise, 8-bit digital numbers"},
-  };
-  return table;
-}
-const std::vector<FieldFlag>& SurveyImageFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"image_format", "--format", "Image format: jpg (with EXIF GPS) or png"},
-      {"jpeg_quality", "--quality", "JPEG quality (1..100)"},
-  };
-  return table;
-}
-const std::vector<FieldFlag>& SurveySeedFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"seed", "--seed", "Seed of the flight jitter, GCP placement, GPS and sensor noise"},
-      {"terrain.seed", "--terrain-seed", "Seed of the terrain (relief, buildings, texture)"},
-  };
-  return table;
 }
 
 const RegisterCommand kRegisterSynth({"synth", "Render a synthetic UAV survey with ground truth and GCPs",

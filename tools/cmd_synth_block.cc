@@ -7,7 +7,6 @@
 #include <fstream>
 #include <memory>
 #include <string>
-#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -19,6 +18,7 @@
 #include "synth/synthetic_block.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -91,30 +91,6 @@ int Run(SynthBlockCommandOptions& o) {
   std::printf("synth-block: GSD %.2f cm, generated in %.1f s, written in %.1f s to %s\n", 100 * block.gsd_m, gen_s,
               timer.ElapsedSeconds() - gen_s, out.string().c_str());
   return 0;
-}
-
-// The SyntheticBlockOptions flags (tools/field_flags.h), in runs around the flags that are not
-// plain fields (--rig, --no-distortion, --threads), so --help keeps its order.
-const std::vector<FieldFlag>& BlockSizeFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"num_images", "--images", "Approximate number of images (rounded to full strips)"}};
-  return table;
-}
-const std::vector<FieldFlag>& BlockFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"noise_px", "--noise-px", "Std dev of the Gaussian noise on observations (pixels)"},
-      {"outlier_ratio", "--outlier-ratio", "Fraction of wrong matches in every pair (0..0.9)"},
-      {"points_per_image", "--points-per-image", "Approximate visible 3D points per image"},
-      {"flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
-      {"forward_overlap", "--forward-overlap", "Along-strip overlap (0..1)"},
-      {"side_overlap", "--side-overlap", "Across-strip overlap (0..1)"},
-      {"min_pair_matches", "--min-pair-matches", "Drop pairs sharing fewer true points"},
-  };
-  return table;
-}
-const std::vector<FieldFlag>& BlockSeedFieldFlags() {
-  static const std::vector<FieldFlag> table = {{"seed", "--seed", "Seed of the generator (same seed, same block)"}};
-  return table;
 }
 
 const RegisterCommand kRegisterSynthBlock(

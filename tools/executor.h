@@ -10,6 +10,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include "core/fields.h"
 #include "parallel/pipeline.h"
 
 namespace psfm::cli {
@@ -40,6 +41,23 @@ struct SlurmOptions {
   bool wait = false;        // block until the merge job ends, printing progress from the markers
   double poll_s = 2;        // seconds between two looks at the markers and the queue (--wait)
 };
+
+// The field list (core/fields.h): the --slurm-* flags (tools/option_flags.h).
+PSFM_VISIT_FIELDS(SlurmOptions) {
+  PSFM_FIELD(partition);
+  PSFM_FIELD(account);
+  PSFM_FIELD(time_limit);
+  PSFM_FIELD(extra);
+  PSFM_FIELD(max_running);
+  PSFM_FIELD(mem_per_job_mb);
+  PSFM_FIELD(merge_mem_mb);
+  PSFM_FIELD(extract_shards);
+  PSFM_FIELD(match_shards);
+  PSFM_FIELD(shard_cpus);
+  PSFM_FIELD(shard_mem_mb);
+  PSFM_FIELD(wait);
+  PSFM_FIELD(poll_s);
+}
 
 // What the submitting run planned (RunReconstructionPipeline with JobExecutor::plan_only).
 struct SlurmPlan {

@@ -20,7 +20,8 @@ namespace psfm::cli {
 
 struct FieldFlag {
   std::string field;  // member path in the field list, e.g. "min_num_matches", "self_calibration.enabled"
-  std::string flag;   // e.g. "--min-num-matches"; a bool member becomes a flag without a value
+  std::string flag;   // e.g. "--min-num-matches"; a bool member becomes a flag without a value, which
+                      // sets it true, or false for a flag written "!--no-x" (CLI11's negated flag)
   std::string help;
 };
 
@@ -76,7 +77,7 @@ std::vector<std::pair<std::string, std::string>> FieldFlagNames(const std::vecto
   S s{};
   for (const FieldFlag& f : table) {
     const bool found = detail::VisitPath(s, f.field, [&](const char* owner, const char* leaf, auto&) {
-      out.emplace_back(std::string(owner) + "." + leaf, f.flag);
+      out.emplace_back(std::string(owner) + "." + leaf, f.flag[0] == '!' ? f.flag.substr(1) : f.flag);
     });
     if (!found) throw detail::NoSuchField(f.field);
   }

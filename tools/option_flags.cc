@@ -73,4 +73,114 @@ const std::vector<FieldFlag>& GeoreferenceFieldFlags() {
   return table;
 }
 
+// The SurveyOptions flags (tools/field_flags.h), in three runs around the flags that are not
+// plain fields (--texel-m, --no-distortion, --no-exif), so --help keeps its order.
+const std::vector<FieldFlag>& SurveyFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_images", "--images", "Approximate number of images (rounded to full strips)"},
+      {"flight.image_width", "--width", "Image width, pixels"},
+      {"flight.image_height", "--height", "Image height, pixels (the flight height is --height-m)"},
+      {"flight.focal_px", "--focal-px", "Focal length, pixels"},
+      {"flight.flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
+      {"flight.forward_overlap", "--forward-overlap", "Forward overlap of nadir footprints (0..1)"},
+      {"flight.side_overlap", "--side-overlap", "Side overlap of nadir footprints (0..1)"},
+      {"flight.pose_jitter_deg", "--pose-jitter-deg", "Std dev of the attitude jitter, degrees"},
+      {"num_gcps", "--num-gcps", "Number of ground control targets painted into the scene"},
+      {"num_control", "--num-control", "Number of GCPs listed as control points in control.txt (the rest: check points)"},
+      {"gps_sigma_horizontal_m", "--gps-sigma-m", "Std dev of the simulated GPS noise east/north, metres"},
+      {"terrain.relief_m", "--relief-m", "Peak-to-peak height of the terrain relief, metres"},
+      {"terrain.building_density", "--building-density", "Fraction of the area covered by buildings"},
+      {"terrain.max_building_height_m", "--max-building-height-m", "Tallest building, metres"},
+      {"render.noise_sigma_dn", "--noise-dn", "Std dev of the sensor noise, 8-bit digital numbers"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& SurveyImageFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"image_format", "--format", "Image format: jpg (with EXIF GPS) or png"},
+      {"jpeg_quality", "--quality", "JPEG quality (1..100)"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& SurveySeedFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"seed", "--seed", "Seed of the flight jitter, GCP placement, GPS and sensor noise"},
+      {"terrain.seed", "--terrain-seed", "Seed of the terrain (relief, buildings, texture)"},
+  };
+  return table;
+}
+
+// The SyntheticBlockOptions flags (tools/field_flags.h), in runs around the flags that are not
+// plain fields (--rig, --no-distortion, --threads), so --help keeps its order.
+const std::vector<FieldFlag>& BlockSizeFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"num_images", "--images", "Approximate number of images (rounded to full strips)"}};
+  return table;
+}
+const std::vector<FieldFlag>& BlockFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"noise_px", "--noise-px", "Std dev of the Gaussian noise on observations (pixels)"},
+      {"outlier_ratio", "--outlier-ratio", "Fraction of wrong matches in every pair (0..0.9)"},
+      {"points_per_image", "--points-per-image", "Approximate visible 3D points per image"},
+      {"flight_height_m", "--height-m", "Flight height above the mean ground, metres"},
+      {"forward_overlap", "--forward-overlap", "Along-strip overlap (0..1)"},
+      {"side_overlap", "--side-overlap", "Across-strip overlap (0..1)"},
+      {"min_pair_matches", "--min-pair-matches", "Drop pairs sharing fewer true points"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& BlockSeedFieldFlags() {
+  static const std::vector<FieldFlag> table = {{"seed", "--seed", "Seed of the generator (same seed, same block)"}};
+  return table;
+}
+
+// The ModelCompareOptions flags (tools/field_flags.h).
+const std::vector<FieldFlag>& CompareFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"max_alignment_error_gsd", "--max-alignment-error-gsd",
+       "Alignment inlier threshold on camera-centre distance (GSD units)"},
+      {"ransac.seed", "--seed", "Seed of the alignment RANSAC"},
+  };
+  return table;
+}
+
+const std::vector<FieldFlag>& SlurmWaitFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"wait", "--wait",
+       "slurm: block until the merge job ends, printing done/running/failed elements; without it psfm prints the "
+       "Slurm job ids and returns"},
+  };
+  return table;
+}
+
+const std::vector<FieldFlag>& SlurmJobFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"partition", "--slurm-partition", "slurm: sbatch --partition of every job; none: the default"},
+      {"account", "--slurm-account", "slurm: sbatch --account of every job; none: the default"},
+      {"time_limit", "--slurm-time", "slurm: sbatch --time of every job, e.g. 4:00:00; none: the default"},
+      {"extra", "--slurm-options", "slurm: more sbatch options for every job, e.g. --qos=long; none: only psfm's own"},
+      {"max_running", "--slurm-max-running", "slurm: array elements at once (--array=...%K); 0: no limit"},
+      {"mem_per_job_mb", "--slurm-mem",
+       "slurm: --mem of an array element in MiB; 0: estimated from the largest job's keypoints"},
+      {"merge_mem_mb", "--slurm-merge-mem", "slurm: --mem of the merge job in MiB; 0: estimated from all keypoints"},
+  };
+  return table;
+}
+
+const std::vector<FieldFlag>& SlurmShardFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"extract_shards", "--slurm-extract-shards",
+       "slurm: extraction array elements (image slices); 0: shards of about 10 min of --slurm-shard-cpus (1 s of one "
+       "CPU per megapixel of an image; measured 0.71 s), at least --slurm-max-running"},
+      {"match_shards", "--slurm-match-shards",
+       "slurm: matching array elements (pair slices); 0: shards of about 10 min of --slurm-shard-cpus (1.5 s of one "
+       "CPU per pair at 8192 features, x (features/8192)^2; measured 0.93 s), at least --slurm-max-running"},
+      {"shard_cpus", "--slurm-shard-cpus", "slurm: --cpus-per-task (threads) of an extraction or matching element"},
+      {"shard_mem_mb", "--slurm-shard-mem",
+       "slurm: --mem of an extraction or matching element in MiB; 0: estimated (image size, features)"},
+      {"poll_s", "--slurm-poll", "slurm: seconds between two looks at the markers and the queue (--wait)"},
+  };
+  return table;
+}
+
 }  // namespace psfm::cli

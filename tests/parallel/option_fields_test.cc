@@ -1,5 +1,5 @@
-// The field lists of the extraction, matching, retrieval, match-graph, WCDS, clustering and GPS options
-// (core/fields.h) name every member, and every field survives the JSON of the field lists
+// The field lists of the extraction, matching, retrieval, match-graph, WCDS, clustering, GPS,
+// geo-referencing, synthetic-data and comparison options (core/fields.h) name every member, and every field survives the JSON of the field lists
 // (parallel/fields_json.h) with a non-default value, compared field by field. The CLI side of
 // the same lists is tested in tests/tools/field_flags_test.cc.
 #include <string>
@@ -12,9 +12,14 @@
 #include "features/extraction.h"
 #include "features/matcher.h"
 #include "features/sift.h"
+#include "geometry/ransac.h"
+#include "geometry/triangulation.h"
+#include "georef/georeference.h"
+#include "mapper/mapper_options.h"
 #include "parallel/fields_json.h"
 #include "parallel/gps_alignment.h"
 #include "parallel/match_graph.h"
+#include "parallel/merging.h"
 #include "parallel/normalized_cut.h"
 #include "parallel/run_report.h"
 #include "parallel/wcds.h"
@@ -23,6 +28,12 @@
 #include "retrieval/kmeans.h"
 #include "retrieval/pair_selection.h"
 #include "retrieval/vocab_tree.h"
+#include "synth/flight_plan.h"
+#include "synth/model_compare.h"
+#include "synth/render.h"
+#include "synth/survey.h"
+#include "synth/synthetic_block.h"
+#include "synth/terrain.h"
 #include "testing/fields_testing.h"
 
 namespace psfm {
@@ -37,11 +48,25 @@ using OptionTypes =
     ::testing::Types<SiftOptions, ExtractionOptions, VocabTreeOptions, KMeansOptions, InvertedIndexOptions,
                      RetrievalOptions, AutoTreeOptions, GpsPairOptions, MatchGraphOptions, WcdsOptions,
                      NormalizedCutOptions, GpsAlignmentOptions, FeatureMatchingOptions, TwoViewOptions,
-                     MatchingOptions, StageRecord, ModelMetrics>;
+                     MatchingOptions, StageRecord, ModelMetrics, RansacOptions, TriangulationOptions,
+                     FlightPlanOptions, TerrainOptions, RenderOptions, SurveyOptions, SyntheticBlockOptions,
+                     ModelCompareOptions, GeoreferenceOptions, AbsoluteBundleAdjustmentOptions>;
 TYPED_TEST_SUITE(OptionFields, OptionTypes);
 
+// The member count of the structs with a constructor (not aggregates, so MemberCount cannot
+// count them): update with the struct.
+size_t NumMembers(const GeoreferenceOptions*) { return 13; }
+size_t NumMembers(const AbsoluteBundleAdjustmentOptions*) {  // its base's members, none of its own
+  static_assert(sizeof(AbsoluteBundleAdjustmentOptions) == sizeof(BundleAdjustmentOptions));
+  return MemberCount<BundleAdjustmentOptions>();
+}
+template <typename T>
+size_t NumMembers(const T*) {
+  return MemberCount<T>();
+}
+
 TYPED_TEST(OptionFields, ListNamesEveryMember) {
-  EXPECT_EQ(NumListedFields(TypeParam{}), MemberCount<TypeParam>());
+  EXPECT_EQ(NumListedFields(TypeParam{}), NumMembers(static_cast<const TypeParam*>(nullptr)));
   EXPECT_FALSE(LeafNames<TypeParam>().empty());
 }
 
@@ -98,6 +123,92 @@ TEST(OptionFields, ReportJsonKeys) {
   EXPECT_EQ(DifferingFields(back, m), std::vector<std::string>{});
 }
 
+// The constructors' defaults stay (the field list of the derived AbsoluteBundleAdjustmentOptions
+// is its base's), and an Eigen vector is an array of its coefficients.
+TEST(OptionFields, ConstructorDefaultsAndVectorsInJson) {
+  const nlohmann::json j = FieldToJson(GeoreferenceOptions{});
+  EXPECT_EQ(j.at("gps_ransac").at("max_error"), 10.0);
+  EXPECT_EQ(j.at("triangulation").at("min_angle_deg"), 1.0);
+  EXPECT_EQ(j.at("ba").at("max_iterations"), 100);
+  EXPECT_EQ(j.at("ba").size(), FieldToJson(BundleAdjustmentOptions{}).size());
+  EXPECT_EQ(FieldToJson(SurveyOptions{}).at("geo_offset"), nlohmann::json::parse("[500000.0, 5400000.0, 300.0]"));
+  RenderOptions render;
+  EXPECT_THROW(FieldFromJson(nlohmann::json::parse(R"({"sky_rgb": [1, 2]})"), "render", &render), InputError);
+}
+
+// Report files: every reported field of MapperStats (stats.json) and MergeReport (report.json's
+// "merge") survives the JSON with a non-default value, and the files keep their keys.
+std::vector<std::string> FlatKeys(const nlohmann::json& j, const std::string& prefix = "") {
+  std::vector<std::string> keys;
+  for (const auto& [key, value] : j.items()) {
+    const std::string path = prefix + key;
+    const nlohmann::json& inner = value.is_array() && !value.empty() ? value.front() : value;
+    if (inner.is_object() && !inner.empty()) {
+      for (const std::string& k : FlatKeys(inner, path + "/")) keys.push_back(k);
+    } else {
+      keys.push_back(path);
+    }
+  }
+  return keys;
+}
+
+TEST(OptionFields, MapperStatsReportKeysRoundTrip) {
+  MapperStats changed;
+  ChangeReported(&changed);
+  EXPECT_EQ(DifferingFields(changed, MapperStats{}), LeafNames<MapperStats>());  // every member is reported
+  const nlohmann::json j = ReportToJson(changed);
+  EXPECT_EQ(FlatKeys(j), (std::vector<std::string>{
+                             "num_global_ba", "num_global_ba_iterations", "num_initial_pair_trials", "num_local_ba",
+                             "num_local_ba_iterations", "num_observations_filtered", "num_points_merged",
+                             "num_registration_failures", "time_s/global_ba", "time_s/local_ba",
+                             "time_s/mapper_total", "time_s/registration", "time_s/triangulation"}));
+  EXPECT_EQ(j.at("num_observations_filtered"), changed.num_points_filtered);
+  MapperStats back;
+  ReportFromJson(nlohmann::json::parse(j.dump()), "stats", &back);
+  EXPECT_EQ(DifferingFields(back, changed), std::vector<std::string>{});
+}
+
+TEST(OptionFields, MergeReportKeysRoundTrip) {
+  MergeReport changed;
+  ChangeReported(&changed);
+  ASSERT_EQ(changed.merges.size(), 1u);
+  ASSERT_EQ(changed.unmerged_details.size(), 1u);
+  EXPECT_TRUE(DifferingReported(changed, MergeReport{}).size() > 40);
+  const nlohmann::json j = MergeReportToJson(changed);
+  EXPECT_EQ(
+      FlatKeys(j),
+      (std::vector<std::string>{
+          "common_point_queries", "failed_attempts", "final_ba/covisibility", "final_ba/final_rmse_px",
+          "final_ba/initial_rmse_px", "final_ba/iterations", "final_ba/solver", "final_ba/success", "final_ba/time_s",
+          "match_source_io/bytes_read", "match_source_io/cache_hits", "match_source_io/index_bytes",
+          "match_source_io/index_rows", "match_source_io/max_rows_per_query", "match_source_io/peak_cache_bytes",
+          "match_source_io/queries", "match_source_io/rows_read", "matches_loaded", "merges/cluster",
+          "merges/common_points", "merges/fused_points", "merges/inliers", "merges/new_images", "merges/new_points",
+          "merges/rms_error_px", "merges/round", "merges/scale", "message", "peak_memory_bytes",
+          "query_io/bytes_read", "query_io/max_bytes_per_query", "query_io/max_rows_per_query", "query_io/rows_read",
+          "resected_images", "resection_new_points", "retry_rounds", "success", "time_alignment_s",
+          "time_common_points_s", "time_s", "track_completion/continued_observations",
+          "track_completion/created_points", "track_completion/matches", "track_completion/merged_points",
+          "track_completion/pairs", "track_completion/points_after", "track_completion/points_before",
+          "track_completion/time_s", "unmerged/_changed", "unmerged_details/_changed/common_points",
+          "unmerged_details/_changed/inlier_rms_error_px", "unmerged_details/_changed/loose_inliers",
+          "unmerged_details/_changed/loose_median_error_px", "unmerged_details/_changed/loose_threshold_px",
+          "unmerged_details/_changed/median_error_px", "unmerged_details/_changed/one_to_one_common_points",
+          "unmerged_details/_changed/reason", "unmerged_details/_changed/scale",
+          "unmerged_details/_changed/similarity_inliers"}));
+  EXPECT_EQ(j.at("merges").at(0).at("scale"), changed.merges[0].ref_from_source.scale);
+  EXPECT_EQ(j.at("resected_images"), nlohmann::json(changed.register_remaining.registered));
+  const MergeReport back = MergeReportFromJson(nlohmann::json::parse(j.dump()));
+  EXPECT_EQ(DifferingReported(back, changed), std::vector<std::string>{});
+  EXPECT_EQ(MergeReportToJson(back).dump(), j.dump());
+  // An empty report keeps its empty array and objects.
+  const nlohmann::json empty = MergeReportToJson(MergeReport{});
+  EXPECT_TRUE(empty.at("merges").is_array());
+  EXPECT_TRUE(empty.at("unmerged").is_object());
+  EXPECT_TRUE(empty.at("resected_images").is_array());
+  EXPECT_THROW(MergeReportFromJson(nlohmann::json::parse(R"({"merges": {}})")), InputError);
+}
+
 // The InputError text of o.Check() after set(&o), or "no error".
 template <typename T, typename Set>
 std::string CheckMessage(Set set) {
@@ -132,6 +243,17 @@ TEST(OptionFields, CheckNamesTheFieldByStructAndMember) {
        "NormalizedCutOptions.eigen_tolerance"},
       {CheckMessage<GpsAlignmentOptions>([](GpsAlignmentOptions* o) { o->prior_sigma_m = -1; }),
        "GpsAlignmentOptions.prior_sigma_m"},
+      {CheckMessage<GeoreferenceOptions>([](GeoreferenceOptions* o) { o->gcp_sigma_m = 0; }),
+       "GeoreferenceOptions.gcp_sigma_m"},
+      {CheckMessage<GeoreferenceOptions>([](GeoreferenceOptions* o) { o->gcp_image_long_side_px = -1; }),
+       "GeoreferenceOptions.gcp_image_long_side_px"},
+      {CheckMessage<GeoreferenceOptions>([](GeoreferenceOptions* o) { o->gps_ransac.max_error = 0; }),
+       "RansacOptions.max_error"},
+      {CheckMessage<SurveyOptions>([](SurveyOptions* o) { o->jpeg_quality = 0; }), "SurveyOptions.jpeg_quality"},
+      {CheckMessage<SyntheticBlockOptions>([](SyntheticBlockOptions* o) { o->noise_px = -1; }),
+       "SyntheticBlockOptions.noise_px"},
+      {CheckMessage<ModelCompareOptions>([](ModelCompareOptions* o) { o->max_alignment_error_gsd = 0; }),
+       "ModelCompareOptions.max_alignment_error_gsd"},
   };
   for (const auto& [message, field] : cases) EXPECT_EQ(message.rfind(field + " must be", 0), 0u) << message;
 }

@@ -3,11 +3,14 @@
 // leaf fields where two values differ, for field-by-field round-trip tests.
 #pragma once
 
+#include <map>
 #include <set>
 #include <string>
 #include <tuple>
 #include <type_traits>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "core/fields.h"
 #include "core/types.h"
@@ -58,6 +61,7 @@ F Changed(const F& v) {
   else if constexpr (std::is_floating_point_v<F>) return v * 1.5 + 0.25;
   else if constexpr (std::is_same_v<F, std::string>) return v + "_changed";
   else if constexpr (std::is_same_v<F, std::set<camera_t>>) return {2, 5};
+  else if constexpr (std::is_same_v<F, Eigen::Vector3d>) return (v.array() * 1.5 + 0.25).matrix();
   else static_assert(sizeof(F) == 0, "add a non-default value for this field type");
 }
 
@@ -96,6 +100,62 @@ template <typename T>
 std::vector<std::string> DifferingFields(const T& a, const T& b) {
   std::vector<std::string> names;
   CollectDiffering(a, b, "", &names);
+  return names;
+}
+
+// ---- Report field lists (PSFM_REPORT_FIELDS) ----
+
+template <typename T>
+struct IsVectorOrMap : std::false_type {};
+template <typename E>
+struct IsVectorOrMap<std::vector<E>> : std::true_type {};
+template <typename K, typename V>
+struct IsVectorOrMap<std::map<K, V>> : std::true_type {};
+
+// Every reported field of *value changed from its default; a vector or map gets one element
+// with every reported field changed.
+template <typename T>
+void ChangeReported(T* value) {
+  if constexpr (HasReportFields<T>::value) {
+    VisitReportFields([](const char*, auto& field) { ChangeReported(&field); }, *value);
+  } else if constexpr (IsVectorOrMap<T>::value) {
+    if constexpr (std::is_same_v<T, std::vector<typename T::value_type>>) {
+      ChangeReported(&value->emplace_back());
+    } else {
+      ChangeReported(&(*value)[Changed(typename T::key_type{})]);
+    }
+  } else {
+    *value = Changed(*value);
+  }
+}
+
+// The keys where a and b differ, "key[i]/inner" inside vectors and maps.
+template <typename T>
+void CollectDifferingReported(const T& a, const T& b, const std::string& key, std::vector<std::string>* names) {
+  if constexpr (HasReportFields<T>::value) {
+    VisitReportFields(
+        [&](const char* k, const auto& fa, const auto& fb) {
+          CollectDifferingReported(fa, fb, key.empty() ? k : key + "/" + k, names);
+        },
+        a, b);
+  } else if constexpr (IsVectorOrMap<T>::value) {
+    if (a.size() != b.size()) return names->push_back(key + "[size]");
+    for (auto ia = a.begin(), ib = b.begin(); ia != a.end(); ++ia, ++ib) {
+      if constexpr (std::is_same_v<T, std::vector<typename T::value_type>>) {
+        CollectDifferingReported(*ia, *ib, key + "[]", names);
+      } else {
+        if (!(ia->first == ib->first)) names->push_back(key + "[key]");
+        CollectDifferingReported(ia->second, ib->second, key + "[]", names);
+      }
+    }
+  } else if (!(a == b)) {
+    names->push_back(key);
+  }
+}
+template <typename T>
+std::vector<std::string> DifferingReported(const T& a, const T& b) {
+  std::vector<std::string> names;
+  CollectDifferingReported(a, b, "", &names);
   return names;
 }
 

@@ -436,6 +436,36 @@ TEST(cli, VersionUnknownCommandAndMissingRequiredOption) {
   EXPECT_NE(r.output.find("--output"), std::string::npos) << r.output;
 }
 
+// Every command's --help lists the same flags, value types and defaults, in the same order, as
+// tests/tools/help_flags.txt (written from the binary before the flags moved to FieldFlag
+// tables): the start of each option line, "<names>[ TYPE[=default]][ REQUIRED]".
+TEST(cli, HelpListsTheSameFlagsAndDefaults) {
+  std::map<std::string, std::vector<std::string>> expected;
+  std::istringstream file(ReadAll(fs::path(PSFM_SOURCE_DIR) / "tests/tools/help_flags.txt"));
+  for (std::string line; std::getline(file, line);) {
+    const size_t colon = line.find(": ");
+    if (line.empty() || line[0] == '#' || colon == std::string::npos) continue;
+    expected[line.substr(0, colon)].push_back(line.substr(colon + 2));
+  }
+  ASSERT_EQ(expected.size(), 13u);
+  const std::regex head(R"(^(\S+)(?: ([A-Z]+(?:[:=]\S*)?)(?=\s|$))?(?: (REQUIRED)(?=\s|$))?)");
+  for (const auto& [command, flags] : expected) {
+    const Result r = Psfm({command, "--help"});
+    ASSERT_EQ(r.code, 0) << command;
+    std::vector<std::string> listed;
+    std::istringstream lines(r.output);
+    for (std::string line; std::getline(lines, line);) {
+      std::smatch m;
+      if (line.rfind("  -", 0) != 0 || !std::regex_search(line.cbegin() + 2, line.cend(), m, head)) continue;
+      std::string text;
+      for (size_t g = 1; g < m.size(); ++g)
+        if (m[g].matched) text += (text.empty() ? "" : " ") + m[g].str();
+      listed.push_back(text);
+    }
+    EXPECT_EQ(listed, flags) << command;
+  }
+}
+
 TEST(cli, HelpShowsDefaultsRequiredOptionsAndOneThreadsConvention) {
   for (const char* c : {"compare", "database", "extract", "georef", "graph", "map", "match", "pairs", "reconstruct",
                         "report", "synth", "synth-block", "vocab-train"}) {

@@ -1,4 +1,4 @@
-// The shared FieldFlag tables (tools/option_flags.h) bind every flag to the field they name:
+// The FieldFlag tables of tools/option_flags.h bind every flag to the field they name:
 // each flag given a non-default value on the command line sets exactly its field, field by
 // field, and FieldFlagNames gives the "<Struct>.<member>" text of the Check() errors.
 #include <algorithm>
@@ -10,11 +10,16 @@
 #include <gtest/gtest.h>
 
 #include "features/extraction.h"
+#include "georef/georeference.h"
 #include "parallel/match_graph.h"
 #include "parallel/normalized_cut.h"
 #include "parallel/wcds.h"
 #include "retrieval/pair_selection.h"
+#include "synth/model_compare.h"
+#include "synth/survey.h"
+#include "synth/synthetic_block.h"
 #include "testing/fields_testing.h"
+#include "tools/executor.h"
 #include "tools/option_flags.h"
 
 namespace psfm::cli {
@@ -68,6 +73,26 @@ TEST(FieldFlags, SharedTablesSetTheirFields) {
   ExpectFlagsSetTheirFields<WcdsOptions>(WcdsFieldFlags());
   ExpectFlagsSetTheirFields<NormalizedCutOptions>(ClusteringFieldFlags());
   ExpectFlagsSetTheirFields<RetrievalOptions>(RetrievalFieldFlags());
+  ExpectFlagsSetTheirFields<GeoreferenceOptions>(GeoreferenceFieldFlags());
+  ExpectFlagsSetTheirFields<GeoreferenceOptions>(GcpImageSizeFieldFlags());
+}
+
+TEST(FieldFlags, CommandTablesSetTheirFields) {
+  for (const auto* table : {&SurveyFieldFlags(), &SurveyImageFieldFlags(), &SurveySeedFieldFlags()})
+    ExpectFlagsSetTheirFields<SurveyOptions>(*table);
+  for (const auto* table : {&BlockSizeFieldFlags(), &BlockFieldFlags(), &BlockSeedFieldFlags()})
+    ExpectFlagsSetTheirFields<SyntheticBlockOptions>(*table);
+  ExpectFlagsSetTheirFields<ModelCompareOptions>(CompareFieldFlags());
+  for (const auto* table : {&SlurmWaitFieldFlags(), &SlurmJobFieldFlags(), &SlurmShardFieldFlags()})
+    ExpectFlagsSetTheirFields<SlurmOptions>(*table);
+}
+
+// SlurmOptions (a tools struct: no JSON) lists every member, and its tables expose all of them.
+TEST(FieldFlags, SlurmTablesExposeEveryField) {
+  EXPECT_EQ(NumListedFields(SlurmOptions{}), MemberCount<SlurmOptions>());
+  size_t n = 0;
+  for (const auto* table : {&SlurmWaitFieldFlags(), &SlurmJobFieldFlags(), &SlurmShardFieldFlags()}) n += table->size();
+  EXPECT_EQ(n, LeafNames<SlurmOptions>().size());
 }
 
 TEST(FieldFlags, NamesAreThoseOfTheCheckMessages) {
@@ -76,6 +101,11 @@ TEST(FieldFlags, NamesAreThoseOfTheCheckMessages) {
   EXPECT_EQ(names[0], std::make_pair(std::string("ExtractionOptions.camera_file"), std::string("--camera")));
   EXPECT_EQ(names[1], std::make_pair(std::string("SiftOptions.max_num_features"), std::string("--max-features")));
   EXPECT_EQ(FieldFlagNames<MatchGraphOptions>(MatchGraphFieldFlags())[0].first, "MatchGraphOptions.min_num_inliers");
+  // A nested field is named by the struct that holds it (the prefix of that struct's Check()).
+  const auto georef = FieldFlagNames<GeoreferenceOptions>(GeoreferenceFieldFlags());
+  EXPECT_EQ(georef[0], std::make_pair(std::string("GeoreferenceOptions.gcp_sigma_m"), std::string("--gcp-sigma-m")));
+  EXPECT_EQ(georef[3], std::make_pair(std::string("RansacOptions.max_error"), std::string("--gps-inlier-m")));
+  EXPECT_EQ(FieldFlagNames<SurveyOptions>(SurveyFieldFlags())[1].first, "FlightPlanOptions.image_width");
   EXPECT_THROW(FieldFlagNames<WcdsOptions>({{"no_such_field", "--x", ""}}), std::logic_error);
 }
 
