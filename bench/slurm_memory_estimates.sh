@@ -60,22 +60,28 @@ subset() {  # DIR SOURCE N: the first N images of SOURCE (symbolic links)
   ls "$2" | LC_ALL=C sort | head -n "$3" | while read -r f; do ln -sf "$2/$f" "$1/$f"; done
 }
 STEP=(reconstruct --no-gps --executor slurm)
+# SET N THREADS: the first N images of SET as one extraction shard (THREADS threads), then the
+# pairs step (2 threads), both measured; sets name, out and pixels for the steps that follow.
+extract_and_pair() {
+  local set=$1 n=$2 threads=$3 src=$BRIGHTON
+  [ "$set" = boruszyn ] && src=$BORUSZYN
+  name=${set}_${n}
+  out=$WORK/ex_$name
+  rm -rf "$out" "$WORK/img_$name"
+  subset "$WORK/img_$name" "$src" "$n"
+  layout "$out" "$WORK/img_$name"
+  run_timed EX "$WORK/ex_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads "$threads" \
+    --slurm-step extract --slurm-shard 0
+  pixels=$(sift_pixels "$WORK/img_$name/$(ls "$WORK/img_$name" | head -1)")
+  measure "extract $name" extract "$n" "$threads" "$pixels" 8192 "$RSS_EX" "$WALL_EX" "$CPU_EX"
+  run_timed PAIRS "$WORK/pairs_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads 2 \
+    --slurm-step pairs
+  measure "pairs $name" pairs "$n" 2 "$pixels" 8192 "$RSS_PAIRS" "$WALL_PAIRS" "$CPU_PAIRS"
+}
 if [ "${SKIP_EXTRACT:-0}" != 1 ]; then
   for spec in ${EXTRACT_CASES:-brighton:2:1 brighton:4:2 brighton:8:2 boruszyn:2:1 boruszyn:4:2}; do
     IFS=: read -r set n threads <<<"$spec"
-    src=$BRIGHTON; [ "$set" = boruszyn ] && src=$BORUSZYN
-    name=${set}_${n}
-    out=$WORK/ex_$name
-    rm -rf "$out" "$WORK/img_$name"
-    subset "$WORK/img_$name" "$src" "$n"
-    layout "$out" "$WORK/img_$name"
-    run_timed EX "$WORK/ex_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads "$threads" \
-      --slurm-step extract --slurm-shard 0
-    pixels=$(sift_pixels "$WORK/img_$name/$(ls "$WORK/img_$name" | head -1)")
-    measure "extract $name" extract "$n" "$threads" "$pixels" 8192 "$RSS_EX" "$WALL_EX" "$CPU_EX"
-    run_timed PAIRS "$WORK/pairs_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads 2 \
-      --slurm-step pairs
-    measure "pairs $name" pairs "$n" 2 "$pixels" 8192 "$RSS_PAIRS" "$WALL_PAIRS" "$CPU_PAIRS"
+    extract_and_pair "$set" "$n" "$threads"
     if [ "$n" -ge 4 ]; then
       for t in 1 2; do
         [ "$n" -eq 8 ] && [ "$t" -eq 1 ] && continue  # 28 pairs: only with 2 threads
@@ -93,19 +99,7 @@ fi
 # block's memory is measured without matching all IMAGES x (IMAGES - 1) / 2 pairs.
 if [ "${SKIP_EXTRACT:-0}" != 1 ] && [ "${STAR_CASE:-brighton:18}" != none ]; then
   IFS=: read -r set n <<<"${STAR_CASE:-brighton:18}"
-  src=$BRIGHTON; [ "$set" = boruszyn ] && src=$BORUSZYN
-  name=${set}_${n}
-  out=$WORK/ex_$name
-  rm -rf "$out" "$WORK/img_$name"
-  subset "$WORK/img_$name" "$src" "$n"
-  layout "$out" "$WORK/img_$name"
-  run_timed EX "$WORK/ex_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads 2 \
-    --slurm-step extract --slurm-shard 0
-  pixels=$(sift_pixels "$WORK/img_$name/$(ls "$WORK/img_$name" | head -1)")
-  measure "extract $name" extract "$n" 2 "$pixels" 8192 "$RSS_EX" "$WALL_EX" "$CPU_EX"
-  run_timed PAIRS "$WORK/pairs_$name.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" --threads 2 \
-    --slurm-step pairs
-  measure "pairs $name" pairs "$n" 2 "$pixels" 8192 "$RSS_PAIRS" "$WALL_PAIRS" "$CPU_PAIRS"
+  extract_and_pair "$set" "$n" 2
   first=$(head -1 "$out/slurm/images.list")
   tail -n +2 "$out/slurm/images.list" | sed "s|^|$first |" >"$out/shards/pairs.txt"
   run_timed MATCH "$WORK/match_${name}_star.log" "$PSFM" "${STEP[@]}" --images "$WORK/img_$name" --output "$out" \
