@@ -60,10 +60,13 @@ template <typename S>
 void AddFieldFlags(CLI::App& app, S* s, const std::vector<FieldFlag>& table) {
   for (const FieldFlag& f : table) {
     const bool found = detail::VisitPath(*s, f.field, [&](const char*, const char*, auto& member) {
-      if constexpr (std::is_same_v<std::remove_reference_t<decltype(member)>, bool>)
+      using M = std::remove_reference_t<decltype(member)>;
+      if constexpr (std::is_same_v<M, bool>)
         app.add_flag(f.flag, member, f.help);
-      else
+      else if constexpr (std::is_arithmetic_v<M> || std::is_enum_v<M> || std::is_same_v<M, std::string>)
         app.add_option(f.flag, member, f.help);
+      else  // e.g. an Eigen vector
+        throw std::logic_error("FieldFlag: '" + f.field + "' is not a number, enum, string or bool");
     });
     if (!found) throw detail::NoSuchField(f.field);
   }

@@ -50,9 +50,13 @@ void JsonGetEnum(const nlohmann::json& v, const char* key, E* value) {
   *value = static_cast<E>(i);
 }
 
+// Fixed-size Eigen column vectors (e.g. Eigen::Vector3d).
 template <typename T>
-inline constexpr bool kIsEigenVector = std::is_base_of_v<Eigen::MatrixBase<T>, T> && T::ColsAtCompileTime == 1 &&
-                                       T::RowsAtCompileTime > 0;
+struct IsEigenVector : std::false_type {};
+template <typename Scalar, int Rows, int Options, int MaxRows, int MaxCols>
+struct IsEigenVector<Eigen::Matrix<Scalar, Rows, 1, Options, MaxRows, MaxCols>> : std::bool_constant<(Rows > 0)> {};
+template <typename T>
+inline constexpr bool kIsEigenVector = IsEigenVector<T>::value;
 
 // A struct with a field list is an object of its fields, an enum its integer, a fixed-size
 // Eigen vector an array of its coefficients.

@@ -35,7 +35,9 @@ std::string ValueText(S& s, const std::string& path) {
     using M = std::remove_reference_t<decltype(member)>;
     std::ostringstream out;
     out.precision(17);
-    if constexpr (!std::is_same_v<M, bool>) out << member;  // a bool is a flag without a value
+    if constexpr (std::is_enum_v<M>) out << static_cast<int>(member);
+    else if constexpr (std::is_arithmetic_v<M> && !std::is_same_v<M, bool>) out << member;  // a bool: no value
+    else if constexpr (std::is_same_v<M, std::string>) out << member;
     text = out.str();
   });
   return text;
