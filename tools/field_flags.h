@@ -6,6 +6,7 @@
 #pragma once
 
 #include <initializer_list>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -77,9 +78,9 @@ void AddFieldFlags(CLI::App& app, S* s, const std::vector<FieldFlag>& table) {
 template <typename S>
 std::vector<std::pair<std::string, std::string>> FieldFlagNames(const std::vector<FieldFlag>& table) {
   std::vector<std::pair<std::string, std::string>> out;
-  S s{};
+  const auto s = std::make_unique<S>();  // on the heap: GCC 12 warns of a large one on the stack (maybe-uninitialized)
   for (const FieldFlag& f : table) {
-    const bool found = detail::VisitPath(s, f.field, [&](const char* owner, const char* leaf, auto&) {
+    const bool found = detail::VisitPath(*s, f.field, [&](const char* owner, const char* leaf, auto&) {
       out.emplace_back(std::string(owner) + "." + leaf, f.flag[0] == '!' ? f.flag.substr(1) : f.flag);
     });
     if (!found) throw detail::NoSuchField(f.field);
