@@ -103,7 +103,8 @@ nlohmann::json StatsJson(const MapperResult& result, size_t num_input_images, do
     mj["mean_reprojection_error_px"] = UpdateReprojectionErrors(&copy);
     j["models"].push_back(mj);
   }
-  for (const auto& [key, value] : ReportToJson(result.stats).items()) j[key] = value;  // MapperStats' keys
+  const nlohmann::json stats = ReportToJson(result.stats);  // MapperStats' keys
+  for (const auto& [key, value] : stats.items()) j[key] = value;
   j["time_s"]["load"] = load_s;
   nlohmann::json un = nlohmann::json::object();
   for (const auto& [id, reason] : result.unregistered) un[std::to_string(id)] = reason;
