@@ -2,6 +2,11 @@
 // geo-referencing, synthetic-data and comparison options (core/fields.h) name every member, and every field survives the JSON of the field lists
 // (parallel/fields_json.h) with a non-default value, compared field by field. The CLI side of
 // the same lists is tested in tests/tools/field_flags_test.cc.
+// GCC 12 at -O3 reports SurveyOptions' std::string members as maybe used uninitialized where a
+// value-initialized SurveyOptions{} is inlined (a false positive: every member has an initializer).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <string>
 #include <utility>
 #include <vector>

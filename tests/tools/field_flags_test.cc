@@ -1,6 +1,11 @@
 // The FieldFlag tables of tools/option_flags.h bind every flag to the field they name:
 // each flag given a non-default value on the command line sets exactly its field, field by
 // field, and FieldFlagNames gives the "<Struct>.<member>" text of the Check() errors.
+// GCC 12 at -O3 reports SurveyOptions' std::string members as maybe used uninitialized where a
+// value-initialized SurveyOptions{} is inlined (a false positive: every member has an initializer).
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#endif
 #include <algorithm>
 #include <sstream>
 #include <string>
