@@ -6,6 +6,7 @@
 #pragma once
 
 #include <initializer_list>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <type_traits>
@@ -20,7 +21,8 @@ namespace psfm::cli {
 
 struct FieldFlag {
   std::string field;  // member path in the field list, e.g. "min_num_matches", "self_calibration.enabled"
-  std::string flag;   // e.g. "--min-num-matches"; a bool member becomes a flag without a value
+  std::string flag;   // e.g. "--min-num-matches"; a bool member becomes a flag without a value, which
+                      // sets it true, or false for a flag written "!--no-x" (CLI11's negated flag)
   std::string help;
 };
 
@@ -59,10 +61,13 @@ template <typename S>
 void AddFieldFlags(CLI::App& app, S* s, const std::vector<FieldFlag>& table) {
   for (const FieldFlag& f : table) {
     const bool found = detail::VisitPath(*s, f.field, [&](const char*, const char*, auto& member) {
-      if constexpr (std::is_same_v<std::remove_reference_t<decltype(member)>, bool>)
+      using M = std::remove_reference_t<decltype(member)>;
+      if constexpr (std::is_same_v<M, bool>)
         app.add_flag(f.flag, member, f.help);
-      else
+      else if constexpr (std::is_arithmetic_v<M> || std::is_enum_v<M> || std::is_same_v<M, std::string>)
         app.add_option(f.flag, member, f.help);
+      else  // e.g. an Eigen vector
+        throw std::logic_error("FieldFlag: '" + f.field + "' is not a number, enum, string or bool");
     });
     if (!found) throw detail::NoSuchField(f.field);
   }
@@ -73,10 +78,10 @@ void AddFieldFlags(CLI::App& app, S* s, const std::vector<FieldFlag>& table) {
 template <typename S>
 std::vector<std::pair<std::string, std::string>> FieldFlagNames(const std::vector<FieldFlag>& table) {
   std::vector<std::pair<std::string, std::string>> out;
-  S s{};
+  const auto s = std::make_unique<S>();  // on the heap: GCC 12 warns of a large one on the stack (maybe-uninitialized)
   for (const FieldFlag& f : table) {
-    const bool found = detail::VisitPath(s, f.field, [&](const char* owner, const char* leaf, auto&) {
-      out.emplace_back(std::string(owner) + "." + leaf, f.flag);
+    const bool found = detail::VisitPath(*s, f.field, [&](const char* owner, const char* leaf, auto&) {
+      out.emplace_back(std::string(owner) + "." + leaf, f.flag[0] == '!' ? f.flag.substr(1) : f.flag);
     });
     if (!found) throw detail::NoSuchField(f.field);
   }
