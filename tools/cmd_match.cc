@@ -11,6 +11,7 @@
 #include "features/pairs_io.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -63,21 +64,6 @@ int RunMatch(MatchCommandOptions o) {
               busy > 0 ? 100.0 * s.verification_seconds / busy : 0.0, s.guided_seconds,
               s.peak_memory_bytes / 1048576.0);
   return 0;
-}
-
-// The matching options `match` exposes (tools/field_flags.h).
-const std::vector<FieldFlag>& MatchFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"matching.max_ratio", "--ratio", "Lowe ratio test: max nearest / second-nearest distance"},
-      {"matching.max_distance", "--max-distance", "Max descriptor distance (L2 between unit-norm RootSIFT)"},
-      {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
-      {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
-      {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
-      {"guided_matching", "!--no-guided",
-       "Keep the verified inliers of the putative matches only; by default the pair's features are re-matched among "
-       "the candidates the verified geometry allows (guided matching)"},
-  };
-  return table;
 }
 
 const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify image pairs of a database",

@@ -393,42 +393,15 @@ void AddExecutorOptions(CLI::App& app, ReconstructCommandOptions* o) {
   app.add_option("--slurm-shard", o->slurm_shard, "internal: the step's shard")->group("");
 }
 
-// The merge and mapper options `reconstruct` exposes (tools/field_flags.h).
-const std::vector<FieldFlag>& MergeFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"max_error_px", "--merge-max-error", "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels"}};
-  return table;
-}
-const std::vector<FieldFlag>& SelfCalibrationFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"refine_principal_point", "--refine-principal-point",
-       "With self-calibration, also refine the principal point (off: it stays at the prior's)"}};
-  return table;
-}
-
-const std::vector<FieldFlag>& GpsAlignmentFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"prior_sigma_m", "--gps-prior-sigma",
-       "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
-       "(0: off, the model is only similarity-aligned to the GPS)"}};
-  return table;
-}
-const std::vector<FieldFlag>& GpsPairFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"num_neighbors", "--gps-neighbors", "Nearest images by GPS added to the retrieval pairs of each image with GPS"}};
-  return table;
-}
-
 std::vector<std::pair<std::string, std::string>> ReconstructFlags() {
-  return JoinFlagNames({FieldFlagNames<ExtractionOptions>(ExtractionFieldFlags()),
+  return JoinFlagNames({FieldFlagNames<PipelineOptions>(PipelineInputFieldFlags()),
+                        FieldFlagNames<ExtractionOptions>(ExtractionFieldFlags()),
                         FieldFlagNames<NormalizedCutOptions>(ClusteringFieldFlags()),
                         FieldFlagNames<WcdsOptions>(WcdsFieldFlags()),
                         FieldFlagNames<MatchGraphOptions>(MatchGraphFieldFlags()),
                         FieldFlagNames<RetrievalOptions>(RetrievalFieldFlags()),
-                        FieldFlagNames<AlignmentOptions>(MergeFieldFlags()),
-                        FieldFlagNames<SelfCalibrationOptions>(SelfCalibrationFieldFlags()),
-                        FieldFlagNames<GpsAlignmentOptions>(GpsAlignmentFieldFlags()),
-                        FieldFlagNames<GpsPairOptions>(GpsPairFieldFlags()),
+                        FieldFlagNames<PipelineOptions>(PipelineSeedFieldFlags()),
+                        FieldFlagNames<PipelineOptions>(PipelineCalibrationFieldFlags()),
                         FieldFlagNames<GeoreferenceOptions>(GcpImageSizeFieldFlags())});
 }
 
@@ -436,12 +409,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                                  [](CLI::App& app) {
   auto o = std::make_shared<ReconstructCommandOptions>();
   PipelineOptions& p = o->pipeline;
-  app.add_option("--images", p.image_dir, "Image folder; none: start from --database, which must have verified matches");
-  app.add_option("--output", p.output_dir,
-                 "Output folder (required unless --job): sparse/, model.ply, match_graph.json, wcds.json, "
-                 "clusters.json, report.json, jobs/; a new or empty folder, or an earlier reconstruct output "
-                 "(resumed)");
-  app.add_option("--database", p.database_path, "Workspace database (ours or COLMAP's; none: <output>/database.db)");
+  AddFieldFlags(app, &p, PipelineInputFieldFlags());
   AddFieldFlags(app, &p.extraction, ExtractionFieldFlags());
   app.add_option("--mode", o->mode, "parallel (WCDS + clusters + merging) or incremental (one mapper on all images)")
       ->check(CLI::IsMember({"parallel", "incremental"}));
@@ -450,8 +418,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
   AddFieldFlags(app, &p.graph, MatchGraphFieldFlags());
   AddFieldFlags(app, &p.retrieval, RetrievalFieldFlags());
   AddThreadsOption(app, &p.num_threads, "parallel jobs, and threads of single-job stages");
-  app.add_option("--seed", p.seed, "Seed of every random stream (per job: derived from seed and job index)");
-  AddFieldFlags(app, &p.merge.alignment, MergeFieldFlags());
+  AddFieldFlags(app, &p, PipelineSeedFieldFlags());
   app.add_option("--track-completion", o->track_completion,
                  "After merging, before the final BA: cross = join, extend and triangulate tracks over the matches "
                  "between images no cluster registered together; all = over every verified pair; off = none")
@@ -468,9 +435,7 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
       ->check(CLI::IsMember({"auto", "fixed", "refine"}))
       ->capture_default_str();
   app.add_flag("--refine-intrinsics", o->refine_intrinsics, "Same as --intrinsics refine (deprecated)");
-  AddFieldFlags(app, &p.mapper.self_calibration, SelfCalibrationFieldFlags());
-  AddFieldFlags(app, &p.gps, GpsAlignmentFieldFlags());
-  AddFieldFlags(app, &p.gps_pair, GpsPairFieldFlags());
+  AddFieldFlags(app, &p, PipelineCalibrationFieldFlags());
   app.add_flag("--no-gps", [&p](int64_t) { p.gps_pairs = false; p.gps.enabled = false; },
                "Ignore EXIF GPS: retrieval pairs only, model left in its own frame (default: GPS neighbours added "
                "to the pairs and the model aligned to the GPS in a local UTM frame, offset.txt)");

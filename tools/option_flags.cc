@@ -144,6 +144,53 @@ const std::vector<FieldFlag>& CompareFieldFlags() {
   return table;
 }
 
+const std::vector<FieldFlag>& MatchFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"matching.max_ratio", "--ratio", "Lowe ratio test: max nearest / second-nearest distance"},
+      {"matching.max_distance", "--max-distance", "Max descriptor distance (L2 between unit-norm RootSIFT)"},
+      {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
+      {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
+      {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
+      {"guided_matching", "!--no-guided",
+       "Keep the verified inliers of the putative matches only; by default the pair's features are re-matched among "
+       "the candidates the verified geometry allows (guided matching)"},
+  };
+  return table;
+}
+
+// The PipelineOptions flags of reconstruct (tools/field_flags.h), in runs around the flags that
+// are not plain fields, so --help keeps its order.
+const std::vector<FieldFlag>& PipelineInputFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"image_dir", "--images", "Image folder; none: start from --database, which must have verified matches"},
+      {"output_dir", "--output",
+       "Output folder (required unless --job): sparse/, model.ply, match_graph.json, wcds.json, clusters.json, "
+       "report.json, jobs/; a new or empty folder, or an earlier reconstruct output (resumed)"},
+      {"database_path", "--database", "Workspace database (ours or COLMAP's; none: <output>/database.db)"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& PipelineSeedFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"seed", "--seed", "Seed of every random stream (per job: derived from seed and job index)"},
+      {"merge.alignment.max_error_px", "--merge-max-error",
+       "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels"},
+  };
+  return table;
+}
+const std::vector<FieldFlag>& PipelineCalibrationFieldFlags() {
+  static const std::vector<FieldFlag> table = {
+      {"mapper.self_calibration.refine_principal_point", "--refine-principal-point",
+       "With self-calibration, also refine the principal point (off: it stays at the prior's)"},
+      {"gps.prior_sigma_m", "--gps-prior-sigma",
+       "Std. dev. in metres of EXIF GPS camera positions as priors in a final BA after the GPS alignment "
+       "(0: off, the model is only similarity-aligned to the GPS)"},
+      {"gps_pair.num_neighbors", "--gps-neighbors",
+       "Nearest images by GPS added to the retrieval pairs of each image with GPS"},
+  };
+  return table;
+}
+
 const std::vector<FieldFlag>& SlurmWaitFieldFlags() {
   static const std::vector<FieldFlag> table = {
       {"wait", "--wait",

@@ -41,6 +41,16 @@ const std::vector<FieldFlag>& BlockFieldFlags();
 const std::vector<FieldFlag>& BlockSeedFieldFlags();
 // ModelCompareOptions of psfm compare: --max-alignment-error-gsd, --seed.
 const std::vector<FieldFlag>& CompareFieldFlags();
+// MatchingOptions of psfm match: --ratio, --max-distance, --min-inliers, --max-error-px, --seed,
+// --no-guided.
+const std::vector<FieldFlag>& MatchFieldFlags();
+// PipelineOptions of psfm reconstruct, in runs around the flags that are not plain fields (the
+// shared tables above, --mode, --threads, --track-completion, --intrinsics, --no-gps) so that
+// --help keeps its order: --images, --output, --database; --seed, --merge-max-error;
+// --refine-principal-point, --gps-prior-sigma, --gps-neighbors.
+const std::vector<FieldFlag>& PipelineInputFieldFlags();
+const std::vector<FieldFlag>& PipelineSeedFieldFlags();
+const std::vector<FieldFlag>& PipelineCalibrationFieldFlags();
 // SlurmOptions of psfm reconstruct, in runs around the executor flags that are not its fields
 // (--resume, --merge-only, --slurm-prepare): --wait; --slurm-partition .. --slurm-merge-mem;
 // --slurm-extract-shards .. --slurm-shard-mem, --slurm-poll.

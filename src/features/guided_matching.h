@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "features/database.h"
 
 namespace psfm {
@@ -29,6 +30,14 @@ struct GuidedMatchingOptions {
   bool cross_check = true;    // the match must also be the best candidate the other way
   void Check() const;         // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): round-trip test.
+PSFM_VISIT_FIELDS(GuidedMatchingOptions) {
+  PSFM_FIELD(max_error_px);
+  PSFM_FIELD(max_ratio);
+  PSFM_FIELD(max_distance);
+  PSFM_FIELD(cross_check);
+}
 
 // The geometry the matches must satisfy: x2^T F x1 = 0 (use_homography = false) or x2 ~ H x1.
 struct GuidedGeometry {

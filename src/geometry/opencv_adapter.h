@@ -8,6 +8,8 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
+
 namespace psfm {
 
 struct OpenCvRobustOptions {
@@ -16,6 +18,14 @@ struct OpenCvRobustOptions {
   int max_iterations = 10000;
   uint64_t seed = 0;            // sampler seed (folded to 32 bits for OpenCV)
 };
+
+// The field list (core/fields.h): round-trip test.
+PSFM_VISIT_FIELDS(OpenCvRobustOptions) {
+  PSFM_FIELD(max_error_px);
+  PSFM_FIELD(confidence);
+  PSFM_FIELD(max_iterations);
+  PSFM_FIELD(seed);
+}
 
 struct RobustMatrixResult {
   Eigen::Matrix3d matrix = Eigen::Matrix3d::Zero();

@@ -120,9 +120,24 @@ struct MergeOptions {
   // Self-calibration in the final BA (off: fixed intrinsics), bounded around camera_priors
   // (cameras without a prior there: around their values in the merged model).
   SelfCalibrationOptions self_calibration;
+  // Run data, not an option: the pipeline fills it from the database's cameras (pipeline.cc), so
+  // it is not in the field list below (no JSON, no flag; option_fields_test counts it apart).
   std::map<camera_t, Camera> camera_priors;
   void Check() const;
 };
+
+// The field list (core/fields.h): JSON, round-trip test; every member but camera_priors.
+PSFM_VISIT_FIELDS(MergeOptions) {
+  PSFM_FIELD(alignment);
+  PSFM_FIELD(register_remaining);
+  PSFM_FIELD(resect_unregistered);
+  PSFM_FIELD(max_retry_rounds);
+  PSFM_FIELD(track_completion);
+  PSFM_FIELD(final_bundle_adjustment);
+  PSFM_FIELD(filter_max_reproj_error_px);
+  PSFM_FIELD(ba);
+  PSFM_FIELD(self_calibration);
+}
 
 struct MergeStep {
   std::string name;

@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "core/fields.h"
 #include "core/progress.h"
 #include "features/extraction.h"
 #include "features/matcher.h"
@@ -31,6 +32,7 @@
 namespace psfm {
 
 enum class ReconstructMode { kParallel, kIncremental };
+constexpr int EnumCount(ReconstructMode) { return 2; }  // values are 0 .. count - 1 (JSON range check)
 
 struct PipelineOptions {
   std::string image_dir;      // images (optional when the database already has matches)
@@ -60,6 +62,30 @@ struct PipelineOptions {
   bool immutable_database = false;
   void Check() const;                 // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): JSON, round-trip test, the plain flags of `reconstruct`
+// (tools/option_flags.h PipelineFieldFlags).
+PSFM_VISIT_FIELDS(PipelineOptions) {
+  PSFM_FIELD(image_dir);
+  PSFM_FIELD(output_dir);
+  PSFM_FIELD(database_path);
+  PSFM_FIELD(mode);
+  PSFM_FIELD(num_threads);
+  PSFM_FIELD(seed);
+  PSFM_FIELD(extraction);
+  PSFM_FIELD(retrieval);
+  PSFM_FIELD(auto_tree);
+  PSFM_FIELD(gps_pairs);
+  PSFM_FIELD(gps_pair);
+  PSFM_FIELD(matching);
+  PSFM_FIELD(graph);
+  PSFM_FIELD(wcds);
+  PSFM_FIELD(clustering);
+  PSFM_FIELD(mapper);
+  PSFM_FIELD(merge);
+  PSFM_FIELD(gps);
+  PSFM_FIELD(immutable_database);
+}
 
 // How RunReconstructionPipeline opens the database: kCreate with an image folder; else kReadOnly,
 // or with immutable_database DatabaseModeForJobs (kImmutable, unless a -wal file beside it still

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "core/fields.h"
 #include "mapper/mapper_options.h"
 #include "parallel/match_source.h"
 #include "scene/scene.h"
@@ -27,6 +28,13 @@ struct RegisterRemainingOptions {
   uint64_t seed = 0;                // resection RANSAC streams derive from (seed, image id)
   void Check() const;               // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): JSON, round-trip test.
+PSFM_VISIT_FIELDS(RegisterRemainingOptions) {
+  PSFM_FIELD(mapper);
+  PSFM_FIELD(max_passes);
+  PSFM_FIELD(seed);
+}
 
 struct RegisterRemainingReport {
   std::vector<image_t> registered;            // in registration order

@@ -16,6 +16,7 @@
 #include <map>
 #include <set>
 
+#include "core/fields.h"
 #include "mapper/mapper_options.h"
 #include "parallel/match_source.h"
 #include "scene/scene.h"
@@ -29,6 +30,13 @@ struct TrackCompletionOptions {
   bool cross_model_pairs_only = true;
   void Check() const {}
 };
+
+// The field list (core/fields.h): JSON, round-trip test (--track-completion of reconstruct sets
+// both members from one word, so it is no FieldFlag).
+PSFM_VISIT_FIELDS(TrackCompletionOptions) {
+  PSFM_FIELD(enabled);
+  PSFM_FIELD(cross_model_pairs_only);
+}
 
 struct TrackCompletionReport {
   size_t num_pairs = 0;        // pairs in the completion graph

@@ -1,5 +1,6 @@
-// The field lists of the extraction, matching, retrieval, match-graph, WCDS, clustering, GPS,
-// geo-referencing, synthetic-data and comparison options (core/fields.h) name every member, and every field survives the JSON of the field lists
+// The field lists of the extraction, matching (with guided matching and the OpenCV estimators),
+// retrieval, match-graph, WCDS, clustering, GPS, merging (alignment, resection, track
+// completion), pipeline, geo-referencing, synthetic-data and comparison options (core/fields.h) name every member, and every field survives the JSON of the field lists
 // (parallel/fields_json.h) with a non-default value, compared field by field. The CLI side of
 // the same lists is tested in tests/tools/field_flags_test.cc.
 // GCC 12 at -O3 reports SurveyOptions' std::string members as maybe used uninitialized where a
@@ -7,7 +8,9 @@
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #endif
+#include <map>
 #include <string>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -15,8 +18,10 @@
 
 #include "core/check.h"
 #include "features/extraction.h"
+#include "features/guided_matching.h"
 #include "features/matcher.h"
 #include "features/sift.h"
+#include "geometry/opencv_adapter.h"
 #include "geometry/ransac.h"
 #include "geometry/triangulation.h"
 #include "georef/georeference.h"
@@ -26,7 +31,10 @@
 #include "parallel/match_graph.h"
 #include "parallel/merging.h"
 #include "parallel/normalized_cut.h"
+#include "parallel/pipeline.h"
+#include "parallel/register_remaining.h"
 #include "parallel/run_report.h"
+#include "parallel/track_completion.h"
 #include "parallel/wcds.h"
 #include "retrieval/gps_pairs.h"
 #include "retrieval/inverted_index.h"
@@ -55,7 +63,9 @@ using OptionTypes =
                      NormalizedCutOptions, GpsAlignmentOptions, FeatureMatchingOptions, TwoViewOptions,
                      MatchingOptions, StageRecord, ModelMetrics, RansacOptions, TriangulationOptions,
                      FlightPlanOptions, TerrainOptions, RenderOptions, SurveyOptions, SyntheticBlockOptions,
-                     ModelCompareOptions, GeoreferenceOptions, AbsoluteBundleAdjustmentOptions>;
+                     ModelCompareOptions, GeoreferenceOptions, AbsoluteBundleAdjustmentOptions,
+                     GuidedMatchingOptions, OpenCvRobustOptions, TrackCompletionOptions, RegisterRemainingOptions,
+                     MergeOptions, PipelineOptions>;
 TYPED_TEST_SUITE(OptionFields, OptionTypes);
 
 // The member count of the structs with a constructor (not aggregates, so MemberCount cannot
@@ -64,6 +74,11 @@ size_t NumMembers(const GeoreferenceOptions*) { return 13; }
 size_t NumMembers(const AbsoluteBundleAdjustmentOptions*) {  // its base's members, none of its own
   static_assert(sizeof(AbsoluteBundleAdjustmentOptions) == sizeof(BundleAdjustmentOptions));
   return MemberCount<BundleAdjustmentOptions>();
+}
+// camera_priors is run data (the pipeline fills it from the database), not in the field list.
+size_t NumMembers(const MergeOptions*) {
+  static_assert(std::is_same_v<decltype(MergeOptions::camera_priors), std::map<camera_t, Camera>>);
+  return MemberCount<MergeOptions>() - 1;
 }
 template <typename T>
 size_t NumMembers(const T*) {
@@ -100,6 +115,27 @@ TEST(OptionFields, NestedStructsAreObjectsOfTheirFields) {
   EXPECT_EQ(LeafNames<AutoTreeOptions>().front(), "tree.branching");
   EXPECT_EQ(FieldToJson(AutoTreeOptions{}).at("tree").at("branching"), 10);
   EXPECT_EQ(FieldListName(static_cast<const NormalizedCutOptions*>(nullptr)), std::string("NormalizedCutOptions"));
+}
+
+// The nested options of the merge and pipeline lists are objects of their own lists; the mode
+// enum is its integer and is range-checked; camera_priors has no key.
+TEST(OptionFields, MergeAndPipelineJson) {
+  EXPECT_EQ(MemberCount<MergeOptions>(), 10u);
+  const nlohmann::json merge = FieldToJson(MergeOptions{});
+  EXPECT_FALSE(merge.contains("camera_priors"));
+  EXPECT_EQ(merge.at("register_remaining").at("mapper").size(), FieldToJson(IncrementalMapperOptions{}).size());
+  EXPECT_EQ(merge.at("track_completion").at("cross_model_pairs_only"), true);
+  EXPECT_EQ(merge.at("alignment").at("max_error_px"), 1.8);
+  const nlohmann::json pipeline = FieldToJson(PipelineOptions{});
+  EXPECT_EQ(pipeline.at("mode"), 0);
+  EXPECT_EQ(pipeline.at("merge"), merge);
+  EXPECT_EQ(LeafNames<PipelineOptions>().front(), "image_dir");
+  PipelineOptions back;
+  FieldFromJson(nlohmann::json::parse(R"({"mode": 1})"), "pipeline", &back);
+  EXPECT_EQ(back.mode, ReconstructMode::kIncremental);
+  EXPECT_THROW(FieldFromJson(nlohmann::json::parse(R"({"mode": 2})"), "pipeline", &back), InputError);
+  EXPECT_THROW(FieldFromJson(nlohmann::json::parse(R"({"merge": {"track_completion": 1}})"), "pipeline", &back),
+               InputError);
 }
 
 // GpsAlignmentReport's list leaves out georef (its own JSON, written only on success).
@@ -257,6 +293,9 @@ TEST(OptionFields, CheckNamesTheFieldByStructAndMember) {
       {CheckMessage<SurveyOptions>([](SurveyOptions* o) { o->jpeg_quality = 0; }), "SurveyOptions.jpeg_quality"},
       {CheckMessage<SyntheticBlockOptions>([](SyntheticBlockOptions* o) { o->noise_px = -1; }),
        "SyntheticBlockOptions.noise_px"},
+      {CheckMessage<GuidedMatchingOptions>([](GuidedMatchingOptions* o) { o->max_ratio = 2; }),
+       "GuidedMatchingOptions.max_ratio"},
+      {CheckMessage<MergeOptions>([](MergeOptions* o) { o->alignment.min_inliers = 0; }), "AlignmentOptions.min_inliers"},
       {CheckMessage<ModelCompareOptions>([](ModelCompareOptions* o) { o->max_alignment_error_gsd = 0; }),
        "ModelCompareOptions.max_alignment_error_gsd"},
   };

@@ -15,9 +15,11 @@
 #include <gtest/gtest.h>
 
 #include "features/extraction.h"
+#include "features/matcher.h"
 #include "georef/georeference.h"
 #include "parallel/match_graph.h"
 #include "parallel/normalized_cut.h"
+#include "parallel/pipeline.h"
 #include "parallel/wcds.h"
 #include "retrieval/pair_selection.h"
 #include "synth/model_compare.h"
@@ -59,7 +61,7 @@ void ExpectFlagsSetTheirFields(const std::vector<FieldFlag>& table) {
   std::vector<std::string> args = {"psfm"};
   std::vector<std::string> fields;
   for (const FieldFlag& f : table) {
-    args.push_back(f.flag);
+    args.push_back(f.flag[0] == '!' ? f.flag.substr(1) : f.flag);  // "!--no-x": CLI11's negated flag
     const std::string value = ValueText(expected, f.field);
     if (!value.empty()) args.push_back(value);
     fields.push_back(f.field);
@@ -90,6 +92,9 @@ TEST(FieldFlags, CommandTablesSetTheirFields) {
   for (const auto* table : {&BlockSizeFieldFlags(), &BlockFieldFlags(), &BlockSeedFieldFlags()})
     ExpectFlagsSetTheirFields<SyntheticBlockOptions>(*table);
   ExpectFlagsSetTheirFields<ModelCompareOptions>(CompareFieldFlags());
+  ExpectFlagsSetTheirFields<MatchingOptions>(MatchFieldFlags());  // with the negated --no-guided
+  for (const auto* table : {&PipelineInputFieldFlags(), &PipelineSeedFieldFlags(), &PipelineCalibrationFieldFlags()})
+    ExpectFlagsSetTheirFields<PipelineOptions>(*table);
   for (const auto* table : {&SlurmWaitFieldFlags(), &SlurmJobFieldFlags(), &SlurmShardFieldFlags()})
     ExpectFlagsSetTheirFields<SlurmOptions>(*table);
 }
@@ -113,6 +118,16 @@ TEST(FieldFlags, NamesAreThoseOfTheCheckMessages) {
   EXPECT_EQ(georef[0], std::make_pair(std::string("GeoreferenceOptions.gcp_sigma_m"), std::string("--gcp-sigma-m")));
   EXPECT_EQ(georef[3], std::make_pair(std::string("RansacOptions.max_error"), std::string("--gps-inlier-m")));
   EXPECT_EQ(FieldFlagNames<SurveyOptions>(SurveyFieldFlags())[1].first, "FlightPlanOptions.image_width");
+  // reconstruct's flags on PipelineOptions keep the names of the nested structs' Check() messages.
+  const auto seed = FieldFlagNames<PipelineOptions>(PipelineSeedFieldFlags());
+  EXPECT_EQ(seed[0], std::make_pair(std::string("PipelineOptions.seed"), std::string("--seed")));
+  EXPECT_EQ(seed[1], std::make_pair(std::string("AlignmentOptions.max_error_px"), std::string("--merge-max-error")));
+  const auto calibration = FieldFlagNames<PipelineOptions>(PipelineCalibrationFieldFlags());
+  EXPECT_EQ(calibration[0].first, "SelfCalibrationOptions.refine_principal_point");
+  EXPECT_EQ(calibration[1].first, "GpsAlignmentOptions.prior_sigma_m");
+  EXPECT_EQ(calibration[2].first, "GpsPairOptions.num_neighbors");
+  EXPECT_EQ(FieldFlagNames<MatchingOptions>(MatchFieldFlags()).back(),
+            std::make_pair(std::string("MatchingOptions.guided_matching"), std::string("--no-guided")));
   EXPECT_THROW(FieldFlagNames<WcdsOptions>({{"no_such_field", "--x", ""}}), std::logic_error);
 }
 
