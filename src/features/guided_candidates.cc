@@ -274,34 +274,44 @@ bool UsableGeometry(const GuidedGeometry& geometry) {
   return geometry.F.allFinite() && !geometry.F.isZero();
 }
 
+// The checks and the pair test both entry points share; `fill` appends the candidates.
+template <typename Fill>
+std::vector<std::pair<int, int>> CandidatesWith(const std::vector<Eigen::Vector2d>& points1,
+                                                const std::vector<Eigen::Vector2d>& points2,
+                                                const GuidedGeometry& geometry, double max_error_px, Fill fill) {
+  PSFM_CHECK(max_error_px > 0);
+  std::vector<std::pair<int, int>> out;
+  if (points1.empty() || points2.empty() || !UsableGeometry(geometry)) return out;
+  const PairTest test(points1, points2, geometry, max_error_px);
+  fill(test, &out);
+  return out;
+}
+
 }  // namespace
 
 std::vector<std::pair<int, int>> GuidedCandidates(const std::vector<Eigen::Vector2d>& points1,
                                                   const std::vector<Eigen::Vector2d>& points2,
                                                   const GuidedGeometry& geometry, double max_error_px) {
-  PSFM_CHECK(max_error_px > 0);
-  std::vector<std::pair<int, int>> out;
-  if (points1.empty() || points2.empty() || !UsableGeometry(geometry)) return out;
-  const PairTest test(points1, points2, geometry, max_error_px);
-  out.reserve(16 * points1.size());  // a few dozen candidates per feature on real images
-  if (geometry.use_homography) HomographyCandidates(test, &out);
-  else FundamentalCandidates(test, geometry.F, &out);
-  return out;
+  return CandidatesWith(points1, points2, geometry, max_error_px,
+                        [&](const PairTest& test, std::vector<std::pair<int, int>>* out) {
+                          out->reserve(16 * points1.size());  // a few dozen candidates per feature on real images
+                          if (geometry.use_homography) HomographyCandidates(test, out);
+                          else FundamentalCandidates(test, geometry.F, out);
+                        });
 }
 
 std::vector<std::pair<int, int>> GuidedCandidatesNaive(const std::vector<Eigen::Vector2d>& points1,
                                                        const std::vector<Eigen::Vector2d>& points2,
                                                        const GuidedGeometry& geometry, double max_error_px) {
-  PSFM_CHECK(max_error_px > 0);
-  std::vector<std::pair<int, int>> out;
-  if (points1.empty() || points2.empty() || !UsableGeometry(geometry)) return out;
-  const PairTest test(points1, points2, geometry, max_error_px);
-  for (size_t i = 0; i < points1.size(); ++i) {
-    if (!test.has_forward[i]) continue;
-    for (size_t j = 0; j < points2.size(); ++j)
-      if (test.Accept(static_cast<int>(i), static_cast<int>(j))) out.emplace_back(static_cast<int>(i), static_cast<int>(j));
-  }
-  return out;
+  return CandidatesWith(points1, points2, geometry, max_error_px,
+                        [&](const PairTest& test, std::vector<std::pair<int, int>>* out) {
+                          for (size_t i = 0; i < points1.size(); ++i) {
+                            if (!test.has_forward[i]) continue;
+                            for (size_t j = 0; j < points2.size(); ++j)
+                              if (test.Accept(static_cast<int>(i), static_cast<int>(j)))
+                                out->emplace_back(static_cast<int>(i), static_cast<int>(j));
+                          }
+                        });
 }
 
 }  // namespace psfm
