@@ -11,6 +11,7 @@
 #include "features/pairs_io.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
+#include "tools/option_flags.h"
 #include "tools/output_guard.h"
 
 namespace psfm::cli {
@@ -57,23 +58,12 @@ int RunMatch(MatchCommandOptions o) {
       s.num_pairs_verified > 0 ? static_cast<double>(s.num_inliers) / s.num_pairs_verified : 0.0, s.seconds,
       s.seconds > 0 ? processed / s.seconds : 0.0);
   const double busy = s.matching_seconds + s.verification_seconds;
-  std::printf("match: engine %s, putative matching %.1f thread-s, verification %.1f thread-s (%.0f%% of the stage), "
-              "peak memory %.0f MiB\n",
+  std::printf("match: engine %s, putative matching %.1f thread-s, verification %.1f thread-s (%.0f%% of the stage, "
+              "guided matching %.1f thread-s of it), peak memory %.0f MiB\n",
               MatcherEngineName(o.matching.matching.engine), s.matching_seconds, s.verification_seconds,
-              busy > 0 ? 100.0 * s.verification_seconds / busy : 0.0, s.peak_memory_bytes / 1048576.0);
+              busy > 0 ? 100.0 * s.verification_seconds / busy : 0.0, s.guided_seconds,
+              s.peak_memory_bytes / 1048576.0);
   return 0;
-}
-
-// The matching options `match` exposes (tools/field_flags.h).
-const std::vector<FieldFlag>& MatchFieldFlags() {
-  static const std::vector<FieldFlag> table = {
-      {"matching.max_ratio", "--ratio", "Lowe ratio test: max nearest / second-nearest distance"},
-      {"matching.max_distance", "--max-distance", "Max descriptor distance (L2 between unit-norm RootSIFT)"},
-      {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
-      {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
-      {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
-  };
-  return table;
 }
 
 const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify image pairs of a database",
@@ -87,9 +77,6 @@ const RegisterCommand kRegisterMatch({"match", "Match and geometrically verify i
                  "Nearest-neighbour engine: exact (blocked GEMM, recall 1) or flann (approximate k-d trees)")
       ->capture_default_str();
   AddFieldFlags(app, &o->matching, MatchFieldFlags());
-  app.add_flag("!--no-guided", o->matching.guided_matching,
-               "Keep the verified inliers of the putative matches only; by default the pair's features are "
-               "re-matched among the candidates the verified geometry allows (guided matching)");
   return [o]() {
     o->matching.matching.seed = o->matching.verification.seed;
     return RunMatch(*o);

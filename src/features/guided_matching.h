@@ -6,9 +6,9 @@
 // says where its match is. Here, for every feature of image 1, the candidates are the features of
 // image 2 within max_error_px of its epipolar line (F) or of its transfer (H), and the same way
 // back; the ratio test, the distance test and the cross check are run among those candidates
-// only. Candidates are found through a grid over image 2 (resp. 1), so the cost is about the
-// number of features times the number of features in one epipolar band (a few dozen), a small
-// fraction of the putative matcher's all-pairs product.
+// only. Candidates come from an index of image 2's points about the epipole (guided_candidates.h),
+// so the cost is about the number of features times the number of features in one epipolar band
+// (a few dozen), a small fraction of the putative matcher's all-pairs product.
 //
 // Coordinates are undistorted pixels (geometry/two_view.h UndistortedPixels), the frame in
 // which VerifyTwoView's F and H are estimated.
@@ -18,6 +18,7 @@
 
 #include <Eigen/Core>
 
+#include "core/fields.h"
 #include "features/database.h"
 
 namespace psfm {
@@ -29,6 +30,14 @@ struct GuidedMatchingOptions {
   bool cross_check = true;    // the match must also be the best candidate the other way
   void Check() const;         // throws InputError naming the bad field
 };
+
+// The field list (core/fields.h): round-trip test.
+PSFM_VISIT_FIELDS(GuidedMatchingOptions) {
+  PSFM_FIELD(max_error_px);
+  PSFM_FIELD(max_ratio);
+  PSFM_FIELD(max_distance);
+  PSFM_FIELD(cross_check);
+}
 
 // The geometry the matches must satisfy: x2^T F x1 = 0 (use_homography = false) or x2 ~ H x1.
 struct GuidedGeometry {
