@@ -66,13 +66,21 @@ std::optional<std::string> ProgressLines::Next(const std::string& stage, size_t 
   // A rate needs a measured interval: a stage whose first report is already its last has none.
   const bool timed = elapsed >= 1e-3;
   const double rate = timed ? done / elapsed : 0.0;
+  // Slow stages (a mapper job registers an image every few seconds) read per minute or hour.
+  char rate_text[32];
+  if (rate >= 0.1 || rate == 0.0)
+    std::snprintf(rate_text, sizeof(rate_text), "%.1f/s", rate);
+  else if (rate * 60 >= 0.1)
+    std::snprintf(rate_text, sizeof(rate_text), "%.1f/min", rate * 60);
+  else
+    std::snprintf(rate_text, sizeof(rate_text), "%.1f/h", rate * 3600);
   char line[256];
   if (total > 0) {
     const double frac = std::min(1.0, static_cast<double>(done) / total);
     char rate_eta[64] = "";
     if (timed)
-      std::snprintf(rate_eta, sizeof(rate_eta), ", %.1f/s, ETA %.0fs",
-                    rate, rate > 0 ? (total - std::min(done, total)) / rate : 0.0);
+      std::snprintf(rate_eta, sizeof(rate_eta), ", %s, ETA %.0fs", rate_text,
+                    rate > 0 ? (total - std::min(done, total)) / rate : 0.0);
     if (tty_) {
       const int width = 30, filled = static_cast<int>(frac * width);
       std::string bar(filled, '#');
@@ -84,8 +92,8 @@ std::optional<std::string> ProgressLines::Next(const std::string& stage, size_t 
                     rate_eta);
     }
   } else {
-    std::snprintf(line, sizeof(line), tty_ ? "\r%-22s %zu (%.1f/s)   " : "%s: %zu (%.1f/s)\n", stage.c_str(), done,
-                  rate);
+    std::snprintf(line, sizeof(line), tty_ ? "\r%-22s %zu (%s)   " : "%s: %zu (%s)\n", stage.c_str(), done,
+                  rate_text);
   }
   return std::string(line);
 }

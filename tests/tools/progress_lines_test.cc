@@ -25,6 +25,15 @@ TEST(ProgressLines, NoRateForAStageFirstReportedAsFinished) {
   EXPECT_FALSE(lines.Next("Query", 75, 75, 1.0).has_value());
 }
 
+TEST(ProgressLines, SlowStagesReadPerMinuteOrHour) {
+  ProgressLines lines(false);
+  EXPECT_EQ(*lines.Next("map", 0, 28, 0.0), "map: 0/28 (0.0%)\n");
+  EXPECT_EQ(*lines.Next("map", 3, 28, 60.0), "map: 3/28 (10.7%, 3.0/min, ETA 500s)\n");
+  ProgressLines slow(false);
+  EXPECT_EQ(*slow.Next("job", 0, 10, 0.0), "job: 0/10 (0.0%)\n");
+  EXPECT_EQ(*slow.Next("job", 1, 10, 3600.0), "job: 1/10 (10.0%, 1.0/h, ETA 32400s)\n");
+}
+
 TEST(ProgressLines, TerminalBarEndsTheLineWhenFinished) {
   ProgressLines lines(true);
   const std::string half = *lines.Next("extract", 0, 2, 0.0);
