@@ -13,6 +13,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <Eigen/Eigenvalues>
+
 #include "core/check.h"
 #include "geometry/similarity.h"
 
@@ -140,23 +142,143 @@ std::optional<Eigen::Vector3d> TriangulateGcp(const Reconstruction& rec,
   return TriangulatePoint(cams, normalized, options);
 }
 
-// Triangulates every GCP in `rec` (local frame) and fills the control/check residual lists.
+// The geometry of one GCP triangulated at x (GeoreferenceOptions::gcp_max_error_px).
+struct GcpGeometry {
+  double max_error_px = 0;  // largest reprojection error of the observations
+  size_t worst = 0;         // the observation with that error
+  double max_angle_deg = 0;
+  double sigma_per_px = std::numeric_limits<double>::infinity();  // model units per pixel
+};
+
+GcpGeometry MeasureGcp(const Reconstruction& rec, const std::vector<ControlPointObservation>& observations,
+                       const Eigen::Vector3d& x) {
+  GcpGeometry g;
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  std::vector<Eigen::Vector3d> centers;
+  for (size_t i = 0; i < observations.size(); ++i) {
+    const Image& image = rec.images.at(observations[i].image_id);
+    const Camera& camera = rec.cameras.at(image.camera_id);
+    const Eigen::Vector3d p = image.cam_from_world * x;
+    Eigen::Vector2d pixel;
+    const double error = ProjectToImage(camera, p, &pixel) ? (pixel - observations[i].xy).norm()
+                                                           : std::numeric_limits<double>::infinity();
+    if (i == 0 || error > g.max_error_px) g.max_error_px = error, g.worst = i;
+    if (p.z() > 0) {
+      // Pinhole Jacobian of the pixel with respect to the point (distortion left out: this is
+      // an uncertainty, not a residual).
+      Eigen::Matrix<double, 2, 3> d;
+      d << 1, 0, -p.x() / p.z(), 0, 1, -p.y() / p.z();
+      const Eigen::Matrix<double, 2, 3> j =
+          (camera.MeanFocal() / p.z()) * d * image.cam_from_world.rotation.toRotationMatrix();
+      information += j.transpose() * j;
+    }
+    centers.push_back(ProjectionCenter(image.cam_from_world));
+  }
+  for (size_t a = 0; a < centers.size(); ++a)
+    for (size_t b = a + 1; b < centers.size(); ++b)
+      g.max_angle_deg = std::max(g.max_angle_deg, TriangulationAngleDeg(centers[a], centers[b], x));
+  const double smallest = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(information).eigenvalues()(0);
+  if (smallest > 0) g.sigma_per_px = 1.0 / std::sqrt(smallest);
+  return g;
+}
+
+// The pixel threshold of gcp_max_error_px for this model's GCP coordinates.
+double GcpErrorThresholdPx(const Reconstruction& rec, const ResolvedGcp& g, const GeoreferenceOptions& options) {
+  double scale = 1;
+  if (options.gcp_image_long_side_px > 0 && !g.observations.empty()) {
+    const Camera& camera = rec.cameras.at(rec.images.at(g.observations.front().image_id).camera_id);
+    scale = std::max(1.0, std::max(camera.width, camera.height) / options.gcp_image_long_side_px);
+  }
+  return options.gcp_max_error_px * scale;
+}
+
+// The triangulation checks of every GCP in the unreferenced model (see gcp_max_error_px): drops
+// observations that disagree with the others (warned, listed in the report) and returns the
+// flagged GCPs, name -> reason.
+std::map<std::string, std::string> CheckGcpTriangulations(const Reconstruction& rec, const GeoreferenceOptions& options,
+                                                          std::vector<ResolvedGcp>* gcps, GeoreferenceReport* report) {
+  std::map<std::string, std::string> flags;
+  const double gsd = EstimateGsd(rec);
+  for (ResolvedGcp& g : *gcps) {
+    if (g.observations.size() < 2) continue;
+    const double threshold = GcpErrorThresholdPx(rec, g, options);
+    auto x = TriangulateGcp(rec, g.observations, options.triangulation);
+    GcpGeometry geometry = x ? MeasureGcp(rec, g.observations, *x) : GcpGeometry{};
+    // Leave-one-out: drop the observation without which the others agree best.
+    while (x && geometry.max_error_px > threshold && g.observations.size() >= 3) {
+      size_t best = 0;
+      std::optional<Eigen::Vector3d> best_x;
+      GcpGeometry best_geometry;
+      best_geometry.max_error_px = std::numeric_limits<double>::infinity();
+      for (size_t k = 0; k < g.observations.size(); ++k) {
+        std::vector<ControlPointObservation> rest = g.observations;
+        rest.erase(rest.begin() + static_cast<std::ptrdiff_t>(k));
+        auto y = TriangulateGcp(rec, rest, options.triangulation);
+        if (!y) continue;
+        const GcpGeometry gy = MeasureGcp(rec, rest, *y);
+        if (gy.max_error_px < best_geometry.max_error_px) best = k, best_x = y, best_geometry = gy;
+      }
+      if (!best_x) break;
+      const ControlPointObservation dropped = g.observations[best];
+      std::vector<ControlPointObservation> rest = g.observations;
+      rest.erase(rest.begin() + static_cast<std::ptrdiff_t>(best));
+      Eigen::Vector2d pixel;
+      const Image& image = rec.images.at(dropped.image_id);
+      const double off = ProjectToImage(rec.cameras.at(image.camera_id), image.cam_from_world * *best_x, &pixel)
+                             ? (pixel - dropped.xy).norm()
+                             : std::numeric_limits<double>::infinity();
+      char buf[160];
+      std::snprintf(buf, sizeof(buf), "%.1f px", off);
+      report->warnings.push_back("GCP '" + g.name + "': its observation in '" + image.name + "' is " + buf +
+                                 " from where the other " + std::to_string(rest.size()) +
+                                 " observations put the point; dropped");
+      report->dropped_observations.push_back(g.name + ": " + image.name);
+      g.observations = std::move(rest);
+      x = best_x;
+      geometry = best_geometry;
+    }
+    if (!x) continue;  // reported where the triangulation is needed
+    char buf[256];
+    if (geometry.max_error_px > threshold) {
+      std::snprintf(buf, sizeof(buf), "its %zu observations disagree: one reprojects %.1f px off (threshold %.1f px)",
+                    g.observations.size(), geometry.max_error_px, threshold);
+      flags[g.name] = buf;
+    } else if (gsd > 0 && geometry.sigma_per_px > options.gcp_weak_sigma_gsd * gsd) {
+      std::snprintf(buf, sizeof(buf),
+                    "weak ray geometry: %zu rays, largest angle %.1f deg; the point moves %.1f GSD per pixel of "
+                    "image error (threshold %.1f)",
+                    g.observations.size(), geometry.max_angle_deg, geometry.sigma_per_px / gsd,
+                    options.gcp_weak_sigma_gsd);
+      flags[g.name] = buf;
+    }
+  }
+  return flags;
+}
+
+// Triangulates every GCP in `rec` (local frame) and fills the control/check residual lists;
+// the GCPs named in `flags` are marked flagged with the reason.
 void CompareGcps(const Reconstruction& rec, const std::vector<ResolvedGcp>& gcps, const GeoreferenceOptions& options,
-                 GeoreferenceReport* report) {
+                 const std::map<std::string, std::string>& flags, GeoreferenceReport* report) {
   report->control_points.clear();
   report->check_points.clear();
+  const double gsd = EstimateGsd(rec);
   for (const auto& g : gcps) {
     PointResidual r;
     r.name = g.name;
     r.control = g.control;
     r.num_observations = g.observations.size();
     r.surveyed = g.surveyed_local;
+    if (auto it = flags.find(g.name); it != flags.end()) r.flagged = true, r.flag_reason = it->second;
     if (g.observations.size() < 2) {
       // Warned about in ResolveGcps.
     } else if (auto x = TriangulateGcp(rec, g.observations, options.triangulation)) {
       r.valid = true;
       r.estimated = *x;
       r.residual_m = *x - g.surveyed_local;
+      const GcpGeometry geometry = MeasureGcp(rec, g.observations, *x);
+      r.max_reprojection_px = geometry.max_error_px;
+      r.max_ray_angle_deg = geometry.max_angle_deg;
+      r.sigma_per_px_gsd = gsd > 0 && std::isfinite(geometry.sigma_per_px) ? geometry.sigma_per_px / gsd : 0;
     } else {
       report->warnings.push_back("GCP '" + g.name + "' could not be triangulated in the geo-referenced model");
     }
@@ -243,7 +365,8 @@ namespace {
 // Similarity on the GCPs of `resolved` marked control, absolute BA, comparison of all GCPs.
 // report->frame must be set; false with report->message when the geometry is degenerate.
 bool AdjustToControlPoints(const Reconstruction& rec, const std::vector<ResolvedGcp>& resolved,
-                           const GeoreferenceOptions& options, GeoreferenceResult* result) {
+                           const GeoreferenceOptions& options, const std::map<std::string, std::string>& flags,
+                           GeoreferenceResult* result) {
   GeoreferenceReport& report = result->report;
   // Similarity on the control points triangulated in the unreferenced model (Eq. 7).
   std::vector<Eigen::Vector3d> model_xyz, local_xyz;
@@ -281,7 +404,7 @@ bool AdjustToControlPoints(const Reconstruction& rec, const std::vector<Resolved
       return false;
     }
   }
-  CompareGcps(result->model, resolved, options, &report);
+  CompareGcps(result->model, resolved, options, flags, &report);
   report.gsd_m = options.gsd_m > 0 ? options.gsd_m : EstimateGsd(result->model);
   return true;
 }
@@ -358,54 +481,74 @@ GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList
   report.mode = "gcp";
   std::vector<ResolvedGcp> resolved = ResolveGcps(rec, gcps, control_names, options.gcp_image_long_side_px,
                                                   &report.frame, &report.warnings);
+  const std::map<std::string, std::string> checks = CheckGcpTriangulations(rec, options, &resolved, &report);
   double gsd_m = 0;
-  const std::map<std::string, double> flagged = FindControlOutliers(rec, resolved, options, &gsd_m);
+  const std::map<std::string, double> outliers = FindControlOutliers(rec, resolved, options, &gsd_m);
+  // Flagged GCPs, name -> reason: control points by either rule, check points by the checks.
+  std::map<std::string, std::string> flags, control_flags;
   size_t num_control = 0;
-  for (const auto& g : resolved) num_control += g.control;
-  const bool refit = !flagged.empty() && options.refit_without_flagged && num_control - flagged.size() >= kMinControlPoints;
-  for (const auto& [name, residual_m] : flagged) {
-    std::ostringstream s;
-    s << "control point '" << name << "' is off by " << FormatLength(residual_m, gsd_m)
-      << " from the similarity fitted robustly to the control points (more than " << options.outlier_ratio
-      << "x their median and " << options.outlier_min_gsd
-      << " GSD): probably a wrong surveyed coordinate or image measurement; "
-      << (refit ? "left out of the adjustment (listed as a flagged control point)"
-                : "kept (fewer than 3 control points would remain), the model may be distorted");
-    report.warnings.push_back(s.str());
+  for (const auto& g : resolved) {
+    num_control += g.control;
+    auto it = checks.find(g.name);
+    if (it != checks.end()) (g.control ? control_flags : flags)[g.name] = it->second;
   }
+  for (const auto& [name, residual_m] : outliers) {
+    std::ostringstream s;
+    s << "off by " << FormatLength(residual_m, gsd_m) << " from the similarity fitted robustly to the control points (more than "
+      << options.outlier_ratio << "x their median and " << options.outlier_min_gsd
+      << " GSD): probably a wrong surveyed coordinate or image measurement";
+    std::string& reason = control_flags[name];
+    reason = reason.empty() ? s.str() : reason + "; " + s.str();
+  }
+  const bool refit = !control_flags.empty() && options.refit_without_flagged &&
+                     num_control - control_flags.size() >= kMinControlPoints;
+  for (const auto& [name, reason] : control_flags) {
+    report.warnings.push_back("control point '" + name + "' is " + (outliers.count(name) ? "" : "flagged: ") + reason +
+                              "; " +
+                              (refit ? "left out of the adjustment (listed as a flagged control point)"
+                                     : "kept (fewer than 3 control points would remain), the model may be distorted"));
+  }
+  for (const auto& [name, reason] : flags)
+    report.warnings.push_back("check point '" + name + "' is flagged: " + reason +
+                              "; listed, and left out of the check-point statistics");
+  flags.insert(control_flags.begin(), control_flags.end());
   if (refit)
     for (auto& g : resolved)
-      if (flagged.count(g.name) > 0) g.control = false;
-  if (!AdjustToControlPoints(rec, resolved, options, &result)) return result;
+      if (control_flags.count(g.name) > 0) g.control = false;
+  if (!AdjustToControlPoints(rec, resolved, options, flags, &result)) return result;
   if (report.ba_run && report.ba.final_rmse_px > std::max(3 * report.ba.initial_rmse_px, report.ba.initial_rmse_px + 2)) {
     std::ostringstream s;
     s << "the absolute BA raised the reprojection RMSE from " << report.ba.initial_rmse_px << " to "
       << report.ba.final_rmse_px << " px: the control points disagree with the model (a wrong control point?)";
     report.warnings.push_back(s.str());
   }
-  if (!flagged.empty()) {
+  if (!control_flags.empty()) {
     // Left out of the adjustment, they were compared as check points: list them as control points.
-    auto& checks = report.check_points;
-    for (auto it = checks.begin(); it != checks.end();) {
-      if (flagged.count(it->name) == 0) {
+    auto& checks_list = report.check_points;
+    for (auto it = checks_list.begin(); it != checks_list.end();) {
+      if (control_flags.count(it->name) == 0) {
         ++it;
         continue;
       }
       report.control_points.push_back(*it);
-      it = checks.erase(it);
+      it = checks_list.erase(it);
     }
     for (auto& r : report.control_points)
-      if (flagged.count(r.name) > 0) r.flagged = r.control = true;
-    for (const auto& [name, residual_m] : flagged) report.flagged_control_points.push_back(name);
+      if (control_flags.count(r.name) > 0) r.flagged = r.control = true;
+    for (const auto& [name, reason] : control_flags) report.flagged_control_points.push_back(name);
     report.refit_without_flagged = refit;
-    report.control_stats = ComputeResidualStatistics(report.control_points);
-    report.check_stats = ComputeResidualStatistics(report.check_points);
   }
+  for (const auto& r : report.check_points)
+    if (r.flagged) report.flagged_check_points.push_back(r.name);
+  report.control_stats = ComputeResidualStatistics(report.control_points);
+  report.check_stats = ComputeResidualStatistics(report.check_points);
   report.success = true;
   report.message = FormatStats("check points", report.check_stats) + "; " +
                    FormatStats("control points", report.control_stats);
-  if (!flagged.empty())
-    report.message += "; " + std::to_string(flagged.size()) + " control point(s) flagged as outliers";
+  if (!control_flags.empty())
+    report.message += "; " + std::to_string(control_flags.size()) + " control point(s) flagged";
+  if (!report.flagged_check_points.empty())
+    report.message += "; " + std::to_string(report.flagged_check_points.size()) + " check point(s) flagged";
   return result;
 }
 
@@ -501,8 +644,17 @@ nlohmann::json ResidualsJson(const std::vector<PointResidual>& list, const Geore
       j["residual_m"] = Vec(r.residual_m);
       j["residual_gsd"] = Vec(r.residual_m / SafeGsd(report));
     }
-    if (report.mode == "gps") j["inlier"] = r.control;
-    else if (r.control) j["flagged"] = r.flagged;
+    if (report.mode == "gps") {
+      j["inlier"] = r.control;
+    } else {
+      j["flagged"] = r.flagged;
+      if (r.flagged) j["flag_reason"] = r.flag_reason;
+      if (r.valid) {
+        j["max_reprojection_px"] = r.max_reprojection_px;
+        j["max_ray_angle_deg"] = r.max_ray_angle_deg;
+        j["sigma_per_px_gsd"] = r.sigma_per_px_gsd;
+      }
+    }
     out.push_back(j);
   }
   return out;
@@ -553,7 +705,7 @@ LocalFrame ReadOffsetFile(const std::string& path) {
 void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path) {
   std::ofstream out = OpenForWriting(path);
   out << "name,type,valid,num_observations,surveyed_x,surveyed_y,surveyed_z,estimated_x,estimated_y,estimated_z,"
-         "dx_m,dy_m,dz_m,dx_gsd,dy_gsd,dz_gsd\n";
+         "dx_m,dy_m,dz_m,dx_gsd,dy_gsd,dz_gsd,max_reprojection_px,max_ray_angle_deg,sigma_per_px_gsd,flag\n";
   const double gsd = SafeGsd(report);
   auto rows = [&](const std::vector<PointResidual>& list, const char* type, const char* other_type) {
     char buf[512];
@@ -561,14 +713,20 @@ void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path
       const Eigen::Vector3d s = report.frame.ToCrs(r.surveyed), e = report.frame.ToCrs(r.estimated);
       const Eigen::Vector3d d = r.residual_m, g = r.residual_m / gsd;
       if (r.valid) {
-        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f\n", s.x(), s.y(),
-                      s.z(), e.x(), e.y(), e.z(), d.x(), d.y(), d.z(), g.x(), g.y(), g.z());
+        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.4f,%.3f,%.3f,%.3f,%.2f,%.2f,%.2f,",
+                      s.x(), s.y(), s.z(), e.x(), e.y(), e.z(), d.x(), d.y(), d.z(), g.x(), g.y(), g.z(),
+                      r.max_reprojection_px, r.max_ray_angle_deg, r.sigma_per_px_gsd);
       } else {
-        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,,,,,,,,,\n", s.x(), s.y(), s.z());
+        std::snprintf(buf, sizeof(buf), ",%.4f,%.4f,%.4f,,,,,,,,,,,,,", s.x(), s.y(), s.z());
       }
-      const char* row_type = r.flagged ? "control_flagged" : other_type != nullptr && !r.control ? other_type : type;
-      out << r.name << "," << row_type << "," << (r.valid ? 1 : 0)
-          << "," << r.num_observations << buf;
+      const std::string row_type = r.flagged ? std::string(type) + "_flagged"
+                                   : other_type != nullptr && !r.control ? other_type
+                                                                         : type;
+      // The reason is free text: commas and quotes would break the row, so it is quoted.
+      std::string reason = r.flag_reason;
+      for (size_t k = 0; (k = reason.find('"', k)) != std::string::npos; k += 2) reason.insert(k, "\"");
+      out << r.name << "," << row_type << "," << (r.valid ? 1 : 0) << "," << r.num_observations << buf
+          << (reason.empty() ? "" : "\"" + reason + "\"") << "\n";
     }
   };
   rows(report.control_points, "control", nullptr);
@@ -640,6 +798,8 @@ std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
     j["control_points"] = ResidualsJson(report.control_points, report);
     j["flagged_control_points"] = report.flagged_control_points;
     j["refit_without_flagged"] = report.refit_without_flagged;
+    j["flagged_check_points"] = report.flagged_check_points;
+    j["dropped_observations"] = report.dropped_observations;
     j["check_points"] = ResidualsJson(report.check_points, report);
     j["accuracy"] = {{"check_points", StatsJson(report.check_stats, gsd)},
                      {"control_points", StatsJson(report.control_stats, gsd)}};

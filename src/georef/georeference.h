@@ -55,6 +55,19 @@ struct GeoreferenceOptions {
   // that one bad point does not distort the model; they are still listed (flagged) with their
   // residual against the adjusted model.
   bool refit_without_flagged = true;
+  // Checks of every GCP's triangulation in the model (issue 13). An observation reprojecting
+  // farther than gcp_max_error_px (full-resolution pixels, times the resize factor when
+  // gcp_image_long_side_px is set: the marks were picked that coarsely) disagrees: with 3 or more
+  // observations the worst (by leaving each out in turn) is dropped and warned about, while the
+  // rest still disagree and 2 remain; a GCP whose observations still disagree is flagged. A GCP
+  // whose position moves by more than gcp_weak_sigma_gsd GSD per pixel of image error (the
+  // largest axis of its linearised triangulation covariance: near-parallel rays) has a weak ray
+  // geometry and is flagged too. Flagged check points are listed with the reason and left out
+  // of the statistics; flagged control points are left out of the adjustment when 3 others remain.
+  // Two rays at an angle a give about sqrt(2) / sin(a) GSD per pixel: 5 GSD flags a GCP seen in
+  // two images whose rays meet at less than about 16 degrees.
+  double gcp_max_error_px = 4.0;
+  double gcp_weak_sigma_gsd = 5.0;
   AbsoluteBundleAdjustmentOptions ba;
   GeoreferenceOptions() {
     gps_ransac.max_error = 10.0;  // metres: a few GPS sigmas
@@ -78,6 +91,8 @@ PSFM_VISIT_FIELDS(GeoreferenceOptions) {
   PSFM_FIELD(outlier_ratio);
   PSFM_FIELD(outlier_min_gsd);
   PSFM_FIELD(refit_without_flagged);
+  PSFM_FIELD(gcp_max_error_px);
+  PSFM_FIELD(gcp_weak_sigma_gsd);
   PSFM_FIELD(ba);
 }
 
@@ -87,8 +102,15 @@ struct PointResidual {
   bool control = false;                                  // GCP used as a constraint / GPS inlier
   bool valid = false;                                    // triangulated (GCPs); always true for GPS
   bool flagged = false;                                  // control point far off the others (see
-                                                         // outlier_ratio); not in the statistics
-  size_t num_observations = 0;                           // registered images seeing the GCP
+                                                         // outlier_ratio), or a GCP failing the
+                                                         // triangulation checks (see
+                                                         // gcp_max_error_px); not in the statistics
+  std::string flag_reason;                               // why it is flagged (empty: not flagged)
+  size_t num_observations = 0;                           // registered images seeing the GCP (used)
+  // GCP triangulation in the model compared (0 when not triangulated or in GPS mode):
+  double max_reprojection_px = 0;                        // largest reprojection error of its observations
+  double max_ray_angle_deg = 0;                          // largest angle between two of its rays
+  double sigma_per_px_gsd = 0;                           // position std. dev. per pixel of image error, GSD
   Eigen::Vector3d surveyed = Eigen::Vector3d::Zero();    // local frame, metres
   Eigen::Vector3d estimated = Eigen::Vector3d::Zero();   // local frame, metres
   Eigen::Vector3d residual_m = Eigen::Vector3d::Zero();  // estimated - surveyed, metres
@@ -120,6 +142,8 @@ struct GeoreferenceReport {
   BundleAdjustmentSummary ba;
   std::vector<std::string> warnings;  // e.g. a check point that could not be triangulated
   std::vector<std::string> flagged_control_points;  // names (see GeoreferenceOptions::outlier_ratio)
+  std::vector<std::string> flagged_check_points;    // names (see GeoreferenceOptions::gcp_max_error_px)
+  std::vector<std::string> dropped_observations;    // "gcp: image" observations that disagreed
   bool refit_without_flagged = false;  // they were left out of the adjustment
 };
 
@@ -135,7 +159,9 @@ struct GeoreferenceResult {
 // triangulated. Warned about in report.warnings instead: an observation on an image that is
 // not in the model (ignored), a check point seen in fewer than 2 registered images (listed
 // as not valid, left out of the statistics), and a control point far off the others after the
-// BA (flagged; see GeoreferenceOptions::outlier_ratio), and a BA whose reprojection RMSE rises
+// BA (flagged; see GeoreferenceOptions::outlier_ratio), a GCP observation that disagrees with
+// the others (dropped), a GCP whose observations disagree or whose rays are nearly parallel
+// (flagged; see GeoreferenceOptions::gcp_max_error_px), and a BA whose reprojection RMSE rises
 // far above its initial value (control points that disagree with the model).
 GeoreferenceResult GeoreferenceWithGcps(const Reconstruction& rec, const GcpList& gcps,
                                         const std::vector<std::string>& control_names,
@@ -159,8 +185,10 @@ double EstimateGsd(const Reconstruction& rec);
 void WriteOffsetFile(const LocalFrame& frame, const std::string& path);
 LocalFrame ReadOffsetFile(const std::string& path);
 // residuals.csv: one row per GCP (type control/check) or GPS camera (type gps_inlier /
-// gps_outlier; a flagged control point is control_flagged): surveyed and estimated CRS
-// coordinates, residuals in metres and in GSD.
+// gps_outlier; a flagged GCP is control_flagged / check_flagged): surveyed and estimated CRS
+// coordinates, residuals in metres and in GSD, the GCP's triangulation (largest reprojection
+// error in px, largest ray angle in degrees, position std. dev. per pixel in GSD) and the
+// reason it is flagged (quoted; empty when not flagged).
 void WriteResidualsCsv(const GeoreferenceReport& report, const std::string& path);
 // accuracy.csv: Table 3's columns (max, mean, std of |X| |Y| |Z|) per point set, in metres
 // and in GSD; with flagged control points also a flagged_control_points set, whose rows name

@@ -157,6 +157,137 @@ TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
 
 // Without the BA the result is the input moved by the reported similarity, nothing else: every
 // camera centre and point maps through local_from_model, tracks and registrations are kept.
+// The images of the model named like the observations of `gcp`, with their ground-truth centres.
+std::vector<std::pair<size_t, Eigen::Vector3d>> ObservationCenters(const GroundControlPoint& gcp) {
+  std::vector<std::pair<size_t, Eigen::Vector3d>> out;
+  for (size_t k = 0; k < gcp.observations.size(); ++k)
+    for (const auto& [id, image] : Scene().block.ground_truth.images)
+      if (image.name == gcp.observations[k].image_name) out.emplace_back(k, ProjectionCenter(image.cam_from_world));
+  return out;
+}
+
+const PointResidual* FindResidual(const GeoreferenceReport& report, const std::string& name) {
+  for (const auto* list : {&report.control_points, &report.check_points})
+    for (const auto& r : *list)
+      if (r.name == name) return &r;
+  return nullptr;
+}
+
+// The clean scene: nothing dropped or flagged, and every GCP's triangulation reported.
+TEST(GeoreferenceWithGcps, CleanScenePassesTheTriangulationChecks) {
+  const GeoreferenceReport& report = MainResult().report;
+  EXPECT_TRUE(report.dropped_observations.empty());
+  EXPECT_TRUE(report.flagged_check_points.empty());
+  for (const auto& r : report.check_points) {
+    EXPECT_FALSE(r.flagged) << r.name << ": " << r.flag_reason;
+    EXPECT_GT(r.max_ray_angle_deg, 10) << r.name;
+    EXPECT_LT(r.max_reprojection_px, 4) << r.name;
+    EXPECT_GT(r.sigma_per_px_gsd, 0.1) << r.name;
+    EXPECT_LT(r.sigma_per_px_gsd, 5) << r.name;
+  }
+}
+
+// A check point with one observation 40 px off among several: that observation is dropped
+// (warned, listed) and the point is as accurate as in the clean run.
+TEST(GeoreferenceWithGcps, DisagreeingObservationIsDroppedAndReported) {
+  const auto& scene = Scene();
+  const double gsd = scene.block.gsd_m;
+  GcpList gcps = scene.gcps;
+  GroundControlPoint& gcp = gcps.points[gcps.Find("gcp_5")];
+  ASSERT_GE(gcp.observations.size(), 4u);
+  gcp.observations[1].xy += Eigen::Vector2d(30, -26.5);
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceReport& report = result.report;
+  ASSERT_TRUE(report.success) << report.message;
+  EXPECT_EQ(report.dropped_observations, std::vector<std::string>{"gcp_5: " + gcp.observations[1].image_name});
+  bool warned = false;
+  for (const auto& w : report.warnings) warned |= w.find("GCP 'gcp_5': its observation in") != std::string::npos;
+  EXPECT_TRUE(warned);
+  const PointResidual* r = FindResidual(report, "gcp_5");
+  ASSERT_NE(r, nullptr);
+  EXPECT_FALSE(r->flagged) << r->flag_reason;
+  EXPECT_EQ(r->num_observations, gcp.observations.size() - 1);
+  EXPECT_LT(r->residual_m.norm(), 3 * gsd);
+  EXPECT_LT(r->max_reprojection_px, 4);
+  EXPECT_EQ(report.check_stats.count, 6u);
+}
+
+// A check point seen in only the two images whose rays meet at the smallest angle: flagged as a
+// weak ray geometry, listed with the reason (CSV and JSON) and left out of the statistics.
+TEST(GeoreferenceWithGcps, NearlyParallelRaysAreFlagged) {
+  const auto& scene = Scene();
+  GcpList gcps = scene.gcps;
+  GroundControlPoint& gcp = gcps.points[gcps.Find("gcp_5")];
+  const Eigen::Vector3d x = scene.gcp_world[static_cast<size_t>(gcps.Find("gcp_5"))];
+  const auto centers = ObservationCenters(gcp);
+  ASSERT_GE(centers.size(), 3u);
+  double smallest = 180;
+  std::pair<size_t, size_t> pick;
+  for (size_t a = 0; a < centers.size(); ++a)
+    for (size_t b = a + 1; b < centers.size(); ++b) {
+      const double angle = TriangulationAngleDeg(centers[a].second, centers[b].second, x);
+      if (angle < smallest) smallest = angle, pick = {centers[a].first, centers[b].first};
+    }
+  // Two rays at angle a: about sqrt(2) / sin(a) GSD per pixel in depth (GSD = depth / focal),
+  // so above the default 5 GSD below 16 degrees.
+  ASSERT_LT(smallest, 14.0);
+  gcp.observations = {gcp.observations[pick.first], gcp.observations[pick.second]};
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, testing::GeorefSpreadControlNames(), {});
+  const GeoreferenceReport& report = result.report;
+  ASSERT_TRUE(report.success) << report.message;
+  EXPECT_EQ(report.flagged_check_points, std::vector<std::string>{"gcp_5"});
+  const PointResidual* r = FindResidual(report, "gcp_5");
+  ASSERT_NE(r, nullptr);
+  EXPECT_TRUE(r->flagged);
+  EXPECT_NE(r->flag_reason.find("weak ray geometry"), std::string::npos) << r->flag_reason;
+  EXPECT_NEAR(r->max_ray_angle_deg, smallest, 0.5);
+  std::printf("gcp_5 in 2 images: ray angle %.2f deg, %.2f GSD per pixel\n", r->max_ray_angle_deg, r->sigma_per_px_gsd);
+  // Measured 7.51 at 10.10 degrees (sqrt(2) / sin: 8.06).
+  const double expected = std::sqrt(2.0) / std::sin(smallest * M_PI / 180);
+  EXPECT_NEAR(r->sigma_per_px_gsd, expected, 0.2 * expected);
+  EXPECT_EQ(report.check_stats.count, 5u);
+  EXPECT_NE(report.message.find("1 check point(s) flagged"), std::string::npos) << report.message;
+
+  const std::filesystem::path dir = testing::GeorefTempDir("georef_weak");
+  WriteGeoreferenceOutputs(dir.string(), result, ColmapFormat::kText);
+  std::ifstream residuals(dir / "residuals.csv");
+  std::stringstream all;
+  all << residuals.rdbuf();
+  EXPECT_NE(all.str().find("gcp_5,check_flagged,1,2,"), std::string::npos) << all.str();
+  EXPECT_NE(all.str().find("\"weak ray geometry:"), std::string::npos) << all.str();
+  std::ifstream json_in(dir / "report.json");
+  const nlohmann::json j = nlohmann::json::parse(json_in);
+  EXPECT_EQ(j["georef"]["flagged_check_points"], nlohmann::json::array({"gcp_5"}));
+  std::filesystem::remove_all(dir);
+}
+
+// A check point seen in two images whose marks are not the same ground point: its rays miss
+// each other, it is flagged as disagreeing (two observations: nothing can be dropped).
+TEST(GeoreferenceWithGcps, TwoDisagreeingObservationsAreFlagged) {
+  const auto& scene = Scene();
+  GcpList gcps = scene.gcps;
+  GroundControlPoint& gcp = gcps.points[gcps.Find("gcp_5")];
+  const Eigen::Vector3d x = scene.gcp_world[static_cast<size_t>(gcps.Find("gcp_5"))];
+  const auto centers = ObservationCenters(gcp);
+  double largest = 0;
+  std::pair<size_t, size_t> pick;
+  for (size_t a = 0; a < centers.size(); ++a)
+    for (size_t b = a + 1; b < centers.size(); ++b) {
+      const double angle = TriangulationAngleDeg(centers[a].second, centers[b].second, x);
+      if (angle > largest) largest = angle, pick = {centers[a].first, centers[b].first};
+    }
+  gcp.observations = {gcp.observations[pick.first], gcp.observations[pick.second]};
+  gcp.observations[1].xy += Eigen::Vector2d(25, 25);
+  const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, testing::GeorefSpreadControlNames(), {});
+  ASSERT_TRUE(result.report.success) << result.report.message;
+  const PointResidual* r = FindResidual(result.report, "gcp_5");
+  ASSERT_NE(r, nullptr);
+  EXPECT_TRUE(r->flagged);
+  EXPECT_NE(r->flag_reason.find("observations disagree"), std::string::npos) << r->flag_reason;
+  EXPECT_GT(r->max_reprojection_px, 4);
+  EXPECT_TRUE(result.report.dropped_observations.empty());
+}
+
 TEST(GeoreferenceWithGcps, SimilarityOnlyResultIsTheInputTransformed) {
   const auto& scene = Scene();
   GeoreferenceOptions options;

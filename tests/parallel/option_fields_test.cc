@@ -70,7 +70,7 @@ TYPED_TEST_SUITE(OptionFields, OptionTypes);
 
 // The member count of the structs with a constructor (not aggregates, so MemberCount cannot
 // count them): update with the struct.
-size_t NumMembers(const GeoreferenceOptions*) { return 13; }
+size_t NumMembers(const GeoreferenceOptions*) { return 15; }
 size_t NumMembers(const AbsoluteBundleAdjustmentOptions*) {  // its base's members, none of its own
   static_assert(sizeof(AbsoluteBundleAdjustmentOptions) == sizeof(BundleAdjustmentOptions));
   return MemberCount<BundleAdjustmentOptions>();
