@@ -26,13 +26,21 @@ BundleAdjustmentOptions GlobalBAOptions(const IncrementalMapperOptions& o) {
   return ba;
 }
 
+// A global BA while the model grows: stopped earlier than the model's last ones (issue 18).
+BundleAdjustmentOptions IntermediateBAOptions(const IncrementalMapperOptions& o) {
+  BundleAdjustmentOptions ba = GlobalBAOptions(o);
+  ba.max_iterations = o.intermediate_ba_max_iterations;
+  ba.function_tolerance = o.intermediate_ba_function_tolerance;
+  return ba;
+}
+
 // Global BA that refines the intrinsics by the self-calibration rules; the normalized feature
 // coordinates of the cameras it changed are recomputed so registration and triangulation use
 // the new intrinsics.
-int SelfCalibratingGlobalBA(const IncrementalMapperOptions& options, MapperState* s) {
+int SelfCalibratingGlobalBA(const IncrementalMapperOptions& options, bool intermediate, MapperState* s) {
   std::set<camera_t> changed;
   const BundleAdjustmentSummary summary = SelfCalibratingBundleAdjust(
-      GlobalBAOptions(options), options.self_calibration, s->input->cameras, &s->frozen_cameras, &s->rec, &changed,
+      intermediate ? IntermediateBAOptions(options) : GlobalBAOptions(options), options.self_calibration, s->input->cameras, &s->frozen_cameras, &s->rec, &changed,
       &s->principal_point);
   UpdateNormalizedFeatures(changed, options.num_threads, s);
   return summary.num_iterations;
@@ -41,6 +49,7 @@ int SelfCalibratingGlobalBA(const IncrementalMapperOptions& options, MapperState
 BundleAdjustmentOptions LocalBAOptions(const IncrementalMapperOptions& o) {
   BundleAdjustmentOptions ba = GlobalBAOptions(o);
   ba.max_iterations = o.local_ba_max_iterations;
+  ba.function_tolerance = o.local_ba_function_tolerance;
   return ba;
 }
 
@@ -53,9 +62,10 @@ void ResetModel(MapperState* s) {
 }
 
 // Global BA, filtering, re-triangulation and track completion/merging over the whole model.
-void GlobalRefinement(const IncrementalMapperOptions& options, MapperState* s, MapperStats* stats) {
+void GlobalRefinement(const IncrementalMapperOptions& options, bool intermediate, MapperState* s,
+                      MapperStats* stats) {
   Timer timer;
-  stats->num_global_ba_iterations += SelfCalibratingGlobalBA(options, s);
+  stats->num_global_ba_iterations += SelfCalibratingGlobalBA(options, intermediate, s);
   ++stats->num_global_ba;
   stats->num_points_filtered += FilterAllPoints(options, s);
   stats->time_global_ba_s += timer.ElapsedSeconds();
@@ -149,8 +159,9 @@ void GrowModel(const IncrementalMapperOptions& options, const ProgressCallback& 
     TriangulateImage(added, options, s);
     stats->time_triangulation_s += timer.ElapsedSeconds();
     LocalRefinement(added, options, s, stats);
-    if (s->num_registered >= (1.0 + options.global_ba_growth) * num_at_last_global) {
-      GlobalRefinement(options, s, stats);
+    if (s->num_registered >= (1.0 + options.global_ba_growth) * num_at_last_global &&
+        s->num_registered >= num_at_last_global + options.global_ba_min_interval) {
+      GlobalRefinement(options, /*intermediate=*/true, s, stats);
       num_at_last_global = s->num_registered;
     }
     ReportProgress(progress, "map", num_done_before + s->num_registered, total);
@@ -187,9 +198,9 @@ MapperResult RunIncrementalMapper(const MapperInput& input, const IncrementalMap
     MapperState s = MakeMapperState(input, graph, used, normalized);
     if (!InitializeModel(options, &tried, &s, &stats)) break;
     GrowModel(options, progress, num_done, &s, &stats, &failures);
-    GlobalRefinement(options, &s, &stats);
+    GlobalRefinement(options, /*intermediate=*/false, &s, &stats);
     Timer timer;
-    stats.num_global_ba_iterations += SelfCalibratingGlobalBA(options, &s);
+    stats.num_global_ba_iterations += SelfCalibratingGlobalBA(options, /*intermediate=*/false, &s);
     ++stats.num_global_ba;
     stats.num_points_filtered += FilterAllPoints(options, &s);
     stats.time_global_ba_s += timer.ElapsedSeconds();

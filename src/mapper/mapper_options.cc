@@ -20,6 +20,10 @@ void IncrementalMapperOptions::Check() const {
   if (!(filter_min_tri_angle_deg >= 0)) fail("filter_min_tri_angle_deg", ">= 0");
   if (!(tri_max_error_px > 0)) fail("tri_max_error_px", "> 0");
   if (!(global_ba_growth > 0)) fail("global_ba_growth", "> 0");
+  if (global_ba_min_interval < 0) fail("global_ba_min_interval", ">= 0");
+  if (intermediate_ba_max_iterations < 1) fail("intermediate_ba_max_iterations", ">= 1");
+  if (!(intermediate_ba_function_tolerance >= 0)) fail("intermediate_ba_function_tolerance", ">= 0");
+  if (!(local_ba_function_tolerance >= 0)) fail("local_ba_function_tolerance", ">= 0");
   if (local_ba_num_images < 1) fail("local_ba_num_images", ">= 1");
   if (max_reg_trials < 1) fail("max_reg_trials", ">= 1");
   if (min_model_size < 2) fail("min_model_size", ">= 2");

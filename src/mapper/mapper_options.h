@@ -25,6 +25,19 @@ struct IncrementalMapperOptions {
   double filter_min_tri_angle_deg = 1.5;  // points below are removed
   double tri_max_error_px = 4;           // triangulation / continuation threshold
   double global_ba_growth = 0.1;      // global BA each time the model grows by this fraction
+  int global_ba_min_interval = 0;     // ... and by at least this many images (0: no minimum)
+  // BA schedule (issue 18, docs/mapper.md "BA schedule"): the global BAs while a model grows
+  // ("intermediate") and the local BAs stop once an LM step changes the cost by less than these
+  // fractions; the model's last two global BAs (and the initial pair's) use ba.* in full. The
+  // model the local BAs hand over is already within ~1e-4 of a global optimum, and what a
+  // tighter stop adds there is re-done by the next BA: on the synthetic 156- and 399-image
+  // blocks 1e-4 gives the same registered images, centre RMSE and reprojection error as 1e-6
+  // with 0.4x (global) and 0.45x (local) the iterations. Before session 10 (and to reproduce
+  // it): intermediate_ba_max_iterations = ba.max_iterations, both tolerances =
+  // ba.function_tolerance (1e-6).
+  int intermediate_ba_max_iterations = 50;
+  double intermediate_ba_function_tolerance = 1e-4;
+  double local_ba_function_tolerance = 1e-4;
   int local_ba_num_images = 6;        // images in the local BA window
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends
@@ -53,6 +66,10 @@ PSFM_VISIT_FIELDS(IncrementalMapperOptions) {
   PSFM_FIELD(filter_min_tri_angle_deg);
   PSFM_FIELD(tri_max_error_px);
   PSFM_FIELD(global_ba_growth);
+  PSFM_FIELD(global_ba_min_interval);
+  PSFM_FIELD(intermediate_ba_max_iterations);
+  PSFM_FIELD(intermediate_ba_function_tolerance);
+  PSFM_FIELD(local_ba_function_tolerance);
   PSFM_FIELD(local_ba_num_images);
   PSFM_FIELD(max_reg_trials);
   PSFM_FIELD(multiple_models);

@@ -181,5 +181,37 @@ TEST(RunIncrementalMapper, SyntheticObliqueBlock) {
   CheckBlock(so, 2);
 }
 
+// Issue 18: the default BA schedule (intermediate global BAs and local BAs stopped at a relative
+// cost change of 1e-4) does far fewer Ceres iterations than the full one (every BA to 1e-6, the
+// behaviour before session 10) at equal accuracy. Measured on this block: see the README.
+TEST(RunIncrementalMapper, BaScheduleDoesFewerIterationsAtEqualAccuracy) {
+  SyntheticBlockOptions so;
+  so.num_images = 40;
+  so.points_per_image = 500;
+  const SyntheticBlock block = GenerateSyntheticBlock(so);
+  IncrementalMapperOptions full;
+  full.intermediate_ba_max_iterations = full.ba.max_iterations;
+  full.intermediate_ba_function_tolerance = full.ba.function_tolerance;
+  full.local_ba_function_tolerance = full.ba.function_tolerance;
+  const IncrementalMapperOptions schedule;
+  const MapperResult a = RunIncrementalMapper(block.input, full);
+  const MapperResult b = RunIncrementalMapper(block.input, schedule);
+  ASSERT_FALSE(a.models.empty());
+  ASSERT_FALSE(b.models.empty());
+  const ModelComparison ca = CompareToGroundTruth(a.models[0], block.ground_truth, block.gsd_m);
+  const ModelComparison cb = CompareToGroundTruth(b.models[0], block.ground_truth, block.gsd_m);
+  ASSERT_TRUE(ca.success && cb.success);
+  const int iters_a = a.stats.num_global_ba_iterations + a.stats.num_local_ba_iterations;
+  const int iters_b = b.stats.num_global_ba_iterations + b.stats.num_local_ba_iterations;
+  std::cout << "[schedule] full: " << iters_a << " iterations (" << a.stats.num_global_ba_iterations
+            << " global), RMSE " << ca.center_error_rmse_gsd << " GSD, " << ca.mean_reprojection_error_px
+            << " px; default: " << iters_b << " (" << b.stats.num_global_ba_iterations << "), "
+            << cb.center_error_rmse_gsd << " GSD, " << cb.mean_reprojection_error_px << " px\n";
+  EXPECT_LE(iters_b, 0.7 * iters_a);
+  EXPECT_EQ(cb.num_registered, ca.num_registered);
+  EXPECT_LE(cb.center_error_rmse_gsd, 1.03 * ca.center_error_rmse_gsd + 0.005);
+  EXPECT_LE(cb.mean_reprojection_error_px, 1.02 * ca.mean_reprojection_error_px);
+}
+
 }  // namespace
 }  // namespace psfm
