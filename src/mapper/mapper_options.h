@@ -31,10 +31,11 @@ struct IncrementalMapperOptions {
   // fractions; the model's last two global BAs (and the initial pair's) use ba.* in full. The
   // model the local BAs hand over is already within ~1e-4 of a global optimum, and what a
   // tighter stop adds there is re-done by the next BA: on the synthetic 156- and 399-image
-  // blocks 1e-4 gives the same registered images, centre RMSE and reprojection error as 1e-6
-  // with 0.4x (global) and 0.45x (local) the iterations. Before session 10 (and to reproduce
-  // it): intermediate_ba_max_iterations = ba.max_iterations, both tolerances =
-  // ba.function_tolerance (1e-6).
+  // blocks (and the 156 one self-calibrating, and fountain-P11) 1e-4 gives the same registered
+  // images, centre RMSE and reprojection error as 1e-6 (within 0.1%) with 0.26-0.4x (global)
+  // and 0.43x (local) the iterations, 0.5-0.6x the mapper CPU. Before session 10 (and to
+  // reproduce it): both tolerances = ba.function_tolerance (1e-6), and
+  // intermediate_ba_max_iterations = ba.max_iterations (50, the default).
   int intermediate_ba_max_iterations = 50;
   double intermediate_ba_function_tolerance = 1e-4;
   double local_ba_function_tolerance = 1e-4;
