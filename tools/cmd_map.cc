@@ -193,7 +193,16 @@ const std::vector<FieldFlag>& MapperFieldFlags() {
       {"abs_pose_max_error_px", "--abs-pose-max-error", "Registration RANSAC threshold, pixels"},
       {"abs_pose_min_num_inliers", "--abs-pose-min-num-inliers", "Registration: minimum inliers"},
       {"global_ba_growth", "--global-ba-growth", "Global BA each time the model grows by this fraction"},
+      {"global_ba_min_interval", "--global-ba-min-interval",
+       "Global BA only after at least this many new images too (0: no minimum)"},
+      {"intermediate_ba_max_iterations", "--intermediate-ba-max-iterations",
+       "Iteration cap of the global BAs while a model grows (its last two BAs: 50)"},
+      {"intermediate_ba_function_tolerance", "--intermediate-ba-function-tolerance",
+       "Relative cost change that stops the global BAs while a model grows (its last two BAs: 1e-6; "
+       "1e-6 here: the schedule before session 10)"},
       {"local_ba_num_images", "--local-ba-images", "Images in the local BA window"},
+      {"local_ba_function_tolerance", "--local-ba-function-tolerance",
+       "Relative cost change that stops a local BA (1e-6: the schedule before session 10)"},
       {"self_calibration.enabled", "--refine-intrinsics",
        "Self-calibrate: refine focal, k1, k2 in global BAs within bounds (see psfm reconstruct --intrinsics); "
        "fixed by default"},
