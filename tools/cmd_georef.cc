@@ -46,8 +46,9 @@ void PrintStatsTable(const char* title, const ResidualStatistics& s, double gsd_
 void PrintPoints(const std::vector<PointResidual>& points, const char* kind) {
   for (const auto& r : points) {
     if (r.valid) {
-      std::printf("  %-8s %-16s views %3zu  dX %8.3f  dY %8.3f  dZ %8.3f m\n", kind, r.name.c_str(), r.num_observations,
-                  r.residual_m.x(), r.residual_m.y(), r.residual_m.z());
+      std::printf("  %-8s %-16s views %3zu  dX %8.3f  dY %8.3f  dZ %8.3f m  rays %5.1f deg  %5.1f GSD/px%s\n", kind,
+                  r.name.c_str(), r.num_observations, r.residual_m.x(), r.residual_m.y(), r.residual_m.z(),
+                  r.max_ray_angle_deg, r.sigma_per_px_gsd, r.flagged ? "  FLAGGED" : "");
     } else {
       std::printf("  %-8s %-16s views %3zu  not triangulated\n", kind, r.name.c_str(), r.num_observations);
     }

@@ -116,8 +116,9 @@ int Georeference(const ReconstructCommandOptions& o, const GcpList& gcps, const 
   }
   const std::string dir = (fs::path(o.pipeline.output_dir) / "georef").string();
   WriteGeoreferenceOutputs(dir, result, ColmapFormat::kBinary);
-  std::printf("geo-referenced model in %s (check points: %zu, 3D RMSE %.3f m)\n", dir.c_str(),
-              result.report.check_stats.count, result.report.check_stats.rmse_3d_m);
+  std::printf("geo-referenced model in %s (check points: %zu, 3D RMSE %.3f m; flagged: %zu check, %zu control)\n",
+              dir.c_str(), result.report.check_stats.count, result.report.check_stats.rmse_3d_m,
+              result.report.flagged_check_points.size(), result.report.flagged_control_points.size());
   return 0;
 }
 
