@@ -157,13 +157,22 @@ TEST(GeoreferenceWithGcps, ControlPointFiftyMetresOffIsFlaggedAndLeftOut) {
 
 // Without the BA the result is the input moved by the reported similarity, nothing else: every
 // camera centre and point maps through local_from_model, tracks and registrations are kept.
-// The images of the model named like the observations of `gcp`, with their ground-truth centres.
-std::vector<std::pair<size_t, Eigen::Vector3d>> ObservationCenters(const GroundControlPoint& gcp) {
-  std::vector<std::pair<size_t, Eigen::Vector3d>> out;
+// The two observations of `gcp` (indices) whose ground-truth rays to the point x meet at the
+// smallest (or largest) angle, and that angle in degrees.
+std::pair<size_t, size_t> ObservationPairByAngle(const GroundControlPoint& gcp, const Eigen::Vector3d& x,
+                                                 bool smallest, double* angle_deg) {
+  std::vector<std::pair<size_t, Eigen::Vector3d>> centers;
   for (size_t k = 0; k < gcp.observations.size(); ++k)
     for (const auto& [id, image] : Scene().block.ground_truth.images)
-      if (image.name == gcp.observations[k].image_name) out.emplace_back(k, ProjectionCenter(image.cam_from_world));
-  return out;
+      if (image.name == gcp.observations[k].image_name) centers.emplace_back(k, ProjectionCenter(image.cam_from_world));
+  std::pair<size_t, size_t> pick;
+  *angle_deg = smallest ? 180 : 0;
+  for (size_t a = 0; a < centers.size(); ++a)
+    for (size_t b = a + 1; b < centers.size(); ++b) {
+      const double angle = TriangulationAngleDeg(centers[a].second, centers[b].second, x);
+      if (smallest ? angle < *angle_deg : angle > *angle_deg) *angle_deg = angle, pick = {centers[a].first, centers[b].first};
+    }
+  return pick;
 }
 
 const PointResidual* FindResidual(const GeoreferenceReport& report, const std::string& name) {
@@ -219,15 +228,9 @@ TEST(GeoreferenceWithGcps, NearlyParallelRaysAreFlagged) {
   GcpList gcps = scene.gcps;
   GroundControlPoint& gcp = gcps.points[gcps.Find("gcp_5")];
   const Eigen::Vector3d x = scene.gcp_world[static_cast<size_t>(gcps.Find("gcp_5"))];
-  const auto centers = ObservationCenters(gcp);
-  ASSERT_GE(centers.size(), 3u);
-  double smallest = 180;
-  std::pair<size_t, size_t> pick;
-  for (size_t a = 0; a < centers.size(); ++a)
-    for (size_t b = a + 1; b < centers.size(); ++b) {
-      const double angle = TriangulationAngleDeg(centers[a].second, centers[b].second, x);
-      if (angle < smallest) smallest = angle, pick = {centers[a].first, centers[b].first};
-    }
+  ASSERT_GE(gcp.observations.size(), 3u);
+  double smallest = 0;
+  const std::pair<size_t, size_t> pick = ObservationPairByAngle(gcp, x, /*smallest=*/true, &smallest);
   // Two rays at angle a: about sqrt(2) / sin(a) GSD per pixel in depth (GSD = depth / focal),
   // so above the default 5 GSD below 16 degrees.
   ASSERT_LT(smallest, 14.0);
@@ -268,14 +271,8 @@ TEST(GeoreferenceWithGcps, TwoDisagreeingObservationsAreFlagged) {
   GcpList gcps = scene.gcps;
   GroundControlPoint& gcp = gcps.points[gcps.Find("gcp_5")];
   const Eigen::Vector3d x = scene.gcp_world[static_cast<size_t>(gcps.Find("gcp_5"))];
-  const auto centers = ObservationCenters(gcp);
   double largest = 0;
-  std::pair<size_t, size_t> pick;
-  for (size_t a = 0; a < centers.size(); ++a)
-    for (size_t b = a + 1; b < centers.size(); ++b) {
-      const double angle = TriangulationAngleDeg(centers[a].second, centers[b].second, x);
-      if (angle > largest) largest = angle, pick = {centers[a].first, centers[b].first};
-    }
+  const std::pair<size_t, size_t> pick = ObservationPairByAngle(gcp, x, /*smallest=*/false, &largest);
   gcp.observations = {gcp.observations[pick.first], gcp.observations[pick.second]};
   gcp.observations[1].xy += Eigen::Vector2d(25, 25);
   const GeoreferenceResult result = GeoreferenceWithGcps(scene.model, gcps, testing::GeorefSpreadControlNames(), {});
