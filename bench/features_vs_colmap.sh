@@ -15,7 +15,8 @@
 # Both tools get the same limits: MAX_FEATURES (8192), MAX_IMAGE_SIZE (3200), THREADS (2), CPU.
 # Env: CAMERA=cameras.txt (COLMAP text, one camera): a calibrated camera given to both extractors
 # (psfm --camera; COLMAP --ImageReader.camera_model/camera_params) instead of EXIF focal priors.
-# MATCHER=exact|flann (psfm's engine), ORIENTATIONS (psfm --max-orientations, default 2 as COLMAP), MAP=1 (mapping of both databases), SKIP_EXTRACT=1 (reuse
+# MATCHER=exact|flann (psfm's engine), ORIENTATIONS (psfm --max-orientations, default 2 as COLMAP), MAP=1 (mapping of both databases;
+# psfm's PINHOLE priors get the camera model of COLMAP's database unless MAP_SAME_CAMERA=0), SKIP_EXTRACT=1 (reuse
 # WORK_DIR's databases, re-match only).
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
@@ -133,6 +134,26 @@ if [[ ${MAP:-0} == 1 ]]; then
   for db in psfm colmap; do
     rm -rf "$WORK/map_$db"; mkdir -p "$WORK/map_$db"
     cp "$WORK/$db.db" "$WORK/map_$db.db"
+    if [[ $db == psfm && ${MAP_SAME_CAMERA:-1} == 1 ]]; then
+      # psfm's database declares its EXIF priors as PINHOLE (psfm's own mapper self-calibrates the
+      # distortion); COLMAP's mapper keeps a database's camera model, so psfm's cameras get the
+      # model of COLMAP's database (distortion 0) and both mappings refine the same intrinsics.
+      python3 - "$WORK/map_psfm.db" "$WORK/colmap.db" <<'PY'
+import sqlite3, struct, sys
+target = sqlite3.connect(f"file:{sys.argv[2]}?immutable=1", uri=True).execute("SELECT model FROM cameras LIMIT 1").fetchone()[0]
+extra = {0: 0, 1: 0, 2: 1, 3: 2, 4: 4}  # SIMPLE_PINHOLE, PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV
+db = sqlite3.connect(sys.argv[1])
+for cid, model, blob in db.execute("SELECT camera_id, model, params FROM cameras").fetchall():
+    if model not in (0, 1) or target not in extra or target == model: continue
+    p = struct.unpack(f"<{len(blob) // 8}d", blob)
+    f, cx, cy = (p[0], p[1], p[2]) if model == 0 else ((p[0] + p[1]) / 2, p[2], p[3])
+    params = [f, f, cx, cy] if target in (1, 4) else [f, cx, cy]
+    params += [0.0] * extra[target]
+    db.execute("UPDATE cameras SET model = ?, params = ? WHERE camera_id = ?",
+               (target, struct.pack(f"<{len(params)}d", *params), cid))
+db.commit()
+PY
+    fi
     run_timed MAP "$WORK/map_$db.log" colmap mapper --database_path "$WORK/map_$db.db" --image_path "$IMAGES" \
       --output_path "$WORK/map_$db" --Mapper.num_threads "$THREADS" || true
     best=$(ls -d "$WORK/map_$db"/*/ 2>/dev/null | head -1 || true)
