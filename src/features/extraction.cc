@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <condition_variable>
 #include <filesystem>
 #include <map>
+#include <mutex>
 #include <optional>
 #include <set>
 
@@ -13,6 +15,7 @@
 #include "core/timer.h"
 #include "features/exif.h"
 #include "features/image_reader.h"
+#include "features/opencv_buffers.h"
 
 namespace psfm {
 namespace fs = std::filesystem;
@@ -161,6 +164,10 @@ ImageResult ProcessImage(const std::string& path, const ExtractionOptions& optio
   return r;
 }
 
+// OpenCV buffers kept for reuse during extraction (features/opencv_buffers.h): about one
+// image's SIFT pyramids per worker (1.5 GB at the default 3200 px).
+size_t BufferCacheBytes(int threads) { return static_cast<size_t>(std::max(1, threads)) * (size_t{3} << 29); }
+
 }  // namespace
 
 std::vector<DescribedImage> DescribeImages(const std::string& image_dir, const std::vector<std::string>& names,
@@ -169,7 +176,9 @@ std::vector<DescribedImage> DescribeImages(const std::string& image_dir, const s
   std::vector<DescribedImage> results(names.size());
   std::atomic<size_t> finished{0};
   if (!names.empty()) ReportProgress(progress, "extract", 0, names.size());
-  ParallelFor(0, names.size(), ResolveThreads(options.num_threads), [&](size_t i) {
+  const int threads = ResolveThreads(options.num_threads);
+  const ScopedBufferCache cache(BufferCacheBytes(threads));
+  ParallelFor(0, names.size(), threads, [&](size_t i) {
     results[i] = ProcessImage((fs::path(image_dir) / names[i]).string(), options);
     results[i].name = names[i];
     ReportProgress(progress, "extract", ++finished, names.size());
@@ -245,22 +254,50 @@ ExtractionSummary ExtractFeatures(const std::string& image_dir, Database* databa
       todo.push_back(name);
   }
   const int threads = ResolveThreads(options.num_threads);
-  const size_t chunk = static_cast<size_t>(std::max(2, 2 * threads));
-  size_t done = 0;
+  const ScopedBufferCache cache(BufferCacheBytes(threads));
+  // Workers take the images in name order; each result is written (one transaction per image,
+  // in name order) as soon as every earlier one is, by whichever worker finds it next in line,
+  // so no worker waits for a batch. At most `window` results wait in memory.
+  const size_t window = 2 * static_cast<size_t>(threads);
+  std::mutex mutex;
+  std::condition_variable written;
+  std::map<size_t, ImageResult> ready;  // finished, not yet written
+  size_t next_write = 0;
+  bool writing = false, failed = false;
+  std::atomic<size_t> finished{0};
   if (!todo.empty()) ReportProgress(progress, "extract", 0, todo.size());
-  for (size_t begin = 0; begin < todo.size(); begin += chunk) {
-    const size_t end = std::min(todo.size(), begin + chunk);
-    std::vector<ImageResult> results(end - begin);
-    std::atomic<size_t> finished{done};
-    ParallelFor(begin, end, threads, [&](size_t i) {
-      results[i - begin] = ProcessImage((fs::path(image_dir) / todo[i]).string(), options);
-      results[i - begin].name = todo[i];
+  ParallelFor(0, todo.size(), threads, [&](size_t i) {
+    try {
+      {
+        std::unique_lock<std::mutex> lock(mutex);
+        written.wait(lock, [&] { return failed || i < next_write + window; });
+        if (failed) return;
+      }
+      ImageResult result = ProcessImage((fs::path(image_dir) / todo[i]).string(), options);
+      result.name = todo[i];
       ReportProgress(progress, "extract", ++finished, todo.size());
-    });
-    // Sequential writes in name order: one transaction per image.
-    for (ImageResult& r : results) writer.Write(r, &summary);
-    done = end;
-  }
+      std::unique_lock<std::mutex> lock(mutex);
+      ready.emplace(i, std::move(result));
+      if (writing) return;  // the worker writing now takes it when its turn comes
+      writing = true;
+      while (!ready.empty() && ready.begin()->first == next_write) {
+        ImageResult r = std::move(ready.begin()->second);
+        ready.erase(ready.begin());
+        lock.unlock();
+        writer.Write(r, &summary);
+        lock.lock();
+        ++next_write;
+        written.notify_all();
+      }
+      writing = false;
+    } catch (...) {
+      std::lock_guard<std::mutex> lock(mutex);
+      failed = true;
+      written.notify_all();
+      throw;
+    }
+  });
+  PSFM_CHECK(ready.empty() && next_write == todo.size());
   summary.seconds = timer.ElapsedSeconds();
   return summary;
 }

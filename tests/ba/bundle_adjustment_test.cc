@@ -2,7 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <memory>
 #include <random>
+#include <vector>
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
@@ -181,6 +184,72 @@ TEST(CeresBundleAdjuster, SolversAgree) {
     const BundleAdjustmentSummary s = GlobalBundleAdjust(options, &rec);
     EXPECT_TRUE(s.success) << s.solver;
     EXPECT_LT(s.final_rmse_px, 0.75) << s.solver;
+  }
+}
+
+// A copy of `rec` whose points and images are allocated in ascending or descending id order,
+// with allocations in between.
+Reconstruction AllocatedInOrder(const Reconstruction& rec, bool descending) {
+  Reconstruction copy;
+  copy.cameras = rec.cameras;
+  std::vector<std::unique_ptr<std::vector<char>>> spacers;
+  std::vector<point3D_t> point_ids;
+  for (const auto& [id, p] : rec.points3D) point_ids.push_back(id);
+  std::sort(point_ids.begin(), point_ids.end());
+  if (descending) std::reverse(point_ids.begin(), point_ids.end());
+  spacers.reserve(rec.points3D.size() + rec.images.size());
+  copy.points3D.reserve(rec.points3D.size());  // no rehash: no freed bucket arrays to reuse
+  for (point3D_t id : point_ids) {
+    spacers.push_back(std::make_unique<std::vector<char>>(16 + id % 97));
+    copy.points3D.emplace(id, rec.points3D.at(id));
+  }
+  std::vector<image_t> image_ids;
+  for (const auto& [id, image] : rec.images) image_ids.push_back(id);
+  std::sort(image_ids.begin(), image_ids.end());
+  if (descending) std::reverse(image_ids.begin(), image_ids.end());
+  for (image_t id : image_ids) {
+    spacers.push_back(std::make_unique<std::vector<char>>(64));
+    copy.images.emplace(id, rec.images.at(id));
+  }
+  return copy;
+}
+
+// The share of consecutive point ids whose points lie at ascending addresses.
+double AscendingAddressShare(const Reconstruction& rec) {
+  std::vector<point3D_t> ids;
+  for (const auto& [id, p] : rec.points3D) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  size_t ascending = 0;
+  for (size_t i = 1; i < ids.size(); ++i) ascending += &rec.points3D.at(ids[i - 1]) < &rec.points3D.at(ids[i]);
+  return ids.size() < 2 ? 0 : static_cast<double>(ascending) / (ids.size() - 1);
+}
+
+// With no user ordering Ceres keeps the problem's insertion order (it sorts blocks by address
+// only for a user ordering of several groups), so a solve does not depend on where the
+// reconstruction's nodes live; the jobs' thread-count determinism rests on this.
+TEST(CeresBundleAdjuster, ResultDoesNotDependOnHeapAddresses) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction start = scene.truth;
+  Perturb(&start, 11);
+  for (BASolver solver : {BASolver::kDenseSchur, BASolver::kSparseSchur}) {
+    BundleAdjustmentOptions options;
+    options.ceres.solver = solver;
+    options.refine_intrinsics = true;
+    // Not copies of one another: a copy of a hash map allocates its nodes in iteration order.
+    Reconstruction ra = AllocatedInOrder(start, false), rb = AllocatedInOrder(start, true);
+    ASSERT_GT(AscendingAddressShare(ra), 0.8);
+    ASSERT_LT(AscendingAddressShare(rb), 0.45);
+    const BundleAdjustmentSummary sa = GlobalBundleAdjust(options, &ra);
+    const BundleAdjustmentSummary sb = GlobalBundleAdjust(options, &rb);
+    ASSERT_TRUE(sa.success && sb.success) << sa.solver;
+    EXPECT_EQ(sa.num_iterations, sb.num_iterations) << sa.solver;
+    EXPECT_EQ(sa.final_rmse_px, sb.final_rmse_px) << sa.solver;
+    EXPECT_EQ(ra.cameras.at(1).params, rb.cameras.at(1).params) << sa.solver;
+    for (const auto& [id, p] : ra.points3D) ASSERT_EQ(p.xyz, rb.points3D.at(id).xyz) << sa.solver << " point " << id;
+    for (const auto& [id, image] : ra.images) {
+      EXPECT_EQ(image.cam_from_world.rotation.coeffs(), rb.images.at(id).cam_from_world.rotation.coeffs()) << id;
+      EXPECT_EQ(image.cam_from_world.translation, rb.images.at(id).cam_from_world.translation) << id;
+    }
   }
 }
 

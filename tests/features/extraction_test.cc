@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <set>
 
 #include <gtest/gtest.h>
@@ -138,6 +139,44 @@ TEST(ExtractFeatures, DescribedSlicesWrittenInOrderGiveTheSameDatabase) {
   writer.Write(again[0], &r);
   EXPECT_EQ(r.num_already_done, 1u);
   EXPECT_EQ(sliced.NumImages(), 2u);
+}
+
+// Results are written in name order as they finish, whatever the number of workers: the same
+// database for 1 and 3 threads, images of several sizes (the buffer cache meets new sizes).
+TEST(ExtractFeatures, SameDatabaseForAnyThreadCount) {
+  FeaturesTempDir dir;
+  std::filesystem::create_directories(dir.File("images"));
+  for (int i = 0; i < 9; ++i) {
+    const int w = 240 + 40 * (i % 3);
+    ASSERT_TRUE(testing::WriteGrayImage(dir.File("images/" + std::to_string(i) + ".png"),
+                                        testing::MakeTexturedImage(w, w * 3 / 4, 30 + i)));
+  }
+  std::ofstream(dir.File("images/5_junk.jpg")) << "not an image\n";
+  ExtractionOptions options;
+  options.sift = SmallSift();
+  std::vector<std::unique_ptr<Database>> dbs;
+  std::vector<ExtractionSummary> summaries;
+  for (int threads : {1, 3}) {
+    options.num_threads = threads;
+    dbs.push_back(std::make_unique<Database>(dir.File("t" + std::to_string(threads) + ".db")));
+    summaries.push_back(ExtractFeatures(dir.File("images"), dbs.back().get(), options));
+  }
+  EXPECT_EQ(summaries[0].num_extracted, 9u);
+  EXPECT_EQ(summaries[1].num_extracted, 9u);
+  EXPECT_EQ(summaries[0].failed, summaries[1].failed);
+  ASSERT_EQ(summaries[1].failed.size(), 1u);
+  const auto a = dbs[0]->ReadAllImages(), b = dbs[1]->ReadAllImages();
+  ASSERT_EQ(a.size(), 9u);
+  ASSERT_EQ(b.size(), 9u);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].image_id, b[i].image_id);
+    EXPECT_EQ(a[i].name, b[i].name);
+    EXPECT_EQ(a[i].camera_id, b[i].camera_id);
+    EXPECT_EQ(dbs[0]->ReadDescriptors(a[i].image_id), dbs[1]->ReadDescriptors(b[i].image_id));
+    const auto ka = dbs[0]->ReadKeypoints(a[i].image_id), kb = dbs[1]->ReadKeypoints(b[i].image_id);
+    ASSERT_EQ(ka.size(), kb.size());
+    for (size_t k = 0; k < ka.size(); ++k) ASSERT_TRUE(ka[k].x == kb[k].x && ka[k].y == kb[k].y) << i << " " << k;
+  }
 }
 
 // Same size and EXIF focal, different camera bodies or lenses: never one camera; same body,
