@@ -29,6 +29,15 @@ void SiftOptions::Check() const {
 
 namespace {
 
+// OpenCV's SIFT (4.6, and later versions unless enable_precise_upscale) doubles the image for
+// its first octave with a bilinear resize, whose pixel X samples the input at X / 2 - 0.25, and
+// reports keypoints at X / 2: every keypoint, at every octave, lies 0.25 px right of and below
+// the image structure it marks. Uncorrected, that is a principal-point error of (0.25, 0.25) px
+// the BA cannot see: measured against COLMAP's VLFeat keypoints on a rendered survey, psfm's
+// were +0.23 / +0.24 px off in x / y at every scale, and COLMAP's mapper with the true camera
+// fixed placed the cameras at 1.12 GSD RMSE from psfm's matches against 0.077 GSD from COLMAP's.
+constexpr double kOpenCvSiftShiftPx = 0.25;
+
 bool LargerScale(const cv::KeyPoint& a, const cv::KeyPoint& b) {
   if (a.size != b.size) return a.size > b.size;
   return a.response > b.response;
@@ -122,9 +131,10 @@ SiftFeatures ExtractSift(const GrayImage& image, const SiftOptions& options) {
   for (size_t i = 0; i < detected.size(); ++i) {
     const cv::KeyPoint& kp = detected[i];
     Keypoint& k = features.keypoints[i];
-    // Pixel-centre mapping of the resize: x_full = (x_work + 0.5) / sx - 0.5.
-    k.x = static_cast<float>((kp.pt.x + 0.5) / sx - 0.5);
-    k.y = static_cast<float>((kp.pt.y + 0.5) / sy - 0.5);
+    // OpenCV's position less its upscaling shift, then the pixel-centre mapping of the resize:
+    // x_full = (x_work + 0.5) / sx - 0.5.
+    k.x = static_cast<float>((kp.pt.x - kOpenCvSiftShiftPx + 0.5) / sx - 0.5);
+    k.y = static_cast<float>((kp.pt.y - kOpenCvSiftShiftPx + 0.5) / sy - 0.5);
     k.scale = static_cast<float>(0.5 * kp.size / std::sqrt(sx * sy));  // OpenCV size = 2 sigma
     k.orientation = static_cast<float>(kp.angle * M_PI / 180.0);
     for (int c = 0; c < 128; ++c) raw(i, c) = desc.at<float>(static_cast<int>(i), c);

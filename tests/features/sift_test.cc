@@ -1,6 +1,9 @@
 #include "features/sift.h"
 
 #include <cmath>
+#include <vector>
+#include <iostream>
+#include <algorithm>
 #include <map>
 #include <set>
 #include <tuple>
@@ -160,6 +163,52 @@ TEST(ExtractSift, AdaptiveThresholdDeliversRequestedCountOnLowContrastImage) {
         break;
       }
   EXPECT_GE(kept, 0.95 * strict.keypoints.size());
+}
+
+// Dark Gaussian blobs (sigma 3 px) on a grey background at known sub-pixel centres: SIFT's
+// keypoint of each blob is at its centre. Without the correction of OpenCV's upscaling shift
+// every keypoint was 0.25 px right of and below it.
+TEST(ExtractSift, BlobKeypointsAtTheirCentres) {
+  const int w = 400, h = 300;
+  std::vector<Eigen::Vector2d> centres;
+  for (int gy = 0; gy < 4; ++gy)
+    for (int gx = 0; gx < 5; ++gx) centres.emplace_back(40 + 80 * gx + 0.13 * gx + 0.31, 40 + 70 * gy + 0.17 * gy + 0.6);
+  GrayImage image;
+  image.width = w;
+  image.height = h;
+  image.pixels.resize(static_cast<size_t>(w) * h);
+  for (int y = 0; y < h; ++y)
+    for (int x = 0; x < w; ++x) {
+      double v = 200;
+      for (const Eigen::Vector2d& c : centres) v -= 150 * std::exp(-((x - c.x()) * (x - c.x()) + (y - c.y()) * (y - c.y())) / 18.0);
+      image.pixels[static_cast<size_t>(y) * w + x] = static_cast<uint8_t>(std::lround(std::clamp(v, 0.0, 255.0)));
+    }
+  SiftOptions options;
+  options.max_num_features = 1000;
+  const SiftFeatures f = ExtractSift(image, options);
+  Eigen::Vector2d mean_offset = Eigen::Vector2d::Zero();
+  int found = 0;
+  for (const Eigen::Vector2d& c : centres) {
+    // The keypoint of the blob: nearest to its centre with a scale near the blob's (3 px).
+    double best = 2.0;
+    Eigen::Vector2d offset;
+    for (const Keypoint& k : f.keypoints) {
+      const Eigen::Vector2d d(k.x - c.x(), k.y - c.y());
+      if (d.norm() < best && k.scale > 1.5 && k.scale < 6) {
+        best = d.norm();
+        offset = d;
+      }
+    }
+    if (best < 2.0) {
+      ++found;
+      mean_offset += offset;
+      EXPECT_LT(offset.norm(), 0.1) << c.transpose() << ": " << offset.transpose();
+    }
+  }
+  ASSERT_EQ(found, static_cast<int>(centres.size()));
+  mean_offset /= found;
+  std::cout << "mean keypoint offset from the blob centres: " << mean_offset.transpose() << " px\n";
+  EXPECT_LT(mean_offset.cwiseAbs().maxCoeff(), 0.03);
 }
 
 TEST(SiftOptions, CheckNamesField) {
