@@ -33,9 +33,9 @@ namespace {
 // its first octave with a bilinear resize, whose pixel X samples the input at X / 2 - 0.25, and
 // reports keypoints at X / 2: every keypoint, at every octave, lies 0.25 px right of and below
 // the image structure it marks. Uncorrected, that is a principal-point error of (0.25, 0.25) px
-// the BA cannot see: measured against COLMAP's VLFeat keypoints on a rendered survey, psfm's
-// were +0.23 / +0.24 px off in x / y at every scale, and COLMAP's mapper with the true camera
-// fixed placed the cameras at 1.12 GSD RMSE from psfm's matches against 0.077 GSD from COLMAP's.
+// the BA cannot see. Measured against COLMAP's VLFeat keypoints on a rendered survey, psfm's
+// were +0.23 / +0.24 px off in x / y, at every scale and over the whole image; a hand-made
+// blob image gives +0.257 / +0.246 px uncorrected (tests/features/sift_test.cc).
 constexpr double kOpenCvSiftShiftPx = 0.25;
 
 bool LargerScale(const cv::KeyPoint& a, const cv::KeyPoint& b) {
