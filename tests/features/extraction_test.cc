@@ -97,6 +97,24 @@ TEST(ExtractFeatures, SkipsBadFilesReportsThemAndResumes) {
 
 // The Slurm executor's split: images described in slices on their own, then written in name
 // order, give the database of ExtractFeatures (ids, cameras, GPS, features, the failures).
+// The two databases hold the same images (ids, names, cameras, GPS priors) and features.
+void ExpectSameImagesAndFeatures(Database& x, Database& y, size_t num_images) {
+  const auto a = x.ReadAllImages(), b = y.ReadAllImages();
+  ASSERT_EQ(a.size(), num_images);
+  ASSERT_EQ(b.size(), num_images);
+  for (size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].image_id, b[i].image_id);
+    EXPECT_EQ(a[i].name, b[i].name);
+    EXPECT_EQ(a[i].camera_id, b[i].camera_id);
+    EXPECT_EQ(a[i].HasGpsPrior(), b[i].HasGpsPrior());
+    EXPECT_EQ(x.ReadDescriptors(a[i].image_id), y.ReadDescriptors(b[i].image_id));
+    const auto ka = x.ReadKeypoints(a[i].image_id), kb = y.ReadKeypoints(b[i].image_id);
+    ASSERT_EQ(ka.size(), kb.size());
+    for (size_t k = 0; k < ka.size(); ++k)
+      ASSERT_TRUE(ka[k].x == kb[k].x && ka[k].y == kb[k].y && ka[k].scale == kb[k].scale) << i << " " << k;
+  }
+}
+
 TEST(ExtractFeatures, DescribedSlicesWrittenInOrderGiveTheSameDatabase) {
   FeaturesTempDir dir;
   MakeFolder(dir);
@@ -117,21 +135,8 @@ TEST(ExtractFeatures, DescribedSlicesWrittenInOrderGiveTheSameDatabase) {
   EXPECT_EQ(s.num_extracted, d.num_extracted);
   EXPECT_EQ(s.failed, d.failed);
   EXPECT_EQ(s.warnings, d.warnings);
-  const auto a = direct.ReadAllImages(), b = sliced.ReadAllImages();
-  ASSERT_EQ(a.size(), 2u);
-  ASSERT_EQ(b.size(), 2u);
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].image_id, b[i].image_id);
-    EXPECT_EQ(a[i].name, b[i].name);
-    EXPECT_EQ(a[i].camera_id, b[i].camera_id);
-    EXPECT_EQ(a[i].HasGpsPrior(), b[i].HasGpsPrior());
-    EXPECT_EQ(direct.ReadDescriptors(a[i].image_id), sliced.ReadDescriptors(b[i].image_id));
-    const auto ka = direct.ReadKeypoints(a[i].image_id), kb = sliced.ReadKeypoints(b[i].image_id);
-    ASSERT_EQ(ka.size(), 300u);
-    ASSERT_EQ(kb.size(), ka.size());
-    EXPECT_EQ(ka.back().x, kb.back().x);
-    EXPECT_EQ(ka.back().scale, kb.back().scale);
-  }
+  ExpectSameImagesAndFeatures(direct, sliced, 2);
+  for (const ImageRecord& image : direct.ReadAllImages()) EXPECT_EQ(direct.ReadKeypoints(image.image_id).size(), 300u);
   for (const Camera& c : direct.ReadAllCameras()) EXPECT_EQ(sliced.ReadCamera(c.camera_id)->params, c.params);
   // Written again (a resumed gather): counted as done, nothing added.
   std::vector<DescribedImage> again = DescribeImages(dir.File("images"), {"b.jpg"}, options);
@@ -165,18 +170,7 @@ TEST(ExtractFeatures, SameDatabaseForAnyThreadCount) {
   EXPECT_EQ(summaries[1].num_extracted, 9u);
   EXPECT_EQ(summaries[0].failed, summaries[1].failed);
   ASSERT_EQ(summaries[1].failed.size(), 1u);
-  const auto a = dbs[0]->ReadAllImages(), b = dbs[1]->ReadAllImages();
-  ASSERT_EQ(a.size(), 9u);
-  ASSERT_EQ(b.size(), 9u);
-  for (size_t i = 0; i < a.size(); ++i) {
-    EXPECT_EQ(a[i].image_id, b[i].image_id);
-    EXPECT_EQ(a[i].name, b[i].name);
-    EXPECT_EQ(a[i].camera_id, b[i].camera_id);
-    EXPECT_EQ(dbs[0]->ReadDescriptors(a[i].image_id), dbs[1]->ReadDescriptors(b[i].image_id));
-    const auto ka = dbs[0]->ReadKeypoints(a[i].image_id), kb = dbs[1]->ReadKeypoints(b[i].image_id);
-    ASSERT_EQ(ka.size(), kb.size());
-    for (size_t k = 0; k < ka.size(); ++k) ASSERT_TRUE(ka[k].x == kb[k].x && ka[k].y == kb[k].y) << i << " " << k;
-  }
+  ExpectSameImagesAndFeatures(*dbs[0], *dbs[1], 9);
 }
 
 // Same size and EXIF focal, different camera bodies or lenses: never one camera; same body,
