@@ -151,9 +151,9 @@ const std::vector<FieldFlag>& MatchFieldFlags() {
       {"verification.min_num_inliers", "--min-inliers", "Verified pairs need at least this many inliers"},
       {"verification.max_error_px", "--max-error-px", "Verification inlier threshold, pixels"},
       {"verification.seed", "--seed", "Seed of the RANSAC and k-d tree streams"},
-      {"guided_matching", "!--no-guided",
-       "Keep the verified inliers of the putative matches only; by default the pair's features are re-matched among "
-       "the candidates the verified geometry allows (guided matching)"},
+      {"guided_matching", "--guided",
+       "Re-match each verified pair's features among the candidates its verified geometry allows (guided matching); "
+       "off by default: it adds matches that are off the true geometry (README, session 11)"},
   };
   return table;
 }

@@ -42,7 +42,7 @@ const std::vector<FieldFlag>& BlockSeedFieldFlags();
 // ModelCompareOptions of psfm compare: --max-alignment-error-gsd, --seed.
 const std::vector<FieldFlag>& CompareFieldFlags();
 // MatchingOptions of psfm match: --ratio, --max-distance, --min-inliers, --max-error-px, --seed,
-// --no-guided.
+// --guided.
 const std::vector<FieldFlag>& MatchFieldFlags();
 // PipelineOptions of psfm reconstruct, in runs around the flags that are not plain fields (the
 // shared tables above, --mode, --threads, --track-completion, --intrinsics, --no-gps) so that

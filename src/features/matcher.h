@@ -98,8 +98,12 @@ struct MatchingOptions {
   // Guided matching (guided_matching.h): after verification, re-match the pair's features
   // among the candidates the verified geometry allows (epipolar band / homography transfer
   // within verification.max_error_px), with the same ratio, distance and cross-check tests;
-  // the stored inliers are those matches (raw matches stay the putative ones).
-  bool guided_matching = true;
+  // the stored inliers are those matches (raw matches stay the putative ones). Off by default
+  // since session 11: the band comes from the geometry verified with the prior camera and the
+  // ratio test runs among the band's candidates only, and on a rendered survey 5.5% of the
+  // inliers were then more than 2 px off the true geometry (0.3% without); with the true camera
+  // fixed, psfm's mapper placed the cameras at 0.242 GSD RMSE against 0.044 GSD without it.
+  bool guided_matching = false;
   int max_images_per_block = 50;   // images whose descriptors and k-d trees are in memory at
                                    // once (~6 MB each at 8192 features); pairs are processed
                                    // in blocks and each block is committed in one transaction

@@ -92,7 +92,7 @@ TEST(FieldFlags, CommandTablesSetTheirFields) {
   for (const auto* table : {&BlockSizeFieldFlags(), &BlockFieldFlags(), &BlockSeedFieldFlags()})
     ExpectFlagsSetTheirFields<SyntheticBlockOptions>(*table);
   ExpectFlagsSetTheirFields<ModelCompareOptions>(CompareFieldFlags());
-  ExpectFlagsSetTheirFields<MatchingOptions>(MatchFieldFlags());  // with the negated --no-guided
+  ExpectFlagsSetTheirFields<MatchingOptions>(MatchFieldFlags());
   for (const auto* table : {&PipelineInputFieldFlags(), &PipelineSeedFieldFlags(), &PipelineCalibrationFieldFlags()})
     ExpectFlagsSetTheirFields<PipelineOptions>(*table);
   for (const auto* table : {&SlurmWaitFieldFlags(), &SlurmJobFieldFlags(), &SlurmShardFieldFlags()})
@@ -127,7 +127,7 @@ TEST(FieldFlags, NamesAreThoseOfTheCheckMessages) {
   EXPECT_EQ(calibration[1].first, "GpsAlignmentOptions.prior_sigma_m");
   EXPECT_EQ(calibration[2].first, "GpsPairOptions.num_neighbors");
   EXPECT_EQ(FieldFlagNames<MatchingOptions>(MatchFieldFlags()).back(),
-            std::make_pair(std::string("MatchingOptions.guided_matching"), std::string("--no-guided")));
+            std::make_pair(std::string("MatchingOptions.guided_matching"), std::string("--guided")));
   EXPECT_THROW(FieldFlagNames<WcdsOptions>({{"no_such_field", "--x", ""}}), std::logic_error);
 }
 
