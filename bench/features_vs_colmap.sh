@@ -15,6 +15,9 @@
 # Both tools get the same limits: MAX_FEATURES (8192), MAX_IMAGE_SIZE (3200), THREADS (2), CPU.
 # Env: CAMERA=cameras.txt (COLMAP text, one camera): a calibrated camera given to both extractors
 # (psfm --camera; COLMAP --ImageReader.camera_model/camera_params) instead of EXIF focal priors.
+# EQUAL_FEATURES=1: COLMAP extracts first and psfm is asked for COLMAP's mean keypoint locations
+# per image (COLMAP overshoots max_num_features by whole octaves; psfm's limit is exact), so that
+# matching is compared at equal feature counts.
 # MATCHER=exact|flann (psfm's engine), ORIENTATIONS (psfm --max-orientations, default 2 as COLMAP), MAP=1 (mapping of both databases;
 # psfm's PINHOLE priors get the camera model of COLMAP's database unless MAP_SAME_CAMERA=0), SKIP_EXTRACT=1 (reuse
 # WORK_DIR's databases, re-match only).
@@ -47,16 +50,44 @@ features() {  # mean and min keypoints per image
   sqlite3 "$1" "SELECT CAST(AVG(rows) AS INT), MIN(rows) FROM keypoints;"
 }
 
-if [[ ${SKIP_EXTRACT:-0} != 1 ]]; then
-  rm -f "$WORK"/psfm.db "$WORK"/colmap.db
-  echo "== extraction (psfm, then COLMAP)"
+locations() {  # mean keypoint locations per image (a location with 2 orientations counts once)
+  python3 - "$1" <<'PY'
+import sqlite3, struct, sys
+db = sqlite3.connect(f"file:{sys.argv[1]}?immutable=1", uri=True)
+total = n = 0
+for rows, cols, data in db.execute("SELECT rows, cols, data FROM keypoints WHERE rows > 0"):
+    v = struct.unpack(f"<{rows * cols}f", data)
+    total += len({(v[i * cols], v[i * cols + 1]) for i in range(rows)}); n += 1
+print(round(total / max(n, 1)))
+PY
+}
+psfm_extract() {
   run_timed PEX "$WORK/psfm_extract.log" "$PSFM" extract --images "$IMAGES" --database "$WORK/psfm.db" \
-    --max-features "$MAX_FEATURES" --max-orientations "$ORIENTATIONS" --max-image-size "$MAX_IMAGE_SIZE" \
+    --max-features "$1" --max-orientations "$ORIENTATIONS" --max-image-size "$MAX_IMAGE_SIZE" \
     --threads "$THREADS" "${CAMERA_PSFM[@]}"
+}
+colmap_extract() {
   run_timed CEX "$WORK/colmap_extract.log" colmap feature_extractor --database_path "$WORK/colmap.db" \
     --image_path "$IMAGES" --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 \
     --SiftExtraction.num_threads "$THREADS" --SiftExtraction.max_num_features "$MAX_FEATURES" \
     --SiftExtraction.max_image_size "$MAX_IMAGE_SIZE" "${CAMERA_COLMAP[@]}"
+}
+PSFM_MAX_FEATURES=$MAX_FEATURES
+if [[ ${SKIP_EXTRACT:-0} != 1 ]]; then
+  rm -f "$WORK"/psfm.db "$WORK"/colmap.db
+  if [[ ${EQUAL_FEATURES:-0} == 1 ]]; then
+    # COLMAP's max_num_features keeps whole octaves, coarsest first, until the count passes the
+    # limit, so it delivers more locations than asked for (10,768 for 8,192 on fountain-P11);
+    # psfm's limit is exact. Equal quality: psfm is asked for COLMAP's mean count per image.
+    echo "== extraction (COLMAP, then psfm with COLMAP's mean locations per image)"
+    colmap_extract
+    PSFM_MAX_FEATURES=$(locations "$WORK/colmap.db")
+    psfm_extract "$PSFM_MAX_FEATURES"
+  else
+    echo "== extraction (psfm, then COLMAP)"
+    psfm_extract "$MAX_FEATURES"
+    colmap_extract
+  fi
 else
   WALL_PEX=n/a; RSS_PEX=n/a; WALL_CEX=n/a; RSS_CEX=n/a
 fi
@@ -110,6 +141,7 @@ r() { [[ $1 == n/a || $2 == n/a ]] && echo n/a || ratio "$1" "$2"; }
 n=$(ls "$IMAGES" | wc -l)
 echo
 echo "images: $n   pairs: $MODE ($npairs psfm, $cpairs COLMAP)   threads: $THREADS   max features: $MAX_FEATURES" \
+     "(psfm asked for $PSFM_MAX_FEATURES; locations per image: psfm $(locations "$WORK/psfm.db"), COLMAP $(locations "$WORK/colmap.db"))" \
      "  max image size: $MAX_IMAGE_SIZE   psfm matcher: $MATCHER, orientations $ORIENTATIONS   work dir: $WORK"
 printf "%-30s %12s %12s %12s\n" "" "psfm" "COLMAP 3.8" "COLMAP/psfm"
 printf "%-30s %12s %12s %12s\n" "extraction [s]" "$WALL_PEX" "$WALL_CEX" "$(r "$WALL_CEX" "$WALL_PEX")"

@@ -8,6 +8,7 @@
 #include "core/timer.h"
 #include "features/database.h"
 #include "features/matcher.h"
+#include "features/nearest_neighbors.h"
 #include "features/pairs_io.h"
 #include "tools/command.h"
 #include "tools/field_flags.h"
@@ -58,9 +59,11 @@ int RunMatch(MatchCommandOptions o) {
       s.num_pairs_verified > 0 ? static_cast<double>(s.num_inliers) / s.num_pairs_verified : 0.0, s.seconds,
       s.seconds > 0 ? processed / s.seconds : 0.0);
   const double busy = s.matching_seconds + s.verification_seconds;
-  std::printf("match: engine %s, putative matching %.1f thread-s, verification %.1f thread-s (%.0f%% of the stage, "
+  const bool exact = o.matching.matching.engine == MatcherEngine::kExact;
+  std::printf("match: engine %s%s%s, putative matching %.1f thread-s, verification %.1f thread-s (%.0f%% of the stage, "
               "guided matching %.1f thread-s of it), peak memory %.0f MiB\n",
-              MatcherEngineName(o.matching.matching.engine), s.matching_seconds, s.verification_seconds,
+              MatcherEngineName(o.matching.matching.engine), exact ? " kernel " : "", exact ? ExactKernelName() : "",
+              s.matching_seconds, s.verification_seconds,
               busy > 0 ? 100.0 * s.verification_seconds / busy : 0.0, s.guided_seconds,
               s.peak_memory_bytes / 1048576.0);
   return 0;

@@ -102,6 +102,71 @@ __attribute__((target("avx2"), always_inline)) inline void DotMicroTile(const in
 }
 #undef PSFM_MADD_ACC
 
+// The AVX2 kernel: A and B as int16 (B packed by PackB).
+struct Int16Kernel {
+  using AElement = int16_t;
+  using BElement = int16_t;
+  __attribute__((target("avx2"), always_inline)) static void Tile(const int16_t* const* arow, const int16_t* bp,
+                                                                  __m256i (*acc)[2]) {
+    DotMicroTile(arow, bp, acc);
+  }
+};
+
+// Where the CPU also has AVX-512 VNNI (with VL, on ymm registers): vpdpbusd multiplies 4 unsigned
+// bytes of A by 4 signed bytes of B and adds the 4 products to an int32 lane, one instruction for
+// what takes vpmaddwd + vpaddd for 2 dimensions. B's values (0-255) are stored as b - 128 (int8),
+// so the tile gives a.(b - 128) = a.b - 128 sum(a), exact in int32 (|sum| < 2^23); the caller folds
+// the -256 sum(a) of the distance into A's norms (VnniRowNorms), so the distances and all the
+// bookkeeping are those of the int16 kernel, bit for bit. B is packed in the same 16-column tiles,
+// for dimension quad q: 16 x 4 int8 (64 bytes).
+std::vector<int8_t> PackBSigned8(const FloatDescriptors& b, int padded) {
+  std::vector<int8_t> packed(static_cast<size_t>(padded) * 128, 0);
+  for (int j = 0; j < b.rows(); ++j) {
+    const int tile = j / kCols, c = j % kCols;
+    for (int q = 0; q < 32; ++q)
+      for (int t = 0; t < 4; ++t)
+        packed[(static_cast<size_t>(tile) * 32 + q) * 4 * kCols + 4 * c + t] =
+            static_cast<int8_t>(static_cast<int>(b(j, 4 * q + t)) - 128);
+  }
+  // Padding columns: b - 128 = 0 stands for b = 128; their norm (kPaddingNorm) keeps them last.
+  return packed;
+}
+
+struct VnniKernel {
+  using AElement = uint8_t;
+  using BElement = int8_t;
+  // Not inlined: the caller is compiled for AVX2 only. One call per 96 dot products.
+  __attribute__((target("avx2,avx512f,avx512vl,avx512vnni"), noinline)) static void Tile(const uint8_t* const* arow,
+                                                                                      const int8_t* bp,
+                                                                                      __m256i (*acc)[2]) {
+    const __m256i zero = _mm256_setzero_si256();
+    __m256i a00 = zero, a01 = zero, a10 = zero, a11 = zero, a20 = zero, a21 = zero;
+    __m256i a30 = zero, a31 = zero, a40 = zero, a41 = zero, a50 = zero, a51 = zero;
+    const uint8_t *r0 = arow[0], *r1 = arow[1], *r2 = arow[2], *r3 = arow[3], *r4 = arow[4], *r5 = arow[5];
+    for (int q = 0; q < 32; ++q) {
+      const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + q * 4 * kCols));
+      const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + q * 4 * kCols + 32));
+      int32_t quad;
+#define PSFM_ROW_STEP(row, x0, x1)                    \
+  std::memcpy(&quad, row + 4 * q, sizeof(quad));       \
+  {                                                    \
+    const __m256i av = _mm256_set1_epi32(quad);        \
+    x0 = _mm256_dpbusd_epi32(x0, av, b0);              \
+    x1 = _mm256_dpbusd_epi32(x1, av, b1);              \
+  }
+      PSFM_ROW_STEP(r0, a00, a01)
+      PSFM_ROW_STEP(r1, a10, a11)
+      PSFM_ROW_STEP(r2, a20, a21)
+      PSFM_ROW_STEP(r3, a30, a31)
+      PSFM_ROW_STEP(r4, a40, a41)
+      PSFM_ROW_STEP(r5, a50, a51)
+#undef PSFM_ROW_STEP
+    }
+    acc[0][0] = a00, acc[0][1] = a01, acc[1][0] = a10, acc[1][1] = a11, acc[2][0] = a20, acc[2][1] = a21;
+    acc[3][0] = a30, acc[3][1] = a31, acc[4][0] = a40, acc[4][1] = a41, acc[5][0] = a50, acc[5][1] = a51;
+  }
+};
+
 // Squared norm of the padding columns of B: larger than any real distance (< 2^25), so padding
 // is only ever a neighbour where fewer than two real ones exist (and is then dropped).
 constexpr int32_t kPaddingNorm = 1 << 29;
@@ -114,10 +179,12 @@ constexpr int32_t kPaddingNorm = 1 << 29;
 // two smallest per row of A in 8 lanes (lane l sees columns j = l mod 8 in increasing order),
 // merged per row at the end of the block. Rows of A and columns of B are visited in increasing
 // order, so strict comparisons give ties to the lower index, as the float fallback does.
-__attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, const int32_t* norm_a, int na,
-                                                        const int16_t* packed, const int32_t* norm_b, int nb,
-                                                        int padded, int block_rows, int32_t* col_d1, int32_t* col_d2,
-                                                        int32_t* col_i1, int32_t* col_i2, TwoNearest* a_to_b) {
+template <class Kernel>
+__attribute__((target("avx2"))) void FusedTwoNearest(const typename Kernel::AElement* a_rows, const int32_t* norm_a,
+                                                    int na, const typename Kernel::BElement* packed,
+                                                    const int32_t* norm_b, int nb, int padded, int block_rows,
+                                                    int32_t* col_d1, int32_t* col_d2, int32_t* col_i1,
+                                                    int32_t* col_i2, TwoNearest* a_to_b) {
   std::vector<int32_t> lanes(static_cast<size_t>(block_rows) * 32);  // per row: d1, d2, i1, i2 x 8 lanes
   const __m256i iota = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7), eight = _mm256_set1_epi32(8);
   for (int r0 = 0; r0 < na; r0 += block_rows) {
@@ -128,7 +195,7 @@ __attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, con
       std::fill(s + 16, s + 32, -1);
     }
     for (int j = 0; j < padded; j += kCols) {
-      const int16_t* bp = packed + static_cast<size_t>(j / kCols) * 64 * 2 * kCols;
+      const typename Kernel::BElement* bp = packed + static_cast<size_t>(j / kCols) * 128 * kCols;
       const __m256i nb0 = load(norm_b + j), nb1 = load(norm_b + j + 8);
       const __m256i j0 = _mm256_add_epi32(_mm256_set1_epi32(j), iota), j1 = _mm256_add_epi32(j0, eight);
       __m256i c1a = load(col_d1 + j), c1b = load(col_d1 + j + 8), c2a = load(col_d2 + j), c2b = load(col_d2 + j + 8);
@@ -136,10 +203,10 @@ __attribute__((target("avx2"))) void FusedTwoNearestAvx2(const int16_t* a16, con
               ci2b = load(col_i2 + j + 8);
       for (int r = 0; r < m; r += kRows) {
         const int rows = std::min(kRows, m - r);
-        const int16_t* arow[kRows];
-        for (int k = 0; k < kRows; ++k) arow[k] = a16 + static_cast<size_t>(r0 + r + std::min(k, rows - 1)) * 128;
+        const typename Kernel::AElement* arow[kRows];
+        for (int k = 0; k < kRows; ++k) arow[k] = a_rows + static_cast<size_t>(r0 + r + std::min(k, rows - 1)) * 128;
         __m256i acc[kRows][2];
-        DotMicroTile(arow, bp, acc);
+        Kernel::Tile(arow, bp, acc);
 #pragma GCC unroll 8
         for (int k = 0; k < kRows; ++k) {
           if (k >= rows) break;
@@ -186,6 +253,12 @@ bool HasAvx2() {
   static const bool has = __builtin_cpu_supports("avx2");
   return has;
 }
+
+bool HasAvx512Vnni() {
+  static const bool has = HasAvx2() && __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512vl") &&
+                          __builtin_cpu_supports("avx512vnni");
+  return has;
+}
 #endif
 
 // Distances of missing neighbours: report 0 as the FLANN adapter does (index -1).
@@ -205,7 +278,7 @@ Eigen::VectorXf SquaredRowNorms(const FloatDescriptors& descriptors) {
 
 void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, const FloatDescriptors& b,
                      const Eigen::VectorXf& norms_b, TwoNearest* a_to_b, TwoNearest* b_to_a, int block_rows,
-                     bool allow_integer_kernel) {
+                     bool allow_integer_kernel, bool allow_vnni_kernel) {
   PSFM_CHECK(a_to_b != nullptr && block_rows > 0);
   PSFM_CHECK(norms_a.size() == a.rows() && norms_b.size() == b.rows());
   UseOneBlasThread();
@@ -221,16 +294,32 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
 #ifdef PSFM_NN_X86
   if (allow_integer_kernel && HasAvx2()) {
     const int padded = (nb + kCols - 1) / kCols * kCols;
-    const std::vector<int16_t> packed = PackB(b, padded);
-    std::vector<int16_t> a16(static_cast<size_t>(na) * 128);
-    for (int i = 0; i < na; ++i)
-      for (int c = 0; c < 128; ++c) a16[static_cast<size_t>(i) * 128 + c] = static_cast<int16_t>(a(i, c));
     std::vector<int32_t> norm_a(na), norm_b(padded, kPaddingNorm);
     for (int i = 0; i < na; ++i) norm_a[i] = static_cast<int32_t>(norms_a[i]);
     for (int j = 0; j < nb; ++j) norm_b[j] = static_cast<int32_t>(norms_b[j]);
     std::vector<int32_t> d1(padded, std::numeric_limits<int32_t>::max()), d2 = d1, i1(padded, -1), i2 = i1;
-    FusedTwoNearestAvx2(a16.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded,
-                               std::min(block_rows, na), d1.data(), d2.data(), i1.data(), i2.data(), a_to_b);
+    const int rows = std::min(block_rows, na);
+    if (allow_vnni_kernel && HasAvx512Vnni()) {
+      const std::vector<int8_t> packed = PackBSigned8(b, padded);
+      std::vector<uint8_t> a8(static_cast<size_t>(na) * 128);
+      for (int i = 0; i < na; ++i) {
+        int32_t sum = 0;
+        for (int c = 0; c < 128; ++c) {
+          a8[static_cast<size_t>(i) * 128 + c] = static_cast<uint8_t>(a(i, c));
+          sum += static_cast<int32_t>(a(i, c));
+        }
+        norm_a[i] -= 256 * sum;  // d = |a|^2 + |b|^2 - 2 (a.(b - 128) + 128 sum(a))
+      }
+      FusedTwoNearest<VnniKernel>(a8.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded, rows,
+                                  d1.data(), d2.data(), i1.data(), i2.data(), a_to_b);
+    } else {
+      const std::vector<int16_t> packed = PackB(b, padded);
+      std::vector<int16_t> a16(static_cast<size_t>(na) * 128);
+      for (int i = 0; i < na; ++i)
+        for (int c = 0; c < 128; ++c) a16[static_cast<size_t>(i) * 128 + c] = static_cast<int16_t>(a(i, c));
+      FusedTwoNearest<Int16Kernel>(a16.data(), norm_a.data(), na, packed.data(), norm_b.data(), nb, padded, rows,
+                                   d1.data(), d2.data(), i1.data(), i2.data(), a_to_b);
+    }
     if (b_to_a != nullptr) {
       for (int j = 0; j < nb; ++j) {
         b_to_a->index[2 * j] = i1[j];
@@ -320,6 +409,14 @@ void ExactTwoNearest(const FloatDescriptors& a, const Eigen::VectorXf& norms_a, 
     }
   }
   ZeroMissingDistances(a_to_b, b_to_a);
+}
+
+const char* ExactKernelName() {
+#ifdef PSFM_NN_X86
+  if (HasAvx512Vnni()) return "avx512-vnni";
+  if (HasAvx2()) return "avx2";
+#endif
+  return "float";
 }
 
 }  // namespace psfm

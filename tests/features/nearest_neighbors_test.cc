@@ -60,11 +60,17 @@ void MakeDescriptors(int na, int nb, uint64_t seed, Descriptors* a, Descriptors*
   b->row(nb - 1) = b->row(0);  // a tie: rows 0 and nb - 1 are equally close to everything
 }
 
+// The kernels ExactTwoNearest can be asked for: the best the CPU has (AVX-512 VNNI or AVX2), the
+// int16 AVX2 kernel (the best where there is no VNNI), and the portable float GEMM.
+enum Kernel { kBest, kNoVnni, kFloat };
+constexpr Kernel kKernels[] = {kBest, kNoVnni, kFloat};
+
 TwoNearest Exact(const Descriptors& a, const Descriptors& b, TwoNearest* b_to_a, int block_rows,
-                 bool integer_kernel = true) {
+                 Kernel kernel = kBest) {
   const FloatDescriptors fa = a.cast<float>(), fb = b.cast<float>();
   TwoNearest a_to_b;
-  ExactTwoNearest(fa, SquaredRowNorms(fa), fb, SquaredRowNorms(fb), &a_to_b, b_to_a, block_rows, integer_kernel);
+  ExactTwoNearest(fa, SquaredRowNorms(fa), fb, SquaredRowNorms(fb), &a_to_b, b_to_a, block_rows, kernel != kFloat,
+                  kernel == kBest);
   return a_to_b;
 }
 
@@ -74,10 +80,10 @@ TEST(ExactTwoNearest, AgreesWithNaiveReferenceBothWaysForAnyBlockSize) {
     MakeDescriptors(157, 211, seed, &a, &b);
     const TwoNearest ref12 = NaiveTwoNearest(a, b), ref21 = NaiveTwoNearest(b, a);
     for (int block_rows : {1, 16, 100, 256})
-      for (bool integer_kernel : {true, false}) {
+      for (Kernel kernel : kKernels) {
       TwoNearest got21;
-      const TwoNearest got12 = Exact(a, b, &got21, block_rows, integer_kernel);
-      EXPECT_EQ(got12.index, ref12.index) << "seed " << seed << " block " << block_rows << " int " << integer_kernel;
+      const TwoNearest got12 = Exact(a, b, &got21, block_rows, kernel);
+      EXPECT_EQ(got12.index, ref12.index) << "seed " << seed << " block " << block_rows << " int " << kernel;
       EXPECT_EQ(got12.d2, ref12.d2);
       EXPECT_EQ(got21.index, ref21.index);
       EXPECT_EQ(got21.d2, ref21.d2);
@@ -110,15 +116,15 @@ TEST(ExactTwoNearest, HandMadeDescriptorsGiveExactDistancesOnBothKernels) {
   b(2, 1) = 10;
   b(3, 0) = 10;
   b(3, 1) = 1;
-  for (bool integer_kernel : {true, false}) {
+  for (Kernel kernel : kKernels) {
     TwoNearest b_to_a;
-    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 256, integer_kernel);
+    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 256, kernel);
     // a0: b3 at 1, b1 at 9. a1: b0 at 40000, then b2 at 40100 (b2 before b1 and b3: 40169, 40201).
-    EXPECT_EQ(a_to_b.index, (std::vector<int>{3, 1, 0, 2})) << integer_kernel;
-    EXPECT_EQ(a_to_b.d2, (std::vector<float>{1, 9, 40000, 40100})) << integer_kernel;
+    EXPECT_EQ(a_to_b.index, (std::vector<int>{3, 1, 0, 2})) << kernel;
+    EXPECT_EQ(a_to_b.d2, (std::vector<float>{1, 9, 40000, 40100})) << kernel;
     // b0: a0 (100), a1 (40000); b1: a0 (9), a1 (40169); b2: a0 (200), a1 (40100); b3: a0 (1), a1 (40101).
-    EXPECT_EQ(b_to_a.index, (std::vector<int>{0, 1, 0, 1, 0, 1, 0, 1})) << integer_kernel;
-    EXPECT_EQ(b_to_a.d2, (std::vector<float>{100, 40000, 9, 40169, 200, 40100, 1, 40101})) << integer_kernel;
+    EXPECT_EQ(b_to_a.index, (std::vector<int>{0, 1, 0, 1, 0, 1, 0, 1})) << kernel;
+    EXPECT_EQ(b_to_a.d2, (std::vector<float>{100, 40000, 9, 40169, 200, 40100, 1, 40101})) << kernel;
   }
 }
 
@@ -130,9 +136,9 @@ TEST(ExactTwoNearest, TiesGoToTheLowerIndexInBothDirections) {
   b.row(20) = b.row(3);
   a.row(2) = b.row(3);
   a.row(5) = a.row(2);  // and two equal rows of a: every b row sees a tie between a2 and a5
-  for (bool integer_kernel : {true, false}) {
+  for (Kernel kernel : kKernels) {
     TwoNearest b_to_a;
-    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 4, integer_kernel);
+    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 4, kernel);
     EXPECT_EQ(a_to_b.index[4], 3);
     EXPECT_EQ(a_to_b.index[5], 7);
     EXPECT_EQ(a_to_b.d2[4], 0.0f);
@@ -155,37 +161,67 @@ TEST(ExactTwoNearest, SizesAroundTheMicroTileAgreeWithTheNaiveReference) {
       Descriptors a, b;
       MakeDescriptors(na, nb, ++seed, &a, &b);
       const TwoNearest ref12 = NaiveTwoNearest(a, b), ref21 = NaiveTwoNearest(b, a);
-      for (bool integer_kernel : {true, false}) {
+      for (Kernel kernel : kKernels) {
         TwoNearest got21;
-        const TwoNearest got12 = Exact(a, b, &got21, 5, integer_kernel);
-        EXPECT_EQ(got12.index, ref12.index) << na << " x " << nb << " int " << integer_kernel;
+        const TwoNearest got12 = Exact(a, b, &got21, 5, kernel);
+        EXPECT_EQ(got12.index, ref12.index) << na << " x " << nb << " int " << kernel;
         EXPECT_EQ(got12.d2, ref12.d2) << na << " x " << nb;
-        EXPECT_EQ(got21.index, ref21.index) << na << " x " << nb << " int " << integer_kernel;
+        EXPECT_EQ(got21.index, ref21.index) << na << " x " << nb << " int " << kernel;
         EXPECT_EQ(got21.d2, ref21.d2) << na << " x " << nb;
       }
     }
 }
 
-TEST(ExactTwoNearest, FastKernelEqualsTheFallbackOnLargeRandomSets) {
+TEST(ExactTwoNearest, FastKernelsEqualTheFallbackOnLargeRandomSets) {
   // Rows with the full uint8 range (no overflow of the int32 distances) and several row blocks.
   Descriptors a, b;
   MakeDescriptors(1000, 1237, 77, &a, &b);
-  TwoNearest fast21, slow21;
-  const TwoNearest fast12 = Exact(a, b, &fast21, 256, true), slow12 = Exact(a, b, &slow21, 256, false);
-  EXPECT_EQ(fast12.index, slow12.index);
-  EXPECT_EQ(fast12.d2, slow12.d2);
-  EXPECT_EQ(fast21.index, slow21.index);
-  EXPECT_EQ(fast21.d2, slow21.d2);
-  // Only a -> b asked for: the same a -> b.
-  EXPECT_EQ(Exact(a, b, nullptr, 256, true).index, fast12.index);
+  TwoNearest slow21;
+  const TwoNearest slow12 = Exact(a, b, &slow21, 256, kFloat);
+  for (Kernel kernel : {kBest, kNoVnni}) {
+    TwoNearest fast21;
+    const TwoNearest fast12 = Exact(a, b, &fast21, 256, kernel);
+    EXPECT_EQ(fast12.index, slow12.index) << kernel;
+    EXPECT_EQ(fast12.d2, slow12.d2) << kernel;
+    EXPECT_EQ(fast21.index, slow21.index) << kernel;
+    EXPECT_EQ(fast21.d2, slow21.d2) << kernel;
+    // Only a -> b asked for: the same a -> b.
+    EXPECT_EQ(Exact(a, b, nullptr, 256, kernel).index, fast12.index) << kernel;
+  }
+}
+
+TEST(ExactTwoNearest, ExtremeValuesGiveExactDistancesOnEveryKernel) {
+  // All-255 and all-0 rows: the largest dot products (255 x 255 x 128) and the int8 offset of
+  // the VNNI kernel at both ends of its range (0 - 128 and 255 - 128).
+  Descriptors a = Descriptors::Zero(3, 128), b = Descriptors::Zero(3, 128);
+  a.row(0).setConstant(255);
+  b.row(1).setConstant(255);
+  a(2, 7) = 128;
+  b(2, 7) = 127;
+  for (Kernel kernel : kKernels) {
+    TwoNearest b_to_a;
+    const TwoNearest a_to_b = Exact(a, b, &b_to_a, 256, kernel);
+    const float full = 128.0f * 255 * 255;
+    // a0: b1 at 0, then b2 (127 at dim 7: 127 x 255^2 + 128^2) before b0 (full).
+    EXPECT_EQ(a_to_b.index, (std::vector<int>{1, 2, 0, 2, 2, 0})) << kernel;
+    EXPECT_EQ(a_to_b.d2, (std::vector<float>{0, 127.0f * 255 * 255 + 128 * 128, 0, 127 * 127, 1, 128 * 128}))
+        << kernel;
+    EXPECT_EQ(b_to_a.d2[0], 0.0f) << kernel;        // b0 = a1
+    EXPECT_EQ(b_to_a.d2[2], 0.0f) << kernel;        // b1 = a0
+    EXPECT_EQ(b_to_a.d2[4], 1.0f) << kernel;        // b2: a2 at 1
+    // b1: then a2 (127 x 255^2 + 127^2) before a1 (all zero, full).
+    EXPECT_EQ(b_to_a.index[3], 2) << kernel;
+    EXPECT_EQ(b_to_a.d2[3], 127.0f * 255 * 255 + 127 * 127) << kernel;
+    EXPECT_LT(b_to_a.d2[3], full) << kernel;
+  }
 }
 
 TEST(ExactTwoNearest, OneColumnSetHasNoSecondNeighbour) {
   Descriptors a, b;
   MakeDescriptors(8, 3, 5, &a, &b);
-  for (bool integer_kernel : {true, false}) {
+  for (Kernel kernel : kKernels) {
     TwoNearest b_to_a;
-    const TwoNearest a_to_b = Exact(a, b.topRows(1), &b_to_a, 256, integer_kernel);
+    const TwoNearest a_to_b = Exact(a, b.topRows(1), &b_to_a, 256, kernel);
     for (Eigen::Index i = 0; i < a.rows(); ++i) {
       EXPECT_EQ(a_to_b.index[2 * i], 0);
       EXPECT_EQ(a_to_b.index[2 * i + 1], -1);
