@@ -4,8 +4,9 @@
 //
 //   PSFM_BENCH_DB=work/psfm.db [PSFM_BENCH_PAIR=1,2] build/matcher_engines_bench
 //
-// Engines: psfm's exact kernel (BM_ExactGemm: AVX2 int16 products fused with the two-nearest
-// bookkeeping; BM_ExactFloatGemm: the portable OpenBLAS float fallback, same result), FLANN,
+// Engines: psfm's exact kernel (BM_ExactGemm: the best this CPU has, AVX-512 VNNI uint8 x int8
+// or AVX2 int16 products fused with the two-nearest bookkeeping; BM_ExactInt16Avx2: the AVX2
+// kernel forced; BM_ExactFloatGemm: the portable OpenBLAS float fallback; all the same result), FLANN,
 // hnswlib and, when built with libfaiss-dev (tools/install-deps.sh --bench), FAISS's brute force
 // (IndexFlatL2: BLAS sgemm + heap) and HNSW.
 //
@@ -121,6 +122,21 @@ void BM_ExactGemm(benchmark::State& state) {
   SetCounters(state, matches, d.nn12, build_ms);
 }
 BENCHMARK(BM_ExactGemm)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// The int16 AVX2 kernel: what runs where the CPU has AVX2 but not AVX-512 VNNI.
+void BM_ExactInt16Avx2(benchmark::State& state) {
+  const Data& d = GetData();
+  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
+  const Eigen::VectorXf n1 = SquaredRowNorms(d.f1), n2 = SquaredRowNorms(d.f2);
+  TwoNearest n12, n21;
+  std::vector<FeatureMatch> matches;
+  for (auto _ : state) {
+    ExactTwoNearest(d.f1, n1, d.f2, n2, &n12, &n21, 256, true, false);
+    matches = Mutual(n12, n21);
+  }
+  SetCounters(state, matches, n12, 0.0);
+}
+BENCHMARK(BM_ExactInt16Avx2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 // The portable fallback (OpenBLAS float GEMM + scalar bookkeeping): where the CPU has no AVX2.
 void BM_ExactFloatGemm(benchmark::State& state) {
