@@ -123,34 +123,23 @@ void BM_ExactGemm(benchmark::State& state) {
 }
 BENCHMARK(BM_ExactGemm)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The int16 AVX2 kernel: what runs where the CPU has AVX2 but not AVX-512 VNNI.
-void BM_ExactInt16Avx2(benchmark::State& state) {
+// One exact kernel, forced: the int16 AVX2 kernel (what runs where the CPU has AVX2 but not
+// AVX-512 VNNI) or the portable fallback (OpenBLAS float GEMM + scalar bookkeeping, no AVX2).
+void RunForcedKernel(benchmark::State& state, bool integer_kernel) {
   const Data& d = GetData();
   if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
   const Eigen::VectorXf n1 = SquaredRowNorms(d.f1), n2 = SquaredRowNorms(d.f2);
   TwoNearest n12, n21;
   std::vector<FeatureMatch> matches;
   for (auto _ : state) {
-    ExactTwoNearest(d.f1, n1, d.f2, n2, &n12, &n21, 256, true, false);
+    ExactTwoNearest(d.f1, n1, d.f2, n2, &n12, &n21, 256, integer_kernel, false);
     matches = Mutual(n12, n21);
   }
   SetCounters(state, matches, n12, 0.0);
 }
+void BM_ExactInt16Avx2(benchmark::State& state) { RunForcedKernel(state, true); }
 BENCHMARK(BM_ExactInt16Avx2)->Unit(benchmark::kMillisecond)->UseRealTime();
-
-// The portable fallback (OpenBLAS float GEMM + scalar bookkeeping): where the CPU has no AVX2.
-void BM_ExactFloatGemm(benchmark::State& state) {
-  const Data& d = GetData();
-  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
-  const Eigen::VectorXf n1 = SquaredRowNorms(d.f1), n2 = SquaredRowNorms(d.f2);
-  TwoNearest n12, n21;
-  std::vector<FeatureMatch> matches;
-  for (auto _ : state) {
-    ExactTwoNearest(d.f1, n1, d.f2, n2, &n12, &n21, 256, false);
-    matches = Mutual(n12, n21);
-  }
-  SetCounters(state, matches, n12, 0.0);
-}
+void BM_ExactFloatGemm(benchmark::State& state) { RunForcedKernel(state, false); }
 BENCHMARK(BM_ExactFloatGemm)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Flann(benchmark::State& state) {

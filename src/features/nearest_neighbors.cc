@@ -31,16 +31,24 @@ void UseOneBlasThread() {
 constexpr int kCols = 16;   // columns per packed tile (two 8-lane int32 accumulators)
 constexpr int kRows = 6;    // rows per micro-kernel (DotMicroTile)
 
-std::vector<int16_t> PackB(const FloatDescriptors& b, int padded) {
-  std::vector<int16_t> packed(static_cast<size_t>(padded) * 128, 0);
+// B in tiles of kCols columns: for each group of kGroup consecutive dimensions, the kCols x
+// kGroup values of the tile's columns (64 bytes for int16 pairs and for int8 quads), each value
+// less offset. Padding columns hold 0.
+template <class T, int kGroup>
+std::vector<T> PackTiles(const FloatDescriptors& b, int padded, int offset) {
+  constexpr int kGroups = 128 / kGroup;
+  std::vector<T> packed(static_cast<size_t>(padded) * 128, 0);
   for (int j = 0; j < b.rows(); ++j) {
     const int tile = j / kCols, c = j % kCols;
-    for (int p = 0; p < 64; ++p)
-      for (int t = 0; t < 2; ++t)
-        packed[(static_cast<size_t>(tile) * 64 + p) * 2 * kCols + 2 * c + t] = static_cast<int16_t>(b(j, 2 * p + t));
+    for (int g = 0; g < kGroups; ++g)
+      for (int t = 0; t < kGroup; ++t)
+        packed[(static_cast<size_t>(tile) * kGroups + g) * kGroup * kCols + kGroup * c + t] =
+            static_cast<T>(static_cast<int>(b(j, kGroup * g + t)) - offset);
   }
   return packed;
 }
+
+std::vector<int16_t> PackB(const FloatDescriptors& b, int padded) { return PackTiles<int16_t, 2>(b, padded, 0); }
 
 // Two smallest (value, index) of 8 lanes, lexicographic with strict <: fed with increasing
 // indices, a later equal value never displaces an earlier one (ties to the lower index).
@@ -116,21 +124,14 @@ struct Int16Kernel {
 // bytes of A by 4 signed bytes of B and adds the 4 products to an int32 lane, one instruction for
 // what takes vpmaddwd + vpaddd for 2 dimensions. B's values (0-255) are stored as b - 128 (int8),
 // so the tile gives a.(b - 128) = a.b - 128 sum(a), exact in int32 (|sum| < 2^23); the caller folds
-// the -256 sum(a) of the distance into A's norms (VnniRowNorms), so the distances and all the
+// the -256 sum(a) of the distance into A's norms (ExactTwoNearest), so the distances and all the
 // bookkeeping are those of the int16 kernel, bit for bit. B is packed in the same 16-column tiles,
-// for dimension quad q: 16 x 4 int8 (64 bytes).
+// for dimension quad q: 16 x 4 int8 (64 bytes; PackTiles).
 std::vector<int8_t> PackBSigned8(const FloatDescriptors& b, int padded) {
-  std::vector<int8_t> packed(static_cast<size_t>(padded) * 128, 0);
-  for (int j = 0; j < b.rows(); ++j) {
-    const int tile = j / kCols, c = j % kCols;
-    for (int q = 0; q < 32; ++q)
-      for (int t = 0; t < 4; ++t)
-        packed[(static_cast<size_t>(tile) * 32 + q) * 4 * kCols + 4 * c + t] =
-            static_cast<int8_t>(static_cast<int>(b(j, 4 * q + t)) - 128);
-  }
-  // Padding columns: b - 128 = 0 stands for b = 128; their norm (kPaddingNorm) keeps them last.
-  return packed;
+  // Padding columns: 0 stands for b = 128; their norm (kPaddingNorm) keeps them last.
+  return PackTiles<int8_t, 4>(b, padded, 128);
 }
+
 
 struct VnniKernel {
   using AElement = uint8_t;
@@ -139,31 +140,25 @@ struct VnniKernel {
   __attribute__((target("avx2,avx512f,avx512vl,avx512vnni"), noinline)) static void Tile(const uint8_t* const* arow,
                                                                                       const int8_t* bp,
                                                                                       __m256i (*acc)[2]) {
-    const __m256i zero = _mm256_setzero_si256();
-    __m256i a00 = zero, a01 = zero, a10 = zero, a11 = zero, a20 = zero, a21 = zero;
-    __m256i a30 = zero, a31 = zero, a40 = zero, a41 = zero, a50 = zero, a51 = zero;
-    const uint8_t *r0 = arow[0], *r1 = arow[1], *r2 = arow[2], *r3 = arow[3], *r4 = arow[4], *r5 = arow[5];
+    __m256i x[kRows][2];
+#pragma GCC unroll 6
+    for (int k = 0; k < kRows; ++k) x[k][0] = x[k][1] = _mm256_setzero_si256();
     for (int q = 0; q < 32; ++q) {
       const __m256i b0 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + q * 4 * kCols));
       const __m256i b1 = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(bp + q * 4 * kCols + 32));
-      int32_t quad;
-#define PSFM_ROW_STEP(row, x0, x1)                    \
-  std::memcpy(&quad, row + 4 * q, sizeof(quad));       \
-  {                                                    \
-    const __m256i av = _mm256_set1_epi32(quad);        \
-    x0 = _mm256_dpbusd_epi32(x0, av, b0);              \
-    x1 = _mm256_dpbusd_epi32(x1, av, b1);              \
-  }
-      PSFM_ROW_STEP(r0, a00, a01)
-      PSFM_ROW_STEP(r1, a10, a11)
-      PSFM_ROW_STEP(r2, a20, a21)
-      PSFM_ROW_STEP(r3, a30, a31)
-      PSFM_ROW_STEP(r4, a40, a41)
-      PSFM_ROW_STEP(r5, a50, a51)
-#undef PSFM_ROW_STEP
+#pragma GCC unroll 6
+      for (int k = 0; k < kRows; ++k) {
+        int32_t quad;
+        std::memcpy(&quad, arow[k] + 4 * q, sizeof(quad));
+        const __m256i av = _mm256_set1_epi32(quad);
+        // acc += a (uint8) . b (int8), 4 per lane; asm so that the accumulator stays in its
+        // register (with the intrinsic GCC 12 copies all 12 accumulators every step).
+        asm("vpdpbusd %[bv], %[av], %[c]" : [c] "+v"(x[k][0]) : [av] "v"(av), [bv] "v"(b0));
+        asm("vpdpbusd %[bv], %[av], %[c]" : [c] "+v"(x[k][1]) : [av] "v"(av), [bv] "v"(b1));
+      }
     }
-    acc[0][0] = a00, acc[0][1] = a01, acc[1][0] = a10, acc[1][1] = a11, acc[2][0] = a20, acc[2][1] = a21;
-    acc[3][0] = a30, acc[3][1] = a31, acc[4][0] = a40, acc[4][1] = a41, acc[5][0] = a50, acc[5][1] = a51;
+#pragma GCC unroll 6
+    for (int k = 0; k < kRows; ++k) acc[k][0] = x[k][0], acc[k][1] = x[k][1];
   }
 };
 
