@@ -7,7 +7,7 @@ const std::vector<FieldFlag>& ExtractionFieldFlags() {
       {"camera_file", "--camera",
        "COLMAP cameras.txt with the calibrated camera(s); none: EXIF focal length, else 1.2 x max side"},
       {"sift.max_num_features", "--max-features",
-       "Keypoint locations kept per image (the largest scales), as COLMAP's max_num_features"},
+       "Keypoint locations kept per image, exactly (the largest scales first); COLMAP's max_num_features keeps whole octaves and so delivers about 25% more at the same value"},
       {"sift.max_num_orientations", "--max-orientations",
        "Descriptors kept per keypoint location, one per dominant orientation (COLMAP: 2); 0: every descriptor "
        "counts against --max-features"},
