@@ -128,10 +128,10 @@ struct Int16Kernel {
 // bookkeeping are those of the int16 kernel, bit for bit. B is packed in the same 16-column tiles,
 // for dimension quad q: 16 x 4 int8 (64 bytes; PackTiles).
 std::vector<int8_t> PackBSigned8(const FloatDescriptors& b, int padded) {
-  // Padding columns: 0 stands for b = 128; their norm (kPaddingNorm) keeps them last.
+  // Padding columns: 0 stands for b = 128; their norm (kPaddingNorm, 2^29, against |256 sum(a)|
+  // < 2^23 and real distances < 2^25) still keeps them last.
   return PackTiles<int8_t, 4>(b, padded, 128);
 }
-
 
 struct VnniKernel {
   using AElement = uint8_t;
