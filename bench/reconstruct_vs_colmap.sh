@@ -70,7 +70,8 @@ print(f"{'':30s} {'psfm parallel':>14s} {'psfm incr.':>14s} {'COLMAP 3.8':>14s}"
 for label, *vals in rows:
     print(f"{label:30s} " + " ".join(f"{v:>14.4g}" if isinstance(v, float) else f"{str(v):>14s}" for v in vals))
 for s in rep["stages"]:
-    print(f"  parallel stage {s['name']:14s} {s['time_s']:8.2f} s  {s['peak_memory_mb']:8.1f} MiB  {s['summary']}")
+    print(f"  parallel stage {s['name']:14s} {s['time_s']:8.2f} s  CPU {s.get('cpu_s', 0):8.2f} s  "
+          f"{s['peak_memory_mb']:8.1f} MiB  {s['summary']}")
 if float(wp) > 0:
     ratios = [f"{name}/parallel: {float(v)/float(wp):.2f}" for name, v in [("incremental", wi), ("COLMAP", wc)] if float(v) > 0]
     if ratios: print("time ratio " + ", ".join(ratios))

@@ -83,10 +83,10 @@ int RunJobSpec(const std::string& path) {
 }
 
 void PrintSummary(const PipelineReport& report) {
-  std::printf("%-14s %10s %12s  %s\n", "stage", "time (s)", "peak (MiB)", "summary");
+  std::printf("%-14s %10s %10s %12s  %s\n", "stage", "time (s)", "CPU (s)", "peak (MiB)", "summary");
   for (const StageRecord& s : report.stages)
-    std::printf("%-14s %10.2f %12.1f  %s\n", s.name.c_str(), s.time_s, s.peak_memory_bytes / 1048576.0,
-                s.summary.c_str());
+    std::printf("%-14s %10.2f %10.2f %12.1f  %s\n", s.name.c_str(), s.time_s, s.cpu_s,
+                s.peak_memory_bytes / 1048576.0, s.summary.c_str());
   for (const MergeStep& m : report.merge.merges)
     Verbose("merged " + m.name + ": " + std::to_string(m.num_common_points) + " common points, " +
             std::to_string(m.num_inliers) + " inliers, " + std::to_string(m.rms_error_px) + " px RMS");

@@ -67,6 +67,9 @@ const std::vector<FieldFlag>& GeoreferenceFieldFlags() {
       GcpImageSizeFieldFlags().front(),
       {"gps_sigma_m", "--gps-sigma-m", "Std. dev. of the GPS positions, metres"},
       {"gps_ransac.max_error", "--gps-inlier-m", "RANSAC inlier distance between camera centre and GPS position, metres"},
+      {"gps_max_inlier_m", "--gps-max-inlier-m",
+       "GPS noisier than --gps-inlier-m: RANSAC runs again at 2.2 x the median camera-GPS distance, up to this "
+       "many metres (equal to --gps-inlier-m: a fixed distance)"},
       {"gps_crs", "--gps-crs", "Metric CRS for GPS mode (none: UTM zone of the images)"},
       {"gsd_m", "--gsd", "Ground sampling distance for the GSD columns, metres (0: from the model)"},
   };

@@ -1,5 +1,7 @@
 #include "core/timer.h"
 
+#include <sys/resource.h>
+
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -22,6 +24,13 @@ size_t ReadStatusKb(const std::string& key) {
 }
 
 }  // namespace
+
+double ProcessCpuSeconds() {
+  rusage usage{};
+  if (getrusage(RUSAGE_SELF, &usage) != 0) return 0;
+  const auto seconds = [](const timeval& t) { return static_cast<double>(t.tv_sec) + 1e-6 * static_cast<double>(t.tv_usec); };
+  return seconds(usage.ru_utime) + seconds(usage.ru_stime);
+}
 
 size_t PeakMemoryBytes() { return ReadStatusKb("VmHWM") * 1024; }
 size_t CurrentMemoryBytes() { return ReadStatusKb("VmRSS") * 1024; }

@@ -18,6 +18,9 @@ class Timer {
   std::chrono::steady_clock::time_point start_;
 };
 
+// CPU time (user + system) this process has used so far, all threads, in seconds (getrusage).
+double ProcessCpuSeconds();
+
 // Peak resident set size of this process so far, in bytes (VmHWM from /proc/self/status).
 size_t PeakMemoryBytes();
 // Current resident set size, in bytes (VmRSS).

@@ -312,6 +312,8 @@ void GeoreferenceOptions::Check() const {
     throw InputError("GeoreferenceOptions.gcp_image_long_side_px must be >= 0 (pixels; 0 = full resolution)");
   // Nested fields are named by their struct (tools/field_flags.h maps them to flags).
   if (!(gps_ransac.max_error > 0)) throw InputError("RansacOptions.max_error must be > 0 (GPS inliers, metres)");
+  if (!(gps_max_inlier_m >= gps_ransac.max_error))
+    throw InputError("GeoreferenceOptions.gps_max_inlier_m must be >= the GPS inlier distance (metres)");
   if (!(triangulation.min_angle_deg >= 0))
     throw InputError("TriangulationOptions.min_angle_deg must be >= 0 (GCP triangulation)");
   if (!(outlier_ratio > 1)) throw InputError("GeoreferenceOptions.outlier_ratio must be > 1 (x the median residual)");
@@ -574,7 +576,28 @@ GeoreferenceResult GeoreferenceWithGps(const Reconstruction& rec,
     return result;
   }
   const std::vector<Eigen::Vector3d> gps_local = Wgs84ToLocalFrame(wgs84, options.gps_crs, &report.frame);
-  const RansacReport<Sim3d> ransac = EstimateSim3dRansac(centers, gps_local, options.gps_ransac);
+  RansacOptions ransac_options = options.gps_ransac;
+  RansacReport<Sim3d> ransac = EstimateSim3dRansac(centers, gps_local, ransac_options);
+  const auto distances = [&](const Sim3d& sim, bool inliers_only) {
+    std::vector<double> d;
+    for (size_t i = 0; i < centers.size(); ++i)
+      if (!inliers_only || ransac.inlier_mask[i]) d.push_back((sim * centers[i] - gps_local[i]).norm());
+    return d;
+  };
+  // For isotropic Gaussian noise the norm of a 3D residual has its median at 1.538 sigma and its
+  // 99th percentile at 3.368 sigma: 2.19 x the median.
+  constexpr double kMedianSigmas = 1.538, kPercentile99OverMedian = 2.19;
+  for (int round = 0; ransac.success && round < 5; ++round) {
+    const double wanted =
+        std::min(options.gps_max_inlier_m, kPercentile99OverMedian * Median(distances(ransac.model, false)));
+    if (!(wanted > 1.05 * ransac_options.max_error)) break;
+    ransac_options.max_error = wanted;
+    RansacReport<Sim3d> wider = EstimateSim3dRansac(centers, gps_local, ransac_options);
+    if (!wider.success) break;
+    ransac = std::move(wider);
+  }
+  report.gps_inlier_m = ransac_options.max_error;
+  if (ransac.success) report.gps_noise_sigma_m = Median(distances(ransac.model, true)) / kMedianSigmas;
   if (!ransac.success) {
     report.message = "no similarity between camera centres and GPS positions (RANSAC failed)";
     return result;
@@ -794,6 +817,8 @@ std::string GeoreferenceReportJson(const GeoreferenceReport& report) {
   if (report.mode == "gps") {
     j["cameras"] = ResidualsJson(report.cameras, report);
     j["accuracy"] = {{"gps_cameras", StatsJson(report.camera_stats, gsd)}};
+    j["gps_inlier_m"] = report.gps_inlier_m;
+    j["gps_noise_sigma_m"] = report.gps_noise_sigma_m;
   } else {
     j["control_points"] = ResidualsJson(report.control_points, report);
     j["flagged_control_points"] = report.flagged_control_points;

@@ -43,6 +43,15 @@ struct GeoreferenceOptions {
   double gcp_image_long_side_px = 0;
   std::string gps_crs;              // GPS mode: metric CRS definition; empty: UTM zone of the mean position
   RansacOptions gps_ransac;         // GPS mode: max_error is the inlier distance in metres
+  // GPS mode: the inlier distance adapts to the GPS's own noise. gps_ransac.max_error assumes
+  // a few metres; a camera's built-in receiver without a fix wanders by tens of metres, and a
+  // fixed threshold then keeps the few images that happen to agree, fitting the frame to them.
+  // While 2.2 x the median camera-GPS distance of all images (for isotropic Gaussian noise the
+  // 99th percentile of the distance over its median) exceeds the threshold, RANSAC is run again
+  // at that distance, up to gps_max_inlier_m (= gps_ransac.max_error: a fixed threshold). The
+  // distance used and the noise it implies are reported (GeoreferenceReport::gps_inlier_m,
+  // gps_noise_sigma_m).
+  double gps_max_inlier_m = 100.0;  // cap of the adaptive inlier distance, metres (>= gps_ransac.max_error)
   TriangulationOptions triangulation;  // GCP triangulation (angle in degrees)
   // GCP mode, with 4 or more control points: a control point whose residual from a similarity
   // fitted robustly to all of them (least median over every triple, before the BA, which
@@ -87,6 +96,7 @@ PSFM_VISIT_FIELDS(GeoreferenceOptions) {
   PSFM_FIELD(gcp_image_long_side_px);
   PSFM_FIELD(gps_crs);
   PSFM_FIELD(gps_ransac);
+  PSFM_FIELD(gps_max_inlier_m);
   PSFM_FIELD(triangulation);
   PSFM_FIELD(outlier_ratio);
   PSFM_FIELD(outlier_min_gsd);
@@ -137,6 +147,9 @@ struct GeoreferenceReport {
   std::vector<PointResidual> control_points;  // GCP mode
   std::vector<PointResidual> check_points;    // GCP mode
   std::vector<PointResidual> cameras;         // GPS mode: one per registered image with GPS
+  double gps_inlier_m = 0;       // GPS mode: the RANSAC inlier distance used (after adapting), metres
+  double gps_noise_sigma_m = 0;  // GPS mode: per-axis GPS noise implied by the inliers' median
+                                 // camera-GPS distance (/ 1.538, the median of a 3D Gaussian's norm)
   ResidualStatistics control_stats, check_stats, camera_stats;
   bool ba_run = false;
   BundleAdjustmentSummary ba;

@@ -37,6 +37,7 @@ double SpreadRatio(const std::vector<Eigen::Vector3d>& enu) {
 void GpsAlignmentOptions::Check() const {
   if (!(prior_sigma_m >= 0)) throw InputError("GpsAlignmentOptions.prior_sigma_m must be >= 0 (metres; 0: no GPS priors)");
   if (!(inlier_m > 0)) throw InputError("GpsAlignmentOptions.inlier_m must be > 0");
+  if (!(max_inlier_m >= inlier_m)) throw InputError("GpsAlignmentOptions.max_inlier_m must be >= inlier_m");
   if (!(min_spread_ratio >= 0 && min_spread_ratio < 1))
     throw InputError("GpsAlignmentOptions.min_spread_ratio must be in [0, 1)");
 }
@@ -80,6 +81,7 @@ GpsAlignmentReport AlignModelToGps(const std::vector<ImageRecord>& images, const
   georef.gps_priors_in_ba = options.prior_sigma_m > 0;
   georef.gps_crs = options.crs;
   georef.gps_ransac.max_error = options.inlier_m;
+  georef.gps_max_inlier_m = options.max_inlier_m;
   georef.ba.num_threads = num_threads;
   GeoreferenceResult result = GeoreferenceWithGps(*model, gps, georef);
   report.georef = result.report;
@@ -95,13 +97,18 @@ GpsAlignmentReport AlignModelToGps(const std::vector<ImageRecord>& images, const
     vertical.push_back(std::abs(r.residual_m.z()));
   }
   report.num_inliers = horizontal.size();
+  report.inlier_distance_m = result.report.gps_inlier_m;
+  report.gps_noise_sigma_m = result.report.gps_noise_sigma_m;
   report.median_horizontal_m = Median(horizontal);
   report.median_vertical_m = Median(vertical);
   *model = std::move(result.model);
   report.success = true;
   char buf[256];
-  std::snprintf(buf, sizeof(buf), "%zu/%zu GPS inliers, median |camera - GPS| %.2f m horizontal, %.2f m vertical%s",
-                report.num_inliers, report.num_images_with_gps, report.median_horizontal_m, report.median_vertical_m,
+  std::snprintf(buf, sizeof(buf),
+                "%zu/%zu GPS inliers within %.1f m, median |camera - GPS| %.2f m horizontal, %.2f m vertical (GPS "
+                "noise about %.1f m)%s",
+                report.num_inliers, report.num_images_with_gps, report.inlier_distance_m, report.median_horizontal_m,
+                report.median_vertical_m, report.gps_noise_sigma_m,
                 report.priors_in_ba ? " (BA with GPS priors)" : "");
   report.message = buf;
   return report;

@@ -23,6 +23,8 @@ struct GpsAlignmentOptions {
   bool enabled = true;             // align when >= 3 registered images have GPS (false: model frame kept)
   double prior_sigma_m = 0;        // > 0: final BA with GPS camera-centre priors of this std dev, m; 0: off
   double inlier_m = 10.0;          // RANSAC inlier distance camera centre <-> GPS, m (a few GPS sigmas)
+  double max_inlier_m = 100.0;     // noisier GPS: the distance adapts up to this (georef/georeference.h
+                                   // GeoreferenceOptions::gps_max_inlier_m; = inlier_m: fixed)
   double min_spread_ratio = 0.05;  // GPS positions whose 2nd principal extent is below this fraction of
                                    // the 1st are nearly collinear (one strip): no roll about it, skipped
   std::string crs;                 // metric CRS (PROJ definition); empty: UTM zone of the mean position
@@ -34,6 +36,7 @@ PSFM_VISIT_FIELDS(GpsAlignmentOptions) {
   PSFM_FIELD(enabled);
   PSFM_FIELD(prior_sigma_m);
   PSFM_FIELD(inlier_m);
+  PSFM_FIELD(max_inlier_m);
   PSFM_FIELD(min_spread_ratio);
   PSFM_FIELD(crs);
 }
@@ -47,6 +50,8 @@ struct GpsAlignmentReport {
   bool priors_in_ba = false;
   // Camera centre - GPS over the inliers after alignment (and BA), metres.
   double median_horizontal_m = 0, median_vertical_m = 0;
+  double inlier_distance_m = 0;    // the RANSAC inlier distance used (inlier_m, or more for noisier GPS)
+  double gps_noise_sigma_m = 0;    // per-axis GPS noise the inliers imply
   GeoreferenceReport georef;       // frame, similarity, per-image residuals, BA summary
   nlohmann::json ToJson() const;   // the "gps_alignment" section of report.json
 };
@@ -62,6 +67,8 @@ PSFM_VISIT_FIELDS(GpsAlignmentReport) {
   PSFM_FIELD(priors_in_ba);
   PSFM_FIELD(median_horizontal_m);
   PSFM_FIELD(median_vertical_m);
+  PSFM_FIELD(inlier_distance_m);
+  PSFM_FIELD(gps_noise_sigma_m);
 }
 
 // Aligns *model (in place) to the GPS priors of `images` (matched by image id). Failures

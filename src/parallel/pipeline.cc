@@ -24,9 +24,11 @@ class Stage {
   Stage(const std::string& name, PipelineReport* report) : report_(report) {
     record_.name = name;
     ResetPeakMemory();
+    cpu_start_ = ProcessCpuSeconds();
   }
   void Finish(const std::string& summary, bool skipped = false) {
     record_.time_s = timer_.ElapsedSeconds();
+    record_.cpu_s = ProcessCpuSeconds() - cpu_start_;
     record_.peak_memory_bytes = PeakMemoryBytes();
     record_.summary = summary;
     record_.skipped = skipped;
@@ -37,6 +39,7 @@ class Stage {
   PipelineReport* report_;
   StageRecord record_;
   Timer timer_;
+  double cpu_start_ = 0;
 };
 
 std::string DatabasePath(const PipelineOptions& o) {

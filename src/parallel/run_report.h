@@ -25,6 +25,8 @@ void WriteTextFileAtomic(const std::string& path, const std::string& contents);
 struct StageRecord {
   std::string name;              // extract, pairs, match, graph, wcds_clusters, jobs, merge, outputs, ...
   double time_s = 0;             // wall time
+  double cpu_s = 0;              // CPU time of this process during the stage, all threads (0: not measured,
+                                 // e.g. a stage run as Slurm jobs)
   size_t peak_memory_bytes = 0;  // process peak RSS during the stage (VmHWM after a reset)
   bool skipped = false;          // nothing to do (e.g. features already in the database)
   std::string summary;           // one line for the log
@@ -34,6 +36,7 @@ struct StageRecord {
 PSFM_VISIT_FIELDS(StageRecord) {
   PSFM_FIELD(name);
   PSFM_FIELD(time_s);
+  PSFM_FIELD(cpu_s);
   PSFM_FIELD(peak_memory_bytes);
   PSFM_FIELD(skipped);
   PSFM_FIELD(summary);

@@ -38,6 +38,24 @@ TEST(Timer, MeasuresElapsedTime) {
   EXPECT_GE(t.ElapsedSeconds(), Seconds(after_restart, after_second_read));
 }
 
+// CPU time counts busy work on any thread and not sleeping.
+TEST(ProcessCpuSeconds, CountsWorkOnEveryThreadNotSleep) {
+  const double start = ProcessCpuSeconds();
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const double after_sleep = ProcessCpuSeconds();
+  EXPECT_LT(after_sleep - start, 0.03);
+  // Another thread spins until the process has used 0.1 s more CPU, or 10 s of wall time pass
+  // (a clock that does not count it).
+  std::thread worker([] {
+    const double begin = ProcessCpuSeconds();
+    const Timer wall;
+    volatile double x = 0;
+    while (ProcessCpuSeconds() - begin < 0.1 && wall.ElapsedSeconds() < 10) x = x + 1;
+  });
+  worker.join();
+  EXPECT_GE(ProcessCpuSeconds() - after_sleep, 0.1);
+}
+
 TEST(PeakMemory, GrowsWithAllocation) {
   const size_t before = PeakMemoryBytes();
   ASSERT_GT(before, 0u);

@@ -90,6 +90,48 @@ TEST(AlignModelToGps, ThreeMetreGpsNoiseGivesCentresWithinOneMetre) {
   EXPECT_EQ(j["georef"]["cameras"].size(), gps.size());
 }
 
+// A camera's built-in GPS without a fix (caliterra's Canon SX260: tens of metres): sigma 15 m.
+// A fixed 10 m inlier distance keeps only the few images that happen to agree (|N3(0, 15)| <
+// 10 m: 7%) and fits the frame to them; the adaptive distance (the default) finds the noise
+// and keeps nearly every image, while images 250 m off (a wrong GPS track) stay outliers.
+TEST(AlignModelToGps, InlierDistanceAdaptsToNoisyGps) {
+  const testing::GeorefScene& scene = LargeScene();
+  auto gps = testing::GeorefSimulatedGps(scene, "EPSG:32632", 15.0, 7);
+  size_t k = 0, num_wrong = 0;
+  for (auto& [id, lla] : gps)
+    if (k++ % 10 == 3) {
+      lla.x() += 250.0 / 111000.0;  // latitude, degrees: 250 m north
+      ++num_wrong;
+    }
+  Reconstruction adaptive_model = scene.model, fixed_model = scene.model;
+  const GpsAlignmentReport adaptive = AlignModelToGps(GpsRecords(gps, scene), {}, 1, &adaptive_model);
+  GpsAlignmentOptions fixed_options;
+  fixed_options.max_inlier_m = fixed_options.inlier_m;
+  const GpsAlignmentReport fixed = AlignModelToGps(GpsRecords(gps, scene), fixed_options, 1, &fixed_model);
+  ASSERT_TRUE(adaptive.success) << adaptive.message;
+  ASSERT_TRUE(fixed.success) << fixed.message;
+  const auto [mean_a, max_a] = CenterErrorsM(adaptive_model, adaptive, scene);
+  const auto [mean_f, max_f] = CenterErrorsM(fixed_model, fixed, scene);
+  std::printf("GPS sigma 15 m, %zu of %zu images 250 m off: adaptive %s; centres mean %.2f m, max %.2f m\n"
+              "  fixed 10 m: %s; centres mean %.2f m, max %.2f m\n",
+              num_wrong, gps.size(), adaptive.message.c_str(), mean_a, max_a, fixed.message.c_str(), mean_f, max_f);
+  EXPECT_DOUBLE_EQ(fixed.inlier_distance_m, 10.0);
+  EXPECT_LT(fixed.num_inliers, gps.size() / 4);
+  // Adaptive: every image with a sane GPS is an inlier (a 3D norm beyond 2.19 medians: 1%), the
+  // wrong ones are not, and the noise estimate is the simulated sigma.
+  EXPECT_GE(adaptive.num_inliers, (gps.size() - num_wrong) * 95 / 100);
+  EXPECT_LE(adaptive.num_inliers, gps.size() - num_wrong);
+  EXPECT_GT(adaptive.inlier_distance_m, 30.0);
+  EXPECT_LT(adaptive.inlier_distance_m, 100.0);
+  EXPECT_GT(adaptive.gps_noise_sigma_m, 12.0);
+  EXPECT_LT(adaptive.gps_noise_sigma_m, 18.0);
+  EXPECT_LT(mean_a, mean_f);
+  EXPECT_LT(mean_a, 6.0);
+  const nlohmann::json j = adaptive.ToJson();
+  EXPECT_DOUBLE_EQ(j["inlier_distance_m"].get<double>(), adaptive.inlier_distance_m);
+  EXPECT_DOUBLE_EQ(j["georef"]["gps_noise_sigma_m"].get<double>(), adaptive.gps_noise_sigma_m);
+}
+
 // Item 3c: a model bent like a dome (z += c r^2, 5 m at the block's corners), observations
 // unchanged. The similarity cannot remove the bend; the final BA with GPS priors pulls the
 // cameras onto the GPS and the model back to the truth.
@@ -165,6 +207,9 @@ TEST(AlignModelToGps, RefusesTooFewCollinearOrDisabled) {
   GpsAlignmentOptions bad;
   bad.prior_sigma_m = -1;
   EXPECT_THROW(bad.Check(), InputError);
+  GpsAlignmentOptions cap_below;
+  cap_below.max_inlier_m = cap_below.inlier_m / 2;
+  EXPECT_THROW(cap_below.Check(), InputError);
 }
 
 TEST(WriteGpsAlignmentOutputs, OffsetFileRoundTripsAndStaleFilesGo) {

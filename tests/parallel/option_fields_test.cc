@@ -70,7 +70,7 @@ TYPED_TEST_SUITE(OptionFields, OptionTypes);
 
 // The member count of the structs with a constructor (not aggregates, so MemberCount cannot
 // count them): update with the struct.
-size_t NumMembers(const GeoreferenceOptions*) { return 15; }
+size_t NumMembers(const GeoreferenceOptions*) { return 16; }
 size_t NumMembers(const AbsoluteBundleAdjustmentOptions*) {  // its base's members, none of its own
   static_assert(sizeof(AbsoluteBundleAdjustmentOptions) == sizeof(BundleAdjustmentOptions));
   return MemberCount<BundleAdjustmentOptions>();
@@ -153,8 +153,8 @@ TEST(OptionFields, ReportJsonKeys) {
   std::vector<std::string> keys;
   const nlohmann::json stage = StageToJson(StageRecord{});
   for (const auto& [key, value] : stage.items()) keys.push_back(key);
-  EXPECT_EQ(keys, (std::vector<std::string>{"name", "peak_memory_bytes", "peak_memory_mb", "skipped", "summary",
-                                            "time_s"}));
+  EXPECT_EQ(keys, (std::vector<std::string>{"cpu_s", "name", "peak_memory_bytes", "peak_memory_mb", "skipped",
+                                            "summary", "time_s"}));
   ModelMetrics m = NonDefault<ModelMetrics>();
   const nlohmann::json j = MetricsToJson(m);
   EXPECT_EQ(j.size(), 8u);

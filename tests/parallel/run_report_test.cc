@@ -115,12 +115,14 @@ TEST(RunReportJson, StagesMergesAndMissing) {
   StageRecord s;
   s.name = "match";
   s.time_s = 3.5;
+  s.cpu_s = 6.25;
   s.peak_memory_bytes = 3 * 1048576;
   s.skipped = true;
   s.summary = "12 pairs";
   const nlohmann::json js = StageToJson(s);
   EXPECT_EQ(js.at("name"), "match");
   EXPECT_EQ(js.at("time_s").get<double>(), 3.5);
+  EXPECT_EQ(js.at("cpu_s").get<double>(), 6.25);
   EXPECT_EQ(js.at("peak_memory_bytes").get<size_t>(), s.peak_memory_bytes);
   EXPECT_DOUBLE_EQ(js.at("peak_memory_mb").get<double>(), 3.0);
   EXPECT_TRUE(js.at("skipped").get<bool>());
