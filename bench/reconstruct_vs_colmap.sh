@@ -9,8 +9,11 @@
 #   BLOCKS: space-separated rig:images list, default "nadir:1000 oblique:750" (the issue's sizes);
 #   e.g. bench/reconstruct_vs_colmap.sh "nadir:250" /tmp/rb    (a quick first run)
 # Env: PSFM (default build/psfm), THREADS (default 2), CLUSTER_SIZE (default 100), SKIP_COLMAP=1,
-# SKIP_INCREMENTAL=1 (leave out the psfm --mode incremental run).
-# All three keep the intrinsics fixed (the paper's setting).
+# SKIP_INCREMENTAL=1 (leave out the psfm --mode incremental run), INTRINSICS (fixed; auto: psfm
+# self-calibrates, as `psfm reconstruct` does by default on a database without --camera).
+# All three keep the intrinsics fixed (the paper's setting: the blocks' camera is exact). Before
+# session 13 psfm was not told so and self-calibrated since session 7 (its default on a database
+# without --camera) while COLMAP kept them fixed.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 source "$ROOT/bench/common.sh"
@@ -30,13 +33,13 @@ for block in $BLOCKS; do
   GT=$W/block/ground_truth
   GSD=$(python3 -c "import json; print(json.load(open('$W/block/ground_truth/synth_block.json'))['gsd_m'])")
   run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
-    --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1
+    --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1 --intrinsics "${INTRINSICS:-fixed}"
   RSS_PAR=$(psfm_peak_mib "$W/parallel/report.json" "$RSS_PAR")
   "$PSFM" compare --model "$W/parallel/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/par_cmp.json" > /dev/null
   WALL_INC=0; RSS_INC=0
   if [[ "${SKIP_INCREMENTAL:-0}" != 1 ]]; then
     run_timed INC "$W/incremental.log" "$PSFM" reconstruct --database "$DB" --output "$W/incremental" \
-      --mode incremental --threads "$THREADS" --seed 1
+      --mode incremental --threads "$THREADS" --seed 1 --intrinsics "${INTRINSICS:-fixed}"
     RSS_INC=$(psfm_peak_mib "$W/incremental/report.json" "$RSS_INC")
     "$PSFM" compare --model "$W/incremental/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/inc_cmp.json" > /dev/null
   fi

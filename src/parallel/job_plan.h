@@ -17,12 +17,24 @@
 namespace psfm {
 
 struct JobPlan {
-  std::vector<image_t> wcds_images;             // the WCDS without isolated images, ascending
+  std::vector<image_t> wcds_images;             // the WCDS without isolated images (and, when it was
+                                                // too small, its strongest neighbours), ascending
+  size_t num_wcds_extension = 0;                // images added to the WCDS (see min_global_images)
   std::vector<std::vector<image_t>> clusters;   // clusters without isolated images, none empty
   std::vector<image_t> resection_only;          // isolated images, ascending
 };
 
 // Pure: splits the isolated vertices of `graph` off the WCDS and the clusters.
-JobPlan PlanJobImages(const MatchGraph& graph, const WcdsResult& wcds, const ClusteringResult& clusters);
+//
+// min_global_images > 0: a global model of fewer images is grown to that many (or to its
+// connected components' size) by adding, one at a time, the image outside it with the
+// strongest edge (Eq. 2 weight; ties: the lower vertex) to an image inside it, as Prim's
+// maximum spanning tree grows. On dense real match graphs the WCDS holds 1-4 images (any image
+// dominates most others), too few to self-calibrate a camera (SelfCalibrationOptions::
+// min_num_images), and the clusters then calibrate alone, differently, and do not agree
+// within the merging threshold. The pipeline asks for 2 x min_num_images when it
+// self-calibrates and for nothing (the paper's WCDS) otherwise.
+JobPlan PlanJobImages(const MatchGraph& graph, const WcdsResult& wcds, const ClusteringResult& clusters,
+                      size_t min_global_images = 0);
 
 }  // namespace psfm

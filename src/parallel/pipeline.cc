@@ -107,9 +107,13 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
   WriteTextFileAtomic((fs::path(o.output_dir) / "wcds.json").string(), WcdsToJson(graph, wcds, o.wcds).dump(2));
   WriteTextFileAtomic((fs::path(o.output_dir) / "clusters.json").string(),
                       ClustersToJson(graph, clusters, o.clustering).dump(2));
-  const JobPlan plan = PlanJobImages(graph, wcds, clusters);
-  report->wcds_size = plan.wcds_images.size();
-  report->wcds_ratio = graph.NumVertices() > 0 ? static_cast<double>(plan.wcds_images.size()) / graph.NumVertices() : 0;
+  const size_t min_global_images =
+      o.mapper.self_calibration.enabled ? 2 * static_cast<size_t>(o.mapper.self_calibration.min_num_images) : 0;
+  const JobPlan plan = PlanJobImages(graph, wcds, clusters, min_global_images);
+  const size_t wcds_size = plan.wcds_images.size() - plan.num_wcds_extension;
+  report->wcds_size = wcds_size;
+  report->wcds_ratio = graph.NumVertices() > 0 ? static_cast<double>(wcds_size) / graph.NumVertices() : 0;
+  report->global_model_images = plan.wcds_images.size();
   report->resection_only = plan.resection_only;
   std::vector<ReconstructionJob> jobs;
   jobs.push_back(MakeJob(o, "wcds", plan.wcds_images, 0, 1));
@@ -120,8 +124,11 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   std::ostringstream s;
-  s << "WCDS " << plan.wcds_images.size() << " images (" << 100 * report->wcds_ratio << "%), " << plan.clusters.size()
-    << " clusters";
+  s << "WCDS " << plan.wcds_images.size() - plan.num_wcds_extension << " images ("
+    << 100 * report->wcds_ratio << "%), " << plan.clusters.size() << " clusters";
+  if (plan.num_wcds_extension > 0)
+    s << "; global model extended by " << plan.num_wcds_extension << " strongest neighbours to "
+      << plan.wcds_images.size() << " images to self-calibrate";
   if (!plan.resection_only.empty())
     s << ", " << plan.resection_only.size() << " images without a match-graph edge left to resection";
   stage.Finish(s.str());
@@ -399,7 +406,7 @@ nlohmann::json PipelineReport::ToJson() const {
   j["stages"] = nlohmann::json::array();
   for (const StageRecord& s : stages) j["stages"].push_back(StageToJson(s));
   j["table2"] = MetricsToJson(metrics);
-  j["wcds"] = {{"size", wcds_size}, {"ratio", wcds_ratio}};
+  j["wcds"] = {{"size", wcds_size}, {"ratio", wcds_ratio}, {"global_model_images", global_model_images}};
   j["clusters"] = {{"count", cluster_sizes.size()}, {"sizes", cluster_sizes}};
   j["resection_only_images"] = resection_only;
   j["jobs"] = nlohmann::json::array();

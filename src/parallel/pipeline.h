@@ -99,6 +99,8 @@ struct PipelineReport {
   size_t num_images = 0;
   size_t wcds_size = 0;
   double wcds_ratio = 0;
+  size_t global_model_images = 0;      // the global (WCDS) job's images: the WCDS, extended when it
+                                       // was too small to self-calibrate (parallel/job_plan.h)
   std::vector<size_t> cluster_sizes;
   std::vector<image_t> resection_only; // no match-graph edge: in no job, resected after merging
   std::vector<JobResult> jobs;         // models dropped after merging

@@ -28,6 +28,31 @@ TEST(PlanJobImages, IsolatedImagesGoToNoJob) {
   EXPECT_EQ(plan.resection_only, (std::vector<image_t>{5, 6}));
 }
 
+// A global model too small to self-calibrate grows by the strongest edge leaving it (Prim),
+// ties to the lower vertex, within its connected component; 0 keeps the WCDS as it is.
+TEST(PlanJobImages, SmallWcdsGrowsByTheStrongestEdges) {
+  // A hub 0 with spokes of falling weight, a chain 4-5-6 behind spoke 4, and a separate pair 7-8.
+  const MatchGraph g = MakeGraphFromEdges(
+      9, {{{0, 1}, 0.6}, {{0, 2}, 0.8}, {{0, 3}, 0.5}, {{0, 4}, 0.7}, {{4, 5}, 0.9}, {{5, 6}, 0.5}, {{2, 3}, 0.5},
+          {{7, 8}, 0.9}});
+  WcdsResult wcds;
+  wcds.vertices = {0};
+  ClusteringResult clusters;
+  clusters.clusters = {{0, 1, 2, 3, 4, 5, 6}, {7, 8}};
+  const JobPlan plain = PlanJobImages(g, wcds, clusters);
+  EXPECT_EQ(plain.wcds_images, (std::vector<image_t>{1}));
+  EXPECT_EQ(plain.num_wcds_extension, 0u);
+  // 0.8 to 2, 0.7 to 4, then 4-5's 0.9, then 0-1's 0.6: 3's 0.5 ties with 5-6's 0.5, and 3 < 6.
+  const JobPlan grown = PlanJobImages(g, wcds, clusters, 6);
+  EXPECT_EQ(grown.wcds_images, (std::vector<image_t>{1, 2, 3, 4, 5, 6}));  // vertices 0-5
+  EXPECT_EQ(grown.num_wcds_extension, 5u);
+  EXPECT_EQ(grown.clusters, plain.clusters);
+  // Never beyond the component: 7 and 8 are not reachable from 0.
+  const JobPlan all = PlanJobImages(g, wcds, clusters, 100);
+  EXPECT_EQ(all.wcds_images, (std::vector<image_t>{1, 2, 3, 4, 5, 6, 7}));
+  EXPECT_EQ(all.num_wcds_extension, 6u);
+}
+
 // End to end: one image of a synthetic block keeps only 40 inliers per pair (below the graph's
 // 50), so it has no match-graph edge: it is in no job and is resected into the merged model.
 TEST(PlanJobImages, ImageWithoutGraphEdgeIsResectedAfterMerging) {
