@@ -30,8 +30,11 @@ struct CeresBundleAdjustmentOptions {
   // and d >= dense_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
   // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
   // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
+  // Iterative Schur (Schur-Jacobi) on the 2,016-image nadir block's final BA: 42 s per iteration,
+  // against 6.6 s for sparse Schur (session 13; until then the limit was 1,000 images and that
+  // BA took 632 of the run's 905 s).
   BASolver solver = BASolver::kAuto;
-  int sparse_max_images = 1000;
+  int sparse_max_images = 5000;
   int dense_max_images = 25;
   int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
   double dense_min_covisibility = 0.2;
