@@ -431,8 +431,8 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                  "self-calibrate also from a --camera. Self-calibration refines one focal length, k1 and k2 in "
                  "global BAs once a model has 8 images, within bounds (focal within 1.5x the prior, |k1|, |k2| "
                  "<= 0.5, distortion monotonic; a camera leaving them is reset to its prior and fixed); in "
-                 "parallel mode on the WCDS model first, whose intrinsics every cluster job then uses fixed, and "
-                 "again in the final BA")
+                 "parallel mode on the WCDS model first (grown to 16 images by its strongest match-graph edges "
+                 "when smaller), whose intrinsics every cluster job then uses fixed, and again in the final BA")
       ->check(CLI::IsMember({"auto", "fixed", "refine"}))
       ->capture_default_str();
   app.add_flag("--refine-intrinsics", o->refine_intrinsics, "Same as --intrinsics refine (deprecated)");
