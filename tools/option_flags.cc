@@ -102,6 +102,8 @@ const std::vector<FieldFlag>& SurveyImageFieldFlags() {
   static const std::vector<FieldFlag> table = {
       {"image_format", "--format", "Image format: jpg (with EXIF GPS) or png"},
       {"jpeg_quality", "--quality", "JPEG quality (1..100)"},
+      {"exif_focal_scale", "--exif-focal-scale",
+       "EXIF focal length written as this multiple of the true one (a wrong prior, for self-calibration tests)"},
   };
   return table;
 }

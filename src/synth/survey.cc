@@ -187,6 +187,8 @@ void SurveyOptions::Check() const {
     throw InputError("SurveyOptions.image_format must be \"jpg\" or \"png\", got \"" + image_format + "\"");
   if (jpeg_quality < 1 || jpeg_quality > 100) throw InputError("SurveyOptions.jpeg_quality must be in 1..100");
   if (geo_crs.empty()) throw InputError("SurveyOptions.geo_crs must not be empty");
+  if (!(exif_focal_scale >= 0.5 && exif_focal_scale <= 2))
+    throw InputError("SurveyOptions.exif_focal_scale must be in [0.5, 2]");
 }
 
 void PlanSurvey(const SurveyOptions& options, Survey* s, std::unique_ptr<TerrainRenderer>* renderer_out) {

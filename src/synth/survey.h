@@ -56,6 +56,7 @@ struct SurveyOptions {
   std::string image_format = "jpg";     // "jpg" or "png"
   int jpeg_quality = 95;                // 1..100
   bool write_exif_gps = true;           // GPS tags in the JPEGs (ignored for PNG)
+  double exif_focal_scale = 1.0;        // EXIF focal = scale x true focal (1.1: a prior 10% off)
   int num_threads = 0;                  // images rendered in parallel (<= 0: all cores)
   uint64_t seed = 1;                    // flight jitter, GCP placement, GPS and sensor noise
   void Check() const;                   // throws InputError naming the bad field
@@ -82,6 +83,7 @@ PSFM_VISIT_FIELDS(SurveyOptions) {
   PSFM_FIELD(image_format);
   PSFM_FIELD(jpeg_quality);
   PSFM_FIELD(write_exif_gps);
+  PSFM_FIELD(exif_focal_scale);
   PSFM_FIELD(num_threads);
   PSFM_FIELD(seed);
 }

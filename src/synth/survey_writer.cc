@@ -166,7 +166,7 @@ SurveyReport WriteSurvey(const SurveyOptions& options, const std::string& output
       for (size_t k = 0; k < n; ++k) {
         ImageExif exif;
         exif.gps = survey.gps_lat_lon_alt[k];
-        exif.focal_length_mm = survey.camera.fx() / kSensorPixelsPerMm;
+        exif.focal_length_mm = options.exif_focal_scale * survey.camera.fx() / kSensorPixelsPerMm;
         exif.focal_plane_px_per_mm = kSensorPixelsPerMm;
         exif.focal_plane_reference_width_px = survey.camera.width;
         const fs::path path = tmp / "images" / survey.plan.images[k].name;
