@@ -180,6 +180,9 @@ const std::vector<FieldFlag>& PipelineSeedFieldFlags() {
       {"seed", "--seed", "Seed of every random stream (per job: derived from seed and job index)"},
       {"merge.alignment.max_error_px", "--merge-max-error",
        "Inlier threshold of the merging RANSAC (Eq. 8 bidirectional error), pixels"},
+      {"merge.final_filter_sigmas", "--noise-filter-sigmas",
+       "After the final BA, remove observations beyond this many sigma of the reprojection noise (sigma from the "
+       "median error; never below 1.5 px) and solve the BA again; 0: off (only the 4 px filter)"},
   };
   return table;
 }

@@ -183,9 +183,18 @@ MergeReport MergeClusters(const MatchSource& matches, Reconstruction global, std
       if (priors.count(id) && (camera.cx() != priors.at(id).cx() || camera.cy() != priors.at(id).cy()))
         principal_point.refined = true;
     report.final_ba = SelfCalibratingBundleAdjust(ba, calibration, priors, &frozen, merged, nullptr, &principal_point);
+    FilterObservations(options.filter_max_reproj_error_px, merged);
+    if (options.final_filter_sigmas > 0) {
+      NoiseFilterReport& filter = report.final_filter;
+      FilterReprojectionNoise(options.final_filter_sigmas, options.final_filter_min_px, merged, &filter);
+      if (filter.num_removed > options.final_filter_min_fraction * filter.num_observations) {
+        filter.resolved = true;
+        filter.ba = SelfCalibratingBundleAdjust(ba, calibration, priors, &frozen, merged, nullptr, &principal_point);
+        FilterObservations(options.filter_max_reproj_error_px, merged);
+      }
+    }
     report.frozen_cameras = frozen;
     report.principal_point = principal_point;
-    FilterObservations(options.filter_max_reproj_error_px, merged);
   }
   UpdateReprojectionErrors(merged);
   ListMissing(expected_images, *merged, clusters, reasons, &report);

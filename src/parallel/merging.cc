@@ -29,6 +29,10 @@ void MergeOptions::Check() const {
   register_remaining.Check();
   self_calibration.Check();
   if (!(filter_max_reproj_error_px > 0)) throw InputError("merge.filter_max_reproj_error_px must be > 0");
+  if (!(final_filter_sigmas >= 0)) throw InputError("merge.final_filter_sigmas must be >= 0");
+  if (!(final_filter_min_px > 0)) throw InputError("merge.final_filter_min_px must be > 0");
+  if (!(final_filter_min_fraction >= 0 && final_filter_min_fraction <= 1))
+    throw InputError("merge.final_filter_min_fraction must be in [0, 1]");
   if (max_retry_rounds < 0) throw InputError("merge.max_retry_rounds must be >= 0");
 }
 
@@ -211,6 +215,36 @@ size_t FilterObservations(double max_error_px, Reconstruction* rec) {
   }
   for (const TrackElement& el : bad) DeleteObservation(rec, el.image_id, el.point2D_idx);
   return bad.size();
+}
+
+void FilterReprojectionNoise(double sigmas, double min_px, Reconstruction* rec, NoiseFilterReport* report) {
+  PSFM_CHECK(rec != nullptr && report != nullptr);
+  *report = NoiseFilterReport();
+  report->applied = true;
+  std::vector<std::pair<double, TrackElement>> errors;
+  for (point3D_t id : SortedPointIds(*rec)) {
+    const Point3D& point = rec->points3D.at(id);
+    for (const TrackElement& el : point.track) errors.emplace_back(ReprojectionError(*rec, point, el), el);
+  }
+  report->num_observations = errors.size();
+  if (errors.empty()) return;
+  std::vector<double> values;
+  values.reserve(errors.size());
+  double sum = 0;
+  for (const auto& [e, el] : errors) {
+    values.push_back(e);
+    sum += e;
+  }
+  report->mean_before_px = sum / errors.size();
+  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
+  report->median_px = values[values.size() / 2];
+  report->sigma_px = report->median_px / 1.1774;  // median of a Rayleigh norm: sigma sqrt(2 ln 2)
+  report->threshold_px = std::max(min_px, sigmas * report->sigma_px);
+  for (const auto& [e, el] : errors)
+    if (!(e <= report->threshold_px)) {
+      DeleteObservation(rec, el.image_id, el.point2D_idx);
+      ++report->num_removed;
+    }
 }
 
 }  // namespace psfm

@@ -116,6 +116,16 @@ struct MergeOptions {
   TrackCompletionOptions track_completion;
   bool final_bundle_adjustment = true;   // Algorithm 1's final BA
   double filter_max_reproj_error_px = 4; // observations above are removed before and after the final BA
+  // The noise filter after the final BA. The 4 px filter suits clean images; real ones carry a
+  // tail of observations within 4 px yet far outside the reprojection noise (boruszyn_kap: median
+  // 0.60 px, so sigma 0.51 px per axis, yet 13% beyond 2 px, at every feature scale and image
+  // radius). Observations above max(final_filter_min_px, final_filter_sigmas x sigma) are removed,
+  // sigma = median error / 1.1774 (the median of the norm of a 2-D Gaussian error: Rayleigh), which
+  // drops 0.03% of Gaussian errors at 4 sigma; when more than final_filter_min_fraction of all
+  // observations went, the final BA is solved again. final_filter_sigmas = 0: off.
+  double final_filter_sigmas = 4;
+  double final_filter_min_px = 1.5;
+  double final_filter_min_fraction = 0.005;
   BundleAdjustmentOptions ba;            // final BA (ba.refine_intrinsics is ignored)
   // Self-calibration in the final BA (off: fixed intrinsics), bounded around camera_priors
   // (cameras without a prior there: around their values in the merged model).
@@ -135,6 +145,9 @@ PSFM_VISIT_FIELDS(MergeOptions) {
   PSFM_FIELD(track_completion);
   PSFM_FIELD(final_bundle_adjustment);
   PSFM_FIELD(filter_max_reproj_error_px);
+  PSFM_FIELD(final_filter_sigmas);
+  PSFM_FIELD(final_filter_min_px);
+  PSFM_FIELD(final_filter_min_fraction);
   PSFM_FIELD(ba);
   PSFM_FIELD(self_calibration);
 }
@@ -149,6 +162,23 @@ struct MergeStep {
   FuseStats fuse;
 };
 
+// What the noise filter after the final BA did (MergeOptions::final_filter_sigmas).
+struct NoiseFilterReport {
+  bool applied = false;           // the filter ran (final BA done, filter on)
+  size_t num_observations = 0;    // observations before it
+  size_t num_removed = 0;
+  double mean_before_px = 0;      // mean reprojection error before it
+  double median_px = 0;
+  double sigma_px = 0;            // per axis, median / 1.1774
+  double threshold_px = 0;        // max(final_filter_min_px, final_filter_sigmas x sigma_px)
+  bool resolved = false;          // the final BA was solved again
+  BundleAdjustmentSummary ba;     // that second solve
+};
+
+// Removes the observations of `rec` beyond the noise threshold (see MergeOptions); fills all of
+// *report but `resolved` and `ba`.
+void FilterReprojectionNoise(double sigmas, double min_px, Reconstruction* rec, NoiseFilterReport* report);
+
 struct MergeReport {
   bool success = false;                         // a merged model exists
   std::vector<MergeStep> merges;                // in merge order
@@ -161,6 +191,7 @@ struct MergeReport {
   BundleAdjustmentSummary final_ba;
   std::set<camera_t> frozen_cameras;            // left the final BA's self-calibration bounds
   PrincipalPointState principal_point;          // the final BA's principal point: refined, trial
+  NoiseFilterReport final_filter;               // the noise filter after the final BA
   std::map<image_t, std::string> missing;       // expected image -> why it is not in the model
   size_t num_common_point_queries = 0;
   size_t num_matches_loaded = 0;                // summed over all queries
@@ -230,6 +261,17 @@ PSFM_REPORT_FIELDS(MergeReport) {
   PSFM_KEY(final_ba.solver, "final_ba/solver");
   PSFM_KEY(final_ba.covisibility, "final_ba/covisibility");
   PSFM_KEY(final_ba.time_s, "final_ba/time_s");
+  PSFM_KEY(final_filter.applied, "final_filter/applied");
+  PSFM_KEY(final_filter.num_observations, "final_filter/observations");
+  PSFM_KEY(final_filter.num_removed, "final_filter/removed");
+  PSFM_KEY(final_filter.mean_before_px, "final_filter/mean_error_before_px");
+  PSFM_KEY(final_filter.median_px, "final_filter/median_error_px");
+  PSFM_KEY(final_filter.sigma_px, "final_filter/sigma_px");
+  PSFM_KEY(final_filter.threshold_px, "final_filter/threshold_px");
+  PSFM_KEY(final_filter.resolved, "final_filter/ba_solved_again");
+  PSFM_KEY(final_filter.ba.final_rmse_px, "final_filter/ba_final_rmse_px");
+  PSFM_KEY(final_filter.ba.num_iterations, "final_filter/ba_iterations");
+  PSFM_KEY(final_filter.ba.time_s, "final_filter/ba_time_s");
   PSFM_KEY(principal_point.refined, "principal_point/refined");
   PSFM_KEY(principal_point.last_trial.tried, "principal_point/trial/tried");
   PSFM_KEY(principal_point.last_trial.kept, "principal_point/trial/kept");

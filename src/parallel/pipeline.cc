@@ -1,6 +1,7 @@
 #include "parallel/pipeline.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <sstream>
 
@@ -124,7 +125,7 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   std::ostringstream s;
-  s << "WCDS " << plan.wcds_images.size() - plan.num_wcds_extension << " images ("
+  s << "WCDS " << wcds_size << " images ("
     << 100 * report->wcds_ratio << "%), " << plan.clusters.size() << " clusters";
   if (plan.num_wcds_extension > 0)
     s << "; global model extended by " << plan.num_wcds_extension << " strongest neighbours to "
@@ -212,6 +213,16 @@ void AdoptClusterCalibration(const Database& db, const PipelineOptions& o, const
   FilterObservations(o.merge.filter_max_reproj_error_px, global);
 }
 
+// "; noise filter: 4.1% of the observations beyond 2.02 px (4 sigma) removed" or "".
+std::string NoiseFilterSummary(const MergeReport& merge) {
+  const NoiseFilterReport& f = merge.final_filter;
+  if (!f.applied || f.num_observations == 0) return "";
+  char text[160];
+  std::snprintf(text, sizeof(text), "; noise filter: %.1f%% of the observations beyond %.2f px removed%s",
+                100.0 * f.num_removed / f.num_observations, f.threshold_px, f.resolved ? ", BA solved again" : "");
+  return text;
+}
+
 void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGraph& graph,
                      std::vector<ReconstructionJob> jobs, const JobExecutor& executor, Reconstruction* model,
                      PipelineReport* report, const ProgressCallback& progress) {
@@ -267,7 +278,7 @@ void RunJobsAndMerge(const PipelineOptions& o, const Database& db, const MatchGr
                std::to_string(report->merge.register_remaining.registered.size()) + " resected, " +
                std::to_string(report->merge.track_completion.num_merged) + " cross-cluster points joined, " +
                std::to_string(report->merge.track_completion.num_created) + " triangulated; " +
-               std::to_string(report->merge.io.rows_read) + " match rows read");
+               std::to_string(report->merge.io.rows_read) + " match rows read" + NoiseFilterSummary(report->merge));
 }
 
 void RunIncremental(const PipelineOptions& o, const MatchGraph& graph, Reconstruction* model, PipelineReport* report,

@@ -242,5 +242,51 @@ TEST(FilterObservations, RemovesLargeErrors) {
   EXPECT_EQ(FilterObservations(4.0, &rec), 0u);
 }
 
+// Exact observations moved by hand: every tenth by 3 px, the others by 0.5 px. The median is
+// 0.5 px, so sigma = 0.5 / 1.1774 = 0.4247 px and the 4-sigma threshold 1.699 px: exactly the
+// 3 px observations go (none of the 0.5 px ones), and a 1.5 px floor does not change that.
+TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
+  const testing::ParallelScene scene = Scene();
+  Reconstruction rec = scene.ground_truth;
+  size_t k = 0, num_far = 0, num_near = 0;
+  for (auto& [id, image] : rec.images)
+    for (Point2D& p : image.points2D) {
+      if (!p.HasPoint3D()) continue;
+      const bool far = k++ % 10 == 0;
+      p.xy.x() += far ? 3.0 : 0.5;
+      (far ? num_far : num_near) += 1;
+    }
+  const size_t before = NumObservations(rec);
+  ASSERT_EQ(before, num_far + num_near);
+  NoiseFilterReport r;
+  FilterReprojectionNoise(4, 1.5, &rec, &r);
+  EXPECT_TRUE(r.applied);
+  EXPECT_EQ(r.num_observations, before);
+  EXPECT_NEAR(r.median_px, 0.5, 1e-6);
+  EXPECT_NEAR(r.sigma_px, 0.5 / 1.1774, 1e-6);
+  EXPECT_NEAR(r.threshold_px, 4 * 0.5 / 1.1774, 1e-6);
+  EXPECT_NEAR(r.mean_before_px, (3.0 * num_far + 0.5 * num_near) / before, 1e-6);
+  EXPECT_EQ(r.num_removed, num_far);
+  // Every 0.5 px observation of a point that kept two or more is still there.
+  for (const auto& [id, point] : rec.points3D)
+    for (const TrackElement& el : point.track) EXPECT_LT(ReprojectionError(rec, point, el), 0.5 + 1e-6);
+  // The floor: 0.3 px and every tenth 2 px give 4 sigma = 1.019 px; with a 1.5 px floor the
+  // 2 px observations go, with a 2.5 px floor none does.
+  for (double floor_px : {1.5, 2.5}) {
+    Reconstruction again = scene.ground_truth;
+    size_t j = 0, num_2px = 0;
+    for (auto& [id, image] : again.images)
+      for (Point2D& p : image.points2D)
+        if (p.HasPoint3D()) {
+          const bool far = j++ % 10 == 0;
+          p.xy.y() += far ? 2.0 : 0.3;
+          num_2px += far;
+        }
+    FilterReprojectionNoise(4, floor_px, &again, &r);
+    EXPECT_NEAR(r.threshold_px, floor_px, 1e-12);
+    EXPECT_EQ(r.num_removed, floor_px < 2 ? num_2px : 0u);
+  }
+}
+
 }  // namespace
 }  // namespace psfm

@@ -120,7 +120,7 @@ TEST(OptionFields, NestedStructsAreObjectsOfTheirFields) {
 // The nested options of the merge and pipeline lists are objects of their own lists; the mode
 // enum is its integer and is range-checked; camera_priors has no key.
 TEST(OptionFields, MergeAndPipelineJson) {
-  EXPECT_EQ(MemberCount<MergeOptions>(), 10u);
+  EXPECT_EQ(MemberCount<MergeOptions>(), 13u);
   const nlohmann::json merge = FieldToJson(MergeOptions{});
   EXPECT_FALSE(merge.contains("camera_priors"));
   EXPECT_EQ(merge.at("register_remaining").at("mapper").size(), FieldToJson(IncrementalMapperOptions{}).size());
@@ -220,7 +220,10 @@ TEST(OptionFields, MergeReportKeysRoundTrip) {
       FlatKeys(j),
       (std::vector<std::string>{
           "common_point_queries", "failed_attempts", "final_ba/covisibility", "final_ba/final_rmse_px",
-          "final_ba/initial_rmse_px", "final_ba/iterations", "final_ba/solver", "final_ba/success", "final_ba/time_s",
+          "final_ba/initial_rmse_px", "final_ba/iterations", "final_ba/solver", "final_ba/success", "final_ba/time_s", "final_filter/applied", "final_filter/ba_final_rmse_px",
+          "final_filter/ba_iterations", "final_filter/ba_solved_again", "final_filter/ba_time_s",
+          "final_filter/mean_error_before_px", "final_filter/median_error_px", "final_filter/observations",
+          "final_filter/removed", "final_filter/sigma_px", "final_filter/threshold_px",
           "match_source_io/bytes_read", "match_source_io/cache_hits", "match_source_io/index_bytes",
           "match_source_io/index_rows", "match_source_io/max_rows_per_query", "match_source_io/peak_cache_bytes",
           "match_source_io/queries", "match_source_io/rows_read", "matches_loaded", "merges/cluster",
