@@ -24,7 +24,11 @@ struct IncrementalMapperOptions {
   double filter_max_reproj_error_px = 4;  // observations above are removed
   double filter_min_tri_angle_deg = 1.5;  // points below are removed
   double tri_max_error_px = 4;           // triangulation / continuation threshold
-  double global_ba_growth = 0.1;      // global BA each time the model grows by this fraction
+  // Global BA each time the model grows by this fraction. 0.2 since session 14 (COLMAP and psfm
+  // before: 0.1): on the 990-image nadir and 780-image oblique blocks the jobs' CPU fell from 214 /
+  // 204 s to 177 / 154 s with the same registered images and centre RMSE (0.387 / 0.150 GSD), and
+  // the five real sets self-calibrate to the same intrinsics and reprojection errors (README).
+  double global_ba_growth = 0.2;
   int global_ba_min_interval = 0;     // ... and by at least this many images (0: no minimum)
   // BA schedule (issue 18, docs/mapper.md "BA schedule"): the global BAs while a model grows
   // ("intermediate") and the local BAs stop once an LM step changes the cost by less than these

@@ -103,6 +103,13 @@ struct ClusterModel {
   Reconstruction model;
 };
 
+// MergeOptions::ba's defaults: BundleAdjustmentOptions with function_tolerance 1e-5.
+inline BundleAdjustmentOptions FinalBundleAdjustmentDefaults() {
+  BundleAdjustmentOptions ba;
+  ba.function_tolerance = 1e-5;
+  return ba;
+}
+
 struct MergeOptions {
   AlignmentOptions alignment;
   RegisterRemainingOptions register_remaining;
@@ -126,7 +133,11 @@ struct MergeOptions {
   double final_filter_sigmas = 4;
   double final_filter_min_px = 1.5;
   double final_filter_min_fraction = 0.005;
-  BundleAdjustmentOptions ba;            // final BA (ba.refine_intrinsics is ignored)
+  // The final BA (ba.refine_intrinsics is ignored). It stops at a relative cost change of 1e-5
+  // (the mapper's full BAs: 1e-6): on the 990-image nadir / 780-image oblique blocks 9 / 8
+  // iterations instead of 14 / 13, 23.6 / 31.2 s instead of 34.2 / 48.8 s, the same centre RMSE
+  // (0.38 / 0.15 GSD) and final reprojection RMSE within 1e-4 px (session 14).
+  BundleAdjustmentOptions ba = FinalBundleAdjustmentDefaults();
   // Self-calibration in the final BA (off: fixed intrinsics), bounded around camera_priors
   // (cameras without a prior there: around their values in the merged model).
   SelfCalibrationOptions self_calibration;
