@@ -10,7 +10,12 @@
 #   e.g. bench/reconstruct_vs_colmap.sh "nadir:250" /tmp/rb    (a quick first run)
 # Env: PSFM (default build/psfm), THREADS (default 2), CLUSTER_SIZE (default 100), SKIP_COLMAP=1,
 # SKIP_INCREMENTAL=1 (leave out the psfm --mode incremental run), INTRINSICS (fixed; auto: psfm
-# self-calibrates, as `psfm reconstruct` does by default on a database without --camera).
+# self-calibrates, as `psfm reconstruct` does by default on a database without --camera),
+# REPEAT_AFTER=1 (run psfm parallel once more after COLMAP, into parallel_after/, and print both
+# ratios: the machine's speed drifts, so two psfm runs bracketing COLMAP's give the spread),
+# SKIP_REFERENCE=1 (leave out the physical reference: right after the psfm parallel run, one
+# global BA of its final model from a perturbed start, BA_BENCH (default build/ba_solver_bench)
+# --benchmark_filter=Reference, and the parallel run's wall time as a multiple of it; issue 18).
 # All three keep the intrinsics fixed (the paper's setting: the blocks' camera is exact). Before
 # session 13 psfm was not told so and self-calibrated since session 7 (its default on a database
 # without --camera) while COLMAP kept them fixed.
@@ -35,6 +40,13 @@ for block in $BLOCKS; do
   run_timed PAR "$W/parallel.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel" \
     --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1 --intrinsics "${INTRINSICS:-fixed}"
   RSS_PAR=$(psfm_peak_mib "$W/parallel/report.json" "$RSS_PAR")
+  REF_S=0
+  BA_BENCH=${BA_BENCH:-$ROOT/build/ba_solver_bench}
+  if [[ "${SKIP_REFERENCE:-0}" != 1 && -x "$BA_BENCH" ]]; then
+    PSFM_BA_MODEL="$W/parallel/sparse" "$BA_BENCH" --benchmark_filter=Reference --benchmark_format=json \
+      > "$W/reference.json" 2> "$W/reference.log"
+    REF_S=$(python3 -c "import json; print(json.load(open('$W/reference.json'))['benchmarks'][0]['real_time'])")
+  fi
   "$PSFM" compare --model "$W/parallel/sparse" --ground-truth "$GT" --gsd "$GSD" --output "$W/par_cmp.json" > /dev/null
   WALL_INC=0; RSS_INC=0
   if [[ "${SKIP_INCREMENTAL:-0}" != 1 ]]; then
@@ -51,9 +63,15 @@ for block in $BLOCKS; do
       --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 --Mapper.ba_refine_extra_params 0
     "$PSFM" compare --model "$W/colmap_model/0" --ground-truth "$GT" --gsd "$GSD" --output "$W/col_cmp.json" > /dev/null
   fi
-  python3 - "$W" "$RIG" "$N" "$WALL_PAR" "$RSS_PAR" "$WALL_INC" "$RSS_INC" "$WALL_COL" "$RSS_COL" <<'PY'
+  WALL_PAR2=0
+  if [[ "${REPEAT_AFTER:-0}" == 1 ]]; then
+    run_timed PAR2 "$W/parallel_after.log" "$PSFM" reconstruct --database "$DB" --output "$W/parallel_after" \
+      --threads "$THREADS" --cluster-size "$CLUSTER_SIZE" --seed 1 --intrinsics "${INTRINSICS:-fixed}"
+    echo "psfm parallel after COLMAP: wall $WALL_PAR2 s, CPU $CPU_PAR2 s (before COLMAP: wall $WALL_PAR s, CPU $CPU_PAR s)"
+  fi
+  python3 - "$W" "$RIG" "$N" "$WALL_PAR" "$RSS_PAR" "$WALL_INC" "$RSS_INC" "$WALL_COL" "$RSS_COL" "$WALL_PAR2" "$REF_S" <<'PY'
 import json, os, sys
-w, rig, n, wp, rp, wi, ri, wc, rc = sys.argv[1:]
+w, rig, n, wp, rp, wi, ri, wc, rc, wp2, ref = sys.argv[1:]
 def load(name):
     path = f"{w}/{name}_cmp.json"
     return json.load(open(path)) if os.path.exists(path) else {}
@@ -78,5 +96,13 @@ for s in rep["stages"]:
 if float(wp) > 0:
     ratios = [f"{name}/parallel: {float(v)/float(wp):.2f}" for name, v in [("incremental", wi), ("COLMAP", wc)] if float(v) > 0]
     if ratios: print("time ratio " + ", ".join(ratios))
+if float(ref) > 0:
+    b = json.load(open(f"{w}/reference.json"))["benchmarks"][0]
+    print(f"physical reference: one global BA of the parallel model from a perturbed start {float(ref):.1f} s "
+          f"({b.get('label', '')}, {b.get('ba_iterations', 0):.0f} iterations); parallel wall time / reference: "
+          f"{float(wp)/float(ref):.2f}x (goal <= 3)")
+if float(wp2) > 0 and float(wc) > 0:
+    print(f"time ratio COLMAP/parallel, psfm run after COLMAP: {float(wc)/float(wp2):.2f} "
+          f"(spread of the two psfm runs: {float(wp):.1f} and {float(wp2):.1f} s)")
 PY
 done

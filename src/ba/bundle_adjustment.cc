@@ -144,7 +144,8 @@ class TranslationFixedComponentManifold : public ceres::Manifold {
 class CeresProblem {
  public:
   CeresProblem(const BundleAdjustmentOptions& options, const BundleAdjustmentConfig& config, Reconstruction* rec)
-      : config_(config), rec_(rec), loss_(MakeLoss(options.loss, options.loss_scale_px)) {
+      : config_(config), rec_(rec), loss_(MakeLoss(options.loss, options.loss_scale_px)),
+        analytic_(options.ceres.analytic_jacobians) {
     ceres::Problem::Options problem_options;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
     problem_ = std::make_unique<ceres::Problem>(problem_options);
@@ -224,7 +225,9 @@ class CeresProblem {
       constant_used_.insert(image_id);
       if (fixed_camera) {
         problem_->AddResidualBlock(
-            ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, camera_params, xy),
+            analytic_ ? new AnalyticConstantPoseFixedCameraCost(pose.rotation, pose.translation, camera_params, xy)
+                      : ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation,
+                                                                            camera_params, xy),
             loss, xyz);
       } else {
         problem_->AddResidualBlock(
@@ -232,8 +235,9 @@ class CeresProblem {
             camera_params);
       }
     } else if (fixed_camera) {
-      problem_->AddResidualBlock(ReprojectionErrorFixedCameraCost::Create(camera_params, xy), loss,
-                                 pose.rotation.coeffs().data(), pose.translation.data(), xyz);
+      problem_->AddResidualBlock(analytic_ ? new AnalyticFixedCameraCost(camera_params, xy)
+                                           : ReprojectionErrorFixedCameraCost::Create(camera_params, xy),
+                                 loss, pose.rotation.coeffs().data(), pose.translation.data(), xyz);
     } else {
       problem_->AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss, pose.rotation.coeffs().data(),
                                  pose.translation.data(), xyz, camera_params);
@@ -264,6 +268,7 @@ class CeresProblem {
   const BundleAdjustmentConfig& config_;
   Reconstruction* rec_;
   std::unique_ptr<ceres::LossFunction> loss_;
+  bool analytic_;                            // options.ceres.analytic_jacobians
   std::unique_ptr<ceres::Problem> problem_;  // declared after loss_: destroyed before it
   std::set<image_t> constant_used_;
   std::set<camera_t> cameras_used_;

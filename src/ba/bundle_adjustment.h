@@ -38,6 +38,10 @@ struct CeresBundleAdjustmentOptions {
   int dense_max_images = 25;
   int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
   double dense_min_covisibility = 0.2;
+  // Fixed-intrinsics reprojection residuals (the default BA) with hand-derived Jacobians
+  // (AnalyticFixedCameraCost, cost_functions.h) instead of automatic differentiation; false
+  // restores the autodiff functors, the reference the analytic ones are tested against.
+  bool analytic_jacobians = true;
   void Check() const;                     // throws InputError naming the bad field
 };
 
@@ -48,6 +52,7 @@ PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
   PSFM_FIELD(dense_max_images);
   PSFM_FIELD(covisible_dense_max_images);
   PSFM_FIELD(dense_min_covisibility);
+  PSFM_FIELD(analytic_jacobians);
 }
 
 // What to solve and when to stop, for any backend; `backend` names the solver (MakeBundleAdjuster).

@@ -4,8 +4,10 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/rotation.h>
+#include <ceres/sized_cost_function.h>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "geometry/camera.h"
 
@@ -140,6 +142,128 @@ struct ReprojectionErrorConstantPoseFixedCameraCost {
 
  private:
   ReprojectionErrorConstantPoseCost cost_;
+  double params_[kNumBrownParams];
+};
+
+// Pixel of a camera-frame point under fixed Brown intrinsics (BrownProjectUnchecked) and, when
+// `jacobian` is not null, its 2x3 row-major derivative with respect to the point.
+inline void BrownProjectWithJacobian(const double* params, const double* p, double* pixel, double* jacobian) {
+  const double inv_z = 1.0 / p[2];
+  const double x = p[0] * inv_z, y = p[1] * inv_z;
+  const double k1 = params[kK1], k2 = params[kK2], k3 = params[kK3], p1 = params[kP1], p2 = params[kP2];
+  const double r2 = x * x + y * y;
+  const double radial = 1.0 + r2 * (k1 + r2 * (k2 + r2 * k3));
+  const double xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x);
+  const double yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y;
+  pixel[0] = params[kFx] * xd + params[kCx];
+  pixel[1] = params[kFy] * yd + params[kCy];
+  if (jacobian == nullptr) return;
+  const double d_radial = k1 + r2 * (2.0 * k2 + 3.0 * k3 * r2);  // d radial / d r2
+  // d(xd, yd) / d(x, y), scaled by the focal lengths.
+  const double cross = 2.0 * x * y * d_radial + 2.0 * p1 * x + 2.0 * p2 * y;
+  const double a = params[kFx] * (radial + 2.0 * x * x * d_radial + 2.0 * p1 * y + 6.0 * p2 * x);
+  const double b = params[kFx] * cross;
+  const double c = params[kFy] * cross;
+  const double d = params[kFy] * (radial + 2.0 * y * y * d_radial + 6.0 * p1 * y + 2.0 * p2 * x);
+  // d(x, y) / dp = [[1/z, 0, -x/z], [0, 1/z, -y/z]].
+  jacobian[0] = a * inv_z;
+  jacobian[1] = b * inv_z;
+  jacobian[2] = -(a * x + b * y) * inv_z;
+  jacobian[3] = c * inv_z;
+  jacobian[4] = d * inv_z;
+  jacobian[5] = -(c * x + d * y) * inv_z;
+}
+
+// ReprojectionErrorFixedCameraCost with analytic derivatives (same parameter blocks and
+// residual; the Jacobians equal the automatic ones to rounding, see bundle_adjustment_test).
+// The rotation is ceres::UnitQuaternionRotatePoint's formula, p' = p + w uv + v x uv with
+// uv = 2 v x p, differentiated as written (so also off the unit sphere, as autodiff does).
+// About 3x cheaper to evaluate than the 10-dimensional jets; it is the BA's most frequent
+// residual (fixed intrinsics, the default).
+class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, 4, 3, 3> {
+ public:
+  AnalyticFixedCameraCost(const double* camera_params, const Eigen::Vector2d& observed) : observed_(observed) {
+    for (int i = 0; i < kNumBrownParams; ++i) params_[i] = camera_params[i];
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const double* q = parameters[0];  // x, y, z, w
+    const double* t = parameters[1];
+    const double* X = parameters[2];
+    const double w = q[3];
+    const Eigen::Vector3d v(q[0], q[1], q[2]);
+    const Eigen::Vector3d P(X[0], X[1], X[2]);
+    const Eigen::Vector3d uv = 2.0 * v.cross(P);
+    const Eigen::Vector3d p_cam = P + w * uv + v.cross(uv) + Eigen::Vector3d(t[0], t[1], t[2]);
+    double pixel[2];
+    double J[6];
+    const bool want = jacobians != nullptr && (jacobians[0] || jacobians[1] || jacobians[2]);
+    BrownProjectWithJacobian(params_, p_cam.data(), pixel, want ? J : nullptr);
+    residuals[0] = pixel[0] - observed_.x();
+    residuals[1] = pixel[1] - observed_.y();
+    if (!want) return true;
+    const Eigen::Map<const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> Jp(J);
+    if (jacobians[0]) {
+      // d p' / d v = -2 w [P]x + 2 ((v . P) I + v P^T - 2 P v^T); d p' / d w = uv.
+      Eigen::Matrix3d P_cross;
+      P_cross << 0, -P.z(), P.y(), P.z(), 0, -P.x(), -P.y(), P.x(), 0;
+      const Eigen::Matrix3d dv = -2.0 * w * P_cross +
+                                 2.0 * (v.dot(P) * Eigen::Matrix3d::Identity() + v * P.transpose() - 2.0 * P * v.transpose());
+      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> Jq(jacobians[0]);
+      Jq.leftCols<3>() = Jp * dv;
+      Jq.col(3) = Jp * uv;
+    }
+    if (jacobians[1]) {
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> Jt(jacobians[1]);
+      Jt = Jp;
+    }
+    if (jacobians[2]) {
+      // d p' / d P = I + 2 w [v]x + 2 (v v^T - |v|^2 I): the rotation matrix of a unit q.
+      Eigen::Matrix3d v_cross;
+      v_cross << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+      const Eigen::Matrix3d dP = Eigen::Matrix3d::Identity() * (1.0 - 2.0 * v.squaredNorm()) + 2.0 * w * v_cross +
+                                 2.0 * v * v.transpose();
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> JX(jacobians[2]);
+      JX = Jp * dP;
+    }
+    return true;
+  }
+
+ private:
+  double params_[kNumBrownParams];
+  Eigen::Vector2d observed_;
+};
+
+// ReprojectionErrorConstantPoseFixedCameraCost with analytic derivatives. Parameter block:
+// point (3).
+class AnalyticConstantPoseFixedCameraCost : public ceres::SizedCostFunction<2, 3> {
+ public:
+  AnalyticConstantPoseFixedCameraCost(const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation,
+                                      const double* camera_params, const Eigen::Vector2d& observed)
+      : rotation_(rotation.toRotationMatrix()), translation_(translation), observed_(observed) {
+    for (int i = 0; i < kNumBrownParams; ++i) params_[i] = camera_params[i];
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Vector3d p_cam =
+        rotation_ * Eigen::Vector3d(parameters[0][0], parameters[0][1], parameters[0][2]) + translation_;
+    double pixel[2];
+    double J[6];
+    const bool want = jacobians != nullptr && jacobians[0] != nullptr;
+    BrownProjectWithJacobian(params_, p_cam.data(), pixel, want ? J : nullptr);
+    residuals[0] = pixel[0] - observed_.x();
+    residuals[1] = pixel[1] - observed_.y();
+    if (want) {
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> JX(jacobians[0]);
+      JX = Eigen::Map<const Eigen::Matrix<double, 2, 3, Eigen::RowMajor>>(J) * rotation_;
+    }
+    return true;
+  }
+
+ private:
+  Eigen::Matrix3d rotation_;
+  Eigen::Vector3d translation_;
+  Eigen::Vector2d observed_;
   double params_[kNumBrownParams];
 };
 

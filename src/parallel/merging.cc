@@ -221,28 +221,42 @@ void FilterReprojectionNoise(double sigmas, double min_px, Reconstruction* rec, 
   PSFM_CHECK(rec != nullptr && report != nullptr);
   *report = NoiseFilterReport();
   report->applied = true;
-  std::vector<std::pair<double, TrackElement>> errors;
+  struct Observation {
+    double error_px;     // plain reprojection error
+    double studentized;  // error / sqrt(1 - 3 / (2 L)), L the point's track length
+    TrackElement el;
+  };
+  std::vector<Observation> observations;
+  std::vector<double> values, studentized;
+  double sum = 0;
   for (point3D_t id : SortedPointIds(*rec)) {
     const Point3D& point = rec->points3D.at(id);
-    for (const TrackElement& el : point.track) errors.emplace_back(ReprojectionError(*rec, point, el), el);
+    // A BA leaves 1 - 3 / (2 L) of the noise variance in the residuals of a point seen L times
+    // (its 3 coordinates absorb 3 of the 2 L measurements); dividing by the root studentizes.
+    const double length = static_cast<double>(std::max<size_t>(2, point.track.size()));
+    const double scale = 1.0 / std::sqrt(1.0 - 3.0 / (2.0 * length));
+    for (const TrackElement& el : point.track) {
+      const double e = ReprojectionError(*rec, point, el);
+      observations.push_back({e, e * scale, el});
+      values.push_back(e);
+      studentized.push_back(e * scale);
+      sum += e;
+    }
   }
-  report->num_observations = errors.size();
-  if (errors.empty()) return;
-  std::vector<double> values;
-  values.reserve(errors.size());
-  double sum = 0;
-  for (const auto& [e, el] : errors) {
-    values.push_back(e);
-    sum += e;
-  }
-  report->mean_before_px = sum / errors.size();
-  std::nth_element(values.begin(), values.begin() + values.size() / 2, values.end());
-  report->median_px = values[values.size() / 2];
-  report->sigma_px = report->median_px / 1.1774;  // median of a Rayleigh norm: sigma sqrt(2 ln 2)
+  report->num_observations = observations.size();
+  if (observations.empty()) return;
+  auto median = [](std::vector<double>* v) {
+    std::nth_element(v->begin(), v->begin() + v->size() / 2, v->end());
+    return (*v)[v->size() / 2];
+  };
+  report->mean_before_px = sum / observations.size();
+  report->median_px = median(&values);
+  report->studentized_median_px = median(&studentized);
+  report->sigma_px = report->studentized_median_px / 1.1774;  // median of a Rayleigh norm: sigma sqrt(2 ln 2)
   report->threshold_px = std::max(min_px, sigmas * report->sigma_px);
-  for (const auto& [e, el] : errors)
-    if (!(e <= report->threshold_px)) {
-      DeleteObservation(rec, el.image_id, el.point2D_idx);
+  for (const Observation& o : observations)
+    if (!(o.studentized <= sigmas * report->sigma_px) && !(o.error_px <= min_px)) {
+      DeleteObservation(rec, o.el.image_id, o.el.point2D_idx);
       ++report->num_removed;
     }
 }

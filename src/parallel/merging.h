@@ -126,10 +126,17 @@ struct MergeOptions {
   // The noise filter after the final BA. The 4 px filter suits clean images; real ones carry a
   // tail of observations within 4 px yet far outside the reprojection noise (boruszyn_kap: median
   // 0.60 px, so sigma 0.51 px per axis, yet 13% beyond 2 px, at every feature scale and image
-  // radius). Observations above max(final_filter_min_px, final_filter_sigmas x sigma) are removed,
-  // sigma = median error / 1.1774 (the median of the norm of a 2-D Gaussian error: Rayleigh), which
-  // drops 0.03% of Gaussian errors at 4 sigma; when more than final_filter_min_fraction of all
-  // observations went, the final BA is solved again. final_filter_sigmas = 0: off.
+  // radius). sigma = the median of the studentized errors / 1.1774 (the median of the norm of a
+  // 2-D Gaussian error: Rayleigh). An observation of a point seen L times is studentized by
+  // dividing its error by sqrt(1 - 3 / (2 L)): the point's 3 coordinates absorb 3 of its track's
+  // 2 L measurements, so the BA leaves that share of the noise variance in the residuals (a
+  // two-view point a quarter). Observations whose studentized error exceeds
+  // final_filter_sigmas x sigma and whose plain error exceeds final_filter_min_px are removed:
+  // 0.03% of Gaussian errors at 4 sigma. Without the studentization (until session 15) sigma came
+  // out 0.82x the true noise on the synthetic blocks and "4 sigma" removed 0.5% of their
+  // Gaussian errors, which cost 1% of centre accuracy and, above final_filter_min_fraction, a
+  // second BA. When more than final_filter_min_fraction of all observations went, the final BA
+  // is solved again. final_filter_sigmas = 0: off.
   double final_filter_sigmas = 4;
   double final_filter_min_px = 1.5;
   double final_filter_min_fraction = 0.005;
@@ -179,9 +186,11 @@ struct NoiseFilterReport {
   size_t num_observations = 0;    // observations before it
   size_t num_removed = 0;
   double mean_before_px = 0;      // mean reprojection error before it
-  double median_px = 0;
-  double sigma_px = 0;            // per axis, median / 1.1774
-  double threshold_px = 0;        // max(final_filter_min_px, final_filter_sigmas x sigma_px)
+  double median_px = 0;           // of the plain errors
+  double studentized_median_px = 0;  // of the errors studentized by their track length
+  double sigma_px = 0;            // per axis, studentized median / 1.1774
+  double threshold_px = 0;        // max(final_filter_min_px, final_filter_sigmas x sigma_px): the
+                                  // limit of the studentized error (of the plain one: the floor)
   bool resolved = false;          // the final BA was solved again
   BundleAdjustmentSummary ba;     // that second solve
 };
@@ -277,6 +286,7 @@ PSFM_REPORT_FIELDS(MergeReport) {
   PSFM_KEY(final_filter.num_removed, "final_filter/removed");
   PSFM_KEY(final_filter.mean_before_px, "final_filter/mean_error_before_px");
   PSFM_KEY(final_filter.median_px, "final_filter/median_error_px");
+  PSFM_KEY(final_filter.studentized_median_px, "final_filter/studentized_median_error_px");
   PSFM_KEY(final_filter.sigma_px, "final_filter/sigma_px");
   PSFM_KEY(final_filter.threshold_px, "final_filter/threshold_px");
   PSFM_KEY(final_filter.resolved, "final_filter/ba_solved_again");

@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <iostream>
 #include <memory>
 #include <random>
 #include <vector>
@@ -66,6 +68,85 @@ TEST(ReprojectionErrorConstantPoseCost, AgreesWithFullCost) {
   constant_pose(x.data(), camera.params.data(), r2);
   EXPECT_NEAR(r1[0], r2[0], 1e-9);
   EXPECT_NEAR(r1[1], r2[1], 1e-9);
+}
+
+// Residuals and Jacobians of a cost, both block pointers given.
+void EvaluateCost(const ceres::CostFunction& cost, const std::vector<const double*>& blocks, double* residuals,
+                  std::vector<std::vector<double>>* jacobians) {
+  jacobians->clear();
+  std::vector<double*> pointers;
+  for (int size : cost.parameter_block_sizes()) {
+    jacobians->emplace_back(2 * size, 0.0);
+    pointers.push_back(jacobians->back().data());
+  }
+  ASSERT_TRUE(cost.Evaluate(blocks.data(), residuals, pointers.data()));
+}
+
+// The hand-derived Jacobians equal the automatic ones to rounding, with every Brown term on,
+// a quaternion that is not exactly unit (Ceres evaluates off the sphere between steps) and
+// points near the image corners; residuals alone (no Jacobian requested) agree too.
+TEST(AnalyticFixedCameraCost, EqualsAutomaticDifferentiation) {
+  const double params[kNumBrownParams] = {1400, 1395, 810, 590, -0.08, 0.03, -0.004, 0.0007, -0.0005};
+  Rng rng = MakeRng(5);
+  std::normal_distribution<double> n(0, 1);
+  double max_rel = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    Eigen::Quaterniond q(Eigen::AngleAxisd(0.5 * n(rng), Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized()));
+    q.coeffs() *= 1 + 1e-3 * n(rng);
+    const Eigen::Vector3d t(n(rng), n(rng), 5 + n(rng));
+    // A world point that lands inside the frame (normalized coordinates up to about +-0.6).
+    const Eigen::Vector3d cam(0.6 * (2 * std::uniform_real_distribution<double>(0, 1)(rng) - 1),
+                              0.45 * (2 * std::uniform_real_distribution<double>(0, 1)(rng) - 1), 1.0);
+    const Eigen::Vector3d x = q.normalized().inverse() * (cam * (8 + 4 * n(rng) * n(rng)) - t);
+    const Eigen::Vector2d obs(800 + 300 * n(rng), 600 + 200 * n(rng));
+    std::unique_ptr<ceres::CostFunction> automatic(ReprojectionErrorFixedCameraCost::Create(params, obs));
+    const AnalyticFixedCameraCost analytic(params, obs);
+    const std::vector<const double*> blocks = {q.coeffs().data(), t.data(), x.data()};
+    double ra[2], rb[2], rc[2];
+    std::vector<std::vector<double>> ja, jb;
+    EvaluateCost(*automatic, blocks, ra, &ja);
+    EvaluateCost(analytic, blocks, rb, &jb);
+    ASSERT_TRUE(analytic.Evaluate(blocks.data(), rc, nullptr));
+    for (int i = 0; i < 2; ++i) {
+      EXPECT_NEAR(ra[i], rb[i], 1e-9 * (1 + std::abs(ra[i])));
+      EXPECT_EQ(rb[i], rc[i]);
+    }
+    for (size_t b = 0; b < ja.size(); ++b)
+      for (size_t k = 0; k < ja[b].size(); ++k) {
+        const double rel = std::abs(ja[b][k] - jb[b][k]) / (1 + std::abs(ja[b][k]));
+        max_rel = std::max(max_rel, rel);
+        ASSERT_LT(rel, 1e-9) << "trial " << trial << " block " << b << " entry " << k;
+      }
+    // The constant-pose variant (the pose of a unit quaternion, as the BA keeps it).
+    const Eigen::Quaterniond unit = q.normalized();
+    std::unique_ptr<ceres::CostFunction> automatic_point(
+        ReprojectionErrorConstantPoseFixedCameraCost::Create(unit, t, params, obs));
+    const AnalyticConstantPoseFixedCameraCost analytic_point(unit, t, params, obs);
+    EvaluateCost(*automatic_point, {x.data()}, ra, &ja);
+    EvaluateCost(analytic_point, {x.data()}, rb, &jb);
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(ra[i], rb[i], 1e-9 * (1 + std::abs(ra[i])));
+    for (size_t k = 0; k < 6; ++k) ASSERT_NEAR(ja[0][k], jb[0][k], 1e-9 * (1 + std::abs(ja[0][k]))) << trial;
+  }
+  std::cout << "largest relative Jacobian difference " << max_rel << "\n";
+}
+
+// The BA with analytic Jacobians reaches the optimum of the autodiff one.
+TEST(CeresBundleAdjuster, AnalyticJacobiansReachTheSameOptimum) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction ra = scene.truth, rb = scene.truth;
+  Perturb(&ra, 3);
+  Perturb(&rb, 3);
+  BundleAdjustmentOptions options;
+  options.function_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-14;
+  options.max_iterations = 100;
+  const BundleAdjustmentSummary sa = GlobalBundleAdjust(options, &ra);
+  options.ceres.analytic_jacobians = false;
+  const BundleAdjustmentSummary sb = GlobalBundleAdjust(options, &rb);
+  ASSERT_TRUE(sa.success && sb.success);
+  EXPECT_NEAR(sa.final_rmse_px, sb.final_rmse_px, 1e-9);
+  EXPECT_LT(testing::AlignedCenterRmse(ra, rb), 1e-7);
+  for (const auto& [id, p] : ra.points3D) ASSERT_LT((p.xyz - rb.points3D.at(id).xyz).norm(), 1e-6) << id;
 }
 
 TEST(CeresBundleAdjuster, PerturbedSceneConvergesToNoiseLevel) {

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "core/random.h"
 #include "parallel/run_report.h"
 #include "testing/parallel_scene.h"
@@ -242,12 +244,30 @@ TEST(FilterObservations, RemovesLargeErrors) {
   EXPECT_EQ(FilterObservations(4.0, &rec), 0u);
 }
 
-// Exact observations moved by hand: every tenth by 3 px, the others by 0.5 px. The median is
-// 0.5 px, so sigma = 0.5 / 1.1774 = 0.4247 px and the 4-sigma threshold 1.699 px: exactly the
-// 3 px observations go (none of the 0.5 px ones), and a 1.5 px floor does not change that.
+// The scene with every track cut to exactly `length` observations (shorter points deleted).
+Reconstruction WithTrackLength(const Reconstruction& rec, size_t length) {
+  Reconstruction out = rec;
+  for (point3D_t id : SortedPointIds(rec)) {
+    const std::vector<TrackElement> track = out.points3D.at(id).track;
+    if (track.size() < length) {
+      DeletePoint3D(&out, id);
+      continue;
+    }
+    for (size_t k = length; k < track.size(); ++k) DeleteObservation(&out, track[k].image_id, track[k].point2D_idx);
+  }
+  return out;
+}
+
+// Exact observations moved by hand on points seen 4 times: every tenth by 3 px, the others by
+// 0.5 px. The median is 0.5 px; studentized by sqrt(1 - 3 / 8), 0.6325 px, so sigma = 0.6325 /
+// 1.1774 = 0.5372 px and the 4-sigma threshold 2.149 px: exactly the 3 px observations go (none
+// of the 0.5 px ones), and a 1.5 px floor does not change that.
 TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   const testing::ParallelScene scene = Scene();
-  Reconstruction rec = scene.ground_truth;
+  const Reconstruction four = WithTrackLength(scene.ground_truth, 4);
+  ASSERT_GT(four.points3D.size(), 100u);
+  for (const auto& [id, point] : four.points3D) ASSERT_EQ(point.track.size(), 4u);
+  Reconstruction rec = four;
   size_t k = 0, num_far = 0, num_near = 0;
   for (auto& [id, image] : rec.images)
     for (Point2D& p : image.points2D) {
@@ -262,18 +282,47 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   FilterReprojectionNoise(4, 1.5, &rec, &r);
   EXPECT_TRUE(r.applied);
   EXPECT_EQ(r.num_observations, before);
+  const double studentized = 0.5 / std::sqrt(1 - 3.0 / 8);
   EXPECT_NEAR(r.median_px, 0.5, 1e-6);
-  EXPECT_NEAR(r.sigma_px, 0.5 / 1.1774, 1e-6);
-  EXPECT_NEAR(r.threshold_px, 4 * 0.5 / 1.1774, 1e-6);
+  EXPECT_NEAR(r.studentized_median_px, studentized, 1e-6);
+  EXPECT_NEAR(r.sigma_px, studentized / 1.1774, 1e-6);
+  EXPECT_NEAR(r.threshold_px, 4 * studentized / 1.1774, 1e-6);
   EXPECT_NEAR(r.mean_before_px, (3.0 * num_far + 0.5 * num_near) / before, 1e-6);
   EXPECT_EQ(r.num_removed, num_far);
+  // Two-view points: studentized by sqrt(1/4), so 0.5 px reads as 1 px and sigma = 1 / 1.1774;
+  // the 3 px observations (6 px studentized, 7 sigma) go. With the plain errors (session 14)
+  // sigma would be half that.
+  Reconstruction two = WithTrackLength(scene.ground_truth, 2);
+  size_t m = 0, num_two_far = 0;
+  for (auto& [id, image] : two.images)
+    for (Point2D& p : image.points2D)
+      if (p.HasPoint3D()) {
+        const bool far = m++ % 10 == 0;
+        p.xy.x() += far ? 3.0 : 0.5;
+        num_two_far += far;
+      }
+  NoiseFilterReport r2;
+  FilterReprojectionNoise(4, 1.5, &two, &r2);
+  EXPECT_NEAR(r2.median_px, 0.5, 1e-6);
+  EXPECT_NEAR(r2.studentized_median_px, 1.0, 1e-6);
+  EXPECT_NEAR(r2.sigma_px, 1 / 1.1774, 1e-6);
+  EXPECT_NEAR(r2.threshold_px, 4 / 1.1774, 1e-6);
+  EXPECT_EQ(r2.num_removed, num_two_far);
+  // The floor holds for the plain error: with a 3.5 px floor nothing within it goes.
+  Reconstruction two_again = WithTrackLength(scene.ground_truth, 2);
+  m = 0;
+  for (auto& [id, image] : two_again.images)
+    for (Point2D& p : image.points2D)
+      if (p.HasPoint3D()) p.xy.x() += m++ % 10 == 0 ? 3.0 : 0.5;
+  FilterReprojectionNoise(4, 3.5, &two_again, &r2);
+  EXPECT_EQ(r2.num_removed, 0u);
   // Every 0.5 px observation of a point that kept two or more is still there.
   for (const auto& [id, point] : rec.points3D)
     for (const TrackElement& el : point.track) EXPECT_LT(ReprojectionError(rec, point, el), 0.5 + 1e-6);
-  // The floor: 0.3 px and every tenth 2 px give 4 sigma = 1.019 px; with a 1.5 px floor the
-  // 2 px observations go, with a 2.5 px floor none does.
+  // The floor: 0.3 px and every tenth 2 px give 4 sigma = 4 x 0.3 / 0.7906 / 1.1774 = 1.289 px;
+  // with a 1.5 px floor the 2 px observations go, with a 2.5 px floor none does.
   for (double floor_px : {1.5, 2.5}) {
-    Reconstruction again = scene.ground_truth;
+    Reconstruction again = four;
     size_t j = 0, num_2px = 0;
     for (auto& [id, image] : again.images)
       for (Point2D& p : image.points2D)
@@ -283,6 +332,7 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
           num_2px += far;
         }
     FilterReprojectionNoise(4, floor_px, &again, &r);
+    EXPECT_NEAR(r.sigma_px, 0.3 / std::sqrt(1 - 3.0 / 8) / 1.1774, 1e-6);
     EXPECT_NEAR(r.threshold_px, floor_px, 1e-12);
     EXPECT_EQ(r.num_removed, floor_px < 2 ? num_2px : 0u);
   }
