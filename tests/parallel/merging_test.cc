@@ -258,6 +258,20 @@ Reconstruction WithTrackLength(const Reconstruction& rec, size_t length) {
   return out;
 }
 
+// Moves every tenth observation of `rec` by `far_px` and the others by `near_px` along x (axis 0)
+// or y (1); returns the number moved by far_px.
+size_t ShiftObservations(double far_px, double near_px, int axis, Reconstruction* rec) {
+  size_t k = 0, num_far = 0;
+  for (auto& [id, image] : rec->images)
+    for (Point2D& p : image.points2D)
+      if (p.HasPoint3D()) {
+        const bool far = k++ % 10 == 0;
+        p.xy[axis] += far ? far_px : near_px;
+        num_far += far;
+      }
+  return num_far;
+}
+
 // Exact observations moved by hand on points seen 4 times: every tenth by 3 px, the others by
 // 0.5 px. The median is 0.5 px; studentized by sqrt(1 - 3 / 8), 0.6325 px, so sigma = 0.6325 /
 // 1.1774 = 0.5372 px and the 4-sigma threshold 2.149 px: exactly the 3 px observations go (none
@@ -268,14 +282,8 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   ASSERT_GT(four.points3D.size(), 100u);
   for (const auto& [id, point] : four.points3D) ASSERT_EQ(point.track.size(), 4u);
   Reconstruction rec = four;
-  size_t k = 0, num_far = 0, num_near = 0;
-  for (auto& [id, image] : rec.images)
-    for (Point2D& p : image.points2D) {
-      if (!p.HasPoint3D()) continue;
-      const bool far = k++ % 10 == 0;
-      p.xy.x() += far ? 3.0 : 0.5;
-      (far ? num_far : num_near) += 1;
-    }
+  const size_t num_far = ShiftObservations(3.0, 0.5, 0, &rec);
+  const size_t num_near = NumObservations(rec) - num_far;
   const size_t before = NumObservations(rec);
   ASSERT_EQ(before, num_far + num_near);
   NoiseFilterReport r;
@@ -293,14 +301,7 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   // the 3 px observations (6 px studentized, 7 sigma) go. With the plain errors (session 14)
   // sigma would be half that.
   Reconstruction two = WithTrackLength(scene.ground_truth, 2);
-  size_t m = 0, num_two_far = 0;
-  for (auto& [id, image] : two.images)
-    for (Point2D& p : image.points2D)
-      if (p.HasPoint3D()) {
-        const bool far = m++ % 10 == 0;
-        p.xy.x() += far ? 3.0 : 0.5;
-        num_two_far += far;
-      }
+  const size_t num_two_far = ShiftObservations(3.0, 0.5, 0, &two);
   NoiseFilterReport r2;
   FilterReprojectionNoise(4, 1.5, &two, &r2);
   EXPECT_NEAR(r2.median_px, 0.5, 1e-6);
@@ -310,10 +311,7 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   EXPECT_EQ(r2.num_removed, num_two_far);
   // The floor holds for the plain error: with a 3.5 px floor nothing within it goes.
   Reconstruction two_again = WithTrackLength(scene.ground_truth, 2);
-  m = 0;
-  for (auto& [id, image] : two_again.images)
-    for (Point2D& p : image.points2D)
-      if (p.HasPoint3D()) p.xy.x() += m++ % 10 == 0 ? 3.0 : 0.5;
+  ShiftObservations(3.0, 0.5, 0, &two_again);
   FilterReprojectionNoise(4, 3.5, &two_again, &r2);
   EXPECT_EQ(r2.num_removed, 0u);
   // Every 0.5 px observation of a point that kept two or more is still there.
@@ -323,14 +321,7 @@ TEST(FilterReprojectionNoise, RemovesTheTailBeyondFourSigmaOfTheMedianNoise) {
   // with a 1.5 px floor the 2 px observations go, with a 2.5 px floor none does.
   for (double floor_px : {1.5, 2.5}) {
     Reconstruction again = four;
-    size_t j = 0, num_2px = 0;
-    for (auto& [id, image] : again.images)
-      for (Point2D& p : image.points2D)
-        if (p.HasPoint3D()) {
-          const bool far = j++ % 10 == 0;
-          p.xy.y() += far ? 2.0 : 0.3;
-          num_2px += far;
-        }
+    const size_t num_2px = ShiftObservations(2.0, 0.3, 1, &again);
     FilterReprojectionNoise(4, floor_px, &again, &r);
     EXPECT_NEAR(r.sigma_px, 0.3 / std::sqrt(1 - 3.0 / 8) / 1.1774, 1e-6);
     EXPECT_NEAR(r.threshold_px, floor_px, 1e-12);
