@@ -37,6 +37,8 @@ void CeresBundleAdjustmentOptions::Check() const {
     throw InputError("BundleAdjustmentOptions.ceres.covisible_dense_max_images must be >= 0");
   if (!(dense_min_covisibility >= 0 && dense_min_covisibility <= 1))
     throw InputError("BundleAdjustmentOptions.ceres.dense_min_covisibility must be in [0, 1]");
+  if (!(initial_trust_region_radius > 0 && std::isfinite(initial_trust_region_radius)))
+    throw InputError("BundleAdjustmentOptions.ceres.initial_trust_region_radius must be > 0 and finite");
 }
 
 namespace {
@@ -407,6 +409,8 @@ void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Optio
   solver->num_threads = ResolveThreads(options_.num_threads);
   solver->logging_type = ceres::SILENT;
   solver->minimizer_progress_to_stdout = false;
+  solver->initial_trust_region_radius = options_.ceres.initial_trust_region_radius;
+  solver->max_trust_region_radius = std::max(solver->max_trust_region_radius, solver->initial_trust_region_radius);
 }
 
 }  // namespace

@@ -42,6 +42,14 @@ struct CeresBundleAdjustmentOptions {
   // (AnalyticFixedCameraCost, cost_functions.h) instead of automatic differentiation; false
   // restores the autodiff functors, the reference the analytic ones are tested against.
   bool analytic_jacobians = true;
+  // Levenberg-Marquardt's first trust-region radius (Ceres' default 1e4: damping 1e-4 of the
+  // Jacobi-scaled diagonal). The radius grows at most 3x per successful step, so the first
+  // iterations barely move a block's low-frequency bend, whose cost is tiny against its step:
+  // the 4,020-image nadir block's final BA stopped at 9 iterations (relative cost change 1e-5)
+  // with centre RMSE 0.586 GSD, 3 more iterations moved it to 0.58 and 6 to 0.51 at radius 1e4,
+  // 3 to 0.42 (the optimum, 57 iterations at tolerance 1e-10) at 1e8 (session 16).
+  // A rejected step divides the radius by 2, 4, 8, ...: a poor start costs a few solves.
+  double initial_trust_region_radius = 1e4;
   void Check() const;                     // throws InputError naming the bad field
 };
 
@@ -53,6 +61,7 @@ PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
   PSFM_FIELD(covisible_dense_max_images);
   PSFM_FIELD(dense_min_covisibility);
   PSFM_FIELD(analytic_jacobians);
+  PSFM_FIELD(initial_trust_region_radius);
 }
 
 // What to solve and when to stop, for any backend; `backend` names the solver (MakeBundleAdjuster).

@@ -103,10 +103,14 @@ struct ClusterModel {
   Reconstruction model;
 };
 
-// MergeOptions::ba's defaults: BundleAdjustmentOptions with function_tolerance 1e-5.
+// MergeOptions::ba's defaults: BundleAdjustmentOptions with function_tolerance 1e-5 and a first
+// trust-region radius of 1e8: the merged model is locally at its clusters' optima, what is left
+// is the low-frequency bend of the merge chain, which radius 1e4 damps for ~9 iterations
+// (CeresBundleAdjustmentOptions::initial_trust_region_radius).
 inline BundleAdjustmentOptions FinalBundleAdjustmentDefaults() {
   BundleAdjustmentOptions ba;
   ba.function_tolerance = 1e-5;
+  ba.ceres.initial_trust_region_radius = 1e8;
   return ba;
 }
 

@@ -177,6 +177,54 @@ TEST(CeresBundleAdjuster, PerturbedSceneConvergesToNoiseLevel) {
   EXPECT_EQ(s.num_variable_images, rec.images.size());
 }
 
+// A strip bent as a whole (z += k r^2 for the points and the camera centres, rotations kept) is
+// locally almost consistent: its reprojection cost is tiny against the step that unbends it,
+// the regime of a merged model's final BA. At Ceres' first trust-region radius (1e4) Levenberg-
+// Marquardt damps that step until the radius has grown (3x per iteration) and a relative
+// tolerance of 1e-5 stops it with 8% of the bend left (measured: 0.0127 of 0.156 m, 6
+// iterations); radius 1e8 (the final BA's default) takes the Gauss-Newton step at once (0.0015 m,
+// 5 iterations).
+TEST(CeresBundleAdjuster, LargeFirstTrustRegionUnbendsABlock) {
+  testing::MapperSceneOptions o;
+  o.grid_x = 40;  // a long strip: its bend is the floppy mode
+  o.grid_y = 2;
+  o.spacing_m = 30;
+  o.num_points = 3000;
+  const testing::MapperScene scene = testing::MakeMapperScene(o);
+  BundleAdjustmentOptions options;
+  options.function_tolerance = 1e-12;
+  options.parameter_tolerance = 1e-14;
+  options.max_iterations = 100;
+  Reconstruction optimum = scene.truth;
+  GlobalBundleAdjust(options, &optimum);
+  const Eigen::Vector2d mid(0.5 * (o.grid_x - 1) * o.spacing_m, 0.5 * (o.grid_y - 1) * o.spacing_m);
+  const double k = 0.5 / mid.squaredNorm();  // 0.5 m (4.5 GSD) at the corners
+  auto bend = [&](Eigen::Vector3d x) {
+    x.z() += k * (x.head<2>() - mid).squaredNorm();
+    return x;
+  };
+  Reconstruction bent = optimum;
+  for (auto& [id, p] : bent.points3D) p.xyz = bend(p.xyz);
+  for (auto& [id, image] : bent.images)
+    image.cam_from_world.translation = -(image.cam_from_world.rotation * bend(ProjectionCenter(image.cam_from_world)));
+  const double start = testing::AlignedCenterRmse(optimum, bent);
+  options.function_tolerance = 1e-5;
+  double error[2];
+  int iterations[2];
+  for (int i = 0; i < 2; ++i) {
+    Reconstruction rec = bent;
+    options.ceres.initial_trust_region_radius = i == 0 ? 1e4 : 1e8;
+    const BundleAdjustmentSummary s = GlobalBundleAdjust(options, &rec);
+    ASSERT_TRUE(s.success) << s.message;
+    error[i] = testing::AlignedCenterRmse(optimum, rec);
+    iterations[i] = s.num_iterations;
+  }
+  std::cout << "centre RMSE to the optimum: start " << start << " m; radius 1e4 " << error[0] << " m ("
+            << iterations[0] << " iterations), 1e8 " << error[1] << " m (" << iterations[1] << ")\n";
+  EXPECT_LT(error[1], 0.02 * start);
+  EXPECT_GT(error[0], 5 * error[1]);
+}
+
 TEST(CeresBundleAdjuster, GaugeFixesScaleOfSecondImage) {
   const testing::MapperScene scene = Scene();
   Reconstruction rec = scene.truth;
@@ -379,6 +427,9 @@ TEST(CeresBundleAdjuster, EmptyProblemAndBadOptions) {
   EXPECT_FALSE(s.success);
   BundleAdjustmentOptions bad;
   bad.loss_scale_px = 0;
+  EXPECT_THROW(bad.Check(), InputError);
+  bad = {};
+  bad.ceres.initial_trust_region_radius = 0;
   EXPECT_THROW(bad.Check(), InputError);
   EXPECT_THROW(MakeCeresBundleAdjuster(bad), InputError);
 }
