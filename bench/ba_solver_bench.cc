@@ -3,8 +3,8 @@
 // time on dense oblique blocks). Reads the model named by PSFM_BA_MODEL (a COLMAP sparse
 // folder, e.g. <reconstruct output>/sparse); every run starts from the same perturbed copy
 // (camera centres moved by 1e-3 of the extent of all centres, seeded) and
-// runs 10 LM iterations, so the time per iteration of the solvers compares (BM_Jacobians:
-// the same for automatic against analytic Jacobians).
+// runs 10 LM iterations (PSFM_BA_ITERATIONS=N: N), so the time per iteration of the solvers
+// compares (BM_Jacobians: the same for automatic against analytic Jacobians).
 // BM_ReferenceGlobalBa is the physical reference of a reconstruction's time: one global BA of
 // the final model from that perturbed start with psfm's default BA options (the solver kAuto
 // picks, default iteration cap and tolerances, i.e. the final BA of `psfm reconstruct` with
@@ -60,6 +60,12 @@ const Reconstruction& Model() {
   return model;
 }
 
+// LM iterations of the per-solver and Jacobian benchmarks: PSFM_BA_ITERATIONS, default 10.
+int FixedIterations() {
+  const char* n = std::getenv("PSFM_BA_ITERATIONS");
+  return n && std::atoi(n) > 0 ? std::atoi(n) : 10;
+}
+
 // Times one global BA of a fresh copy of the model per iteration; returns the last summary.
 BundleAdjustmentSummary TimeGlobalBa(benchmark::State& state, const BundleAdjustmentOptions& options) {
   BundleAdjustmentSummary summary;
@@ -79,7 +85,7 @@ void RunSolver(benchmark::State& state, BASolver solver) {
   }
   BundleAdjustmentOptions options;
   options.ceres.solver = solver;
-  options.max_iterations = 10;
+  options.max_iterations = FixedIterations();
   options.function_tolerance = 0;  // run all iterations: time per iteration is comparable
   options.parameter_tolerance = 0;
   options.num_threads = static_cast<int>(state.range(0));
@@ -104,7 +110,7 @@ void BM_Jacobians(benchmark::State& state) {
   }
   BundleAdjustmentOptions options;
   options.ceres.analytic_jacobians = state.range(0) == 1;
-  options.max_iterations = 10;
+  options.max_iterations = FixedIterations();
   options.function_tolerance = 0;
   options.parameter_tolerance = 0;
   options.num_threads = 2;

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <map>
 #include <memory>
 #include <unordered_map>
@@ -49,6 +50,7 @@ struct Residual {
   point3D_t point3D_id;
   point2D_t point2D_idx;
   bool constant_pose;
+  size_t point_index;  // into CollectResiduals' point_ids
 };
 
 // The robust loss of the reprojection residuals (nullptr: squared loss), the one loss factory.
@@ -82,7 +84,7 @@ std::vector<Residual> CollectResiduals(const BundleAdjustmentConfig& config, con
       if (!variable && !constant) {
         if (!config.points_of_variable_images_only || !rec.images.at(el.image_id).registered) continue;
       }
-      residuals.push_back(Residual{el.image_id, pid, el.point2D_idx, !variable});
+      residuals.push_back(Residual{el.image_id, pid, el.point2D_idx, !variable, point_ids->size()});
     }
     if (residuals.size() - first < config.min_point_observations)
       residuals.resize(first);
@@ -111,53 +113,137 @@ int ScaleComponent(const Image& image, const Eigen::Vector3d& center) {
   return k;
 }
 
-// A translation with one coordinate held fixed, as a manifold of full tangent size 3 whose
-// k-th tangent direction has no effect (a zero Jacobian column, which LM's damping keeps
-// regular). Equivalent to ceres::SubsetManifold(3, {k}), but every camera block keeps the
-// same tangent size, so Ceres picks its statically sized Schur eliminator (<2, 3, 3>) instead
-// of the dynamic one: ~20% less time per global BA (3.2 vs 4.0 s, bench/ba_solver_bench).
-class TranslationFixedComponentManifold : public ceres::Manifold {
+// The pose block (kPoseSize: quaternion x, y, z, w, then translation) as one manifold of tangent
+// size 6: the quaternion as ceres::EigenQuaternionManifold, the translation Euclidean, or, for
+// the gauge, with its k-th coordinate held fixed (a zero Jacobian column, which LM's damping
+// keeps regular). The fixed coordinate keeps the tangent size, so every camera block has one
+// size and Ceres picks its statically sized Schur eliminator (<2, 3, 6>).
+class PoseManifold : public ceres::Manifold {
  public:
-  explicit TranslationFixedComponentManifold(int k) : k_(k) {}
-  int AmbientSize() const override { return 3; }
-  int TangentSize() const override { return 3; }
+  explicit PoseManifold(int fixed_translation_component = -1) : k_(fixed_translation_component) {}
+  int AmbientSize() const override { return kPoseSize; }
+  int TangentSize() const override { return 6; }
   bool Plus(const double* x, const double* delta, double* x_plus_delta) const override {
-    for (int i = 0; i < 3; ++i) x_plus_delta[i] = x[i] + (i == k_ ? 0.0 : delta[i]);
+    if (!quaternion_.Plus(x, delta, x_plus_delta)) return false;
+    for (int i = 0; i < 3; ++i) x_plus_delta[4 + i] = x[4 + i] + (i == k_ ? 0.0 : delta[3 + i]);
     return true;
   }
-  bool PlusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+  bool PlusJacobian(const double* x, double* jacobian) const override {  // 7 x 6, row-major
+    double q[12];
+    if (!quaternion_.PlusJacobian(x, q)) return false;
+    std::fill_n(jacobian, kPoseSize * 6, 0.0);
+    for (int r = 0; r < 4; ++r)
+      for (int c = 0; c < 3; ++c) jacobian[6 * r + c] = q[3 * r + c];
+    for (int i = 0; i < 3; ++i) jacobian[6 * (4 + i) + 3 + i] = i == k_ ? 0.0 : 1.0;
+    return true;
+  }
   bool Minus(const double* y, const double* x, double* y_minus_x) const override {
-    for (int i = 0; i < 3; ++i) y_minus_x[i] = i == k_ ? 0.0 : y[i] - x[i];
+    if (!quaternion_.Minus(y, x, y_minus_x)) return false;
+    for (int i = 0; i < 3; ++i) y_minus_x[3 + i] = i == k_ ? 0.0 : y[4 + i] - x[4 + i];
     return true;
   }
-  bool MinusJacobian(const double*, double* jacobian) const override { return Projector(jacobian); }
+  bool MinusJacobian(const double* x, double* jacobian) const override {  // 6 x 7, row-major
+    double q[12];
+    if (!quaternion_.MinusJacobian(x, q)) return false;
+    std::fill_n(jacobian, 6 * kPoseSize, 0.0);
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 4; ++c) jacobian[kPoseSize * r + c] = q[4 * r + c];
+    for (int i = 0; i < 3; ++i) jacobian[kPoseSize * (3 + i) + 4 + i] = i == k_ ? 0.0 : 1.0;
+    return true;
+  }
 
  private:
-  bool Projector(double* jacobian) const {  // 3x3 row-major identity without (k, k)
-    for (int i = 0; i < 9; ++i) jacobian[i] = 0;
-    for (int i = 0; i < 3; ++i) jacobian[4 * i] = i == k_ ? 0.0 : 1.0;
-    return true;
-  }
+  ceres::EigenQuaternionManifold quaternion_;
   int k_;
 };
 
-// The Ceres problem of one Solve: parameter blocks point into the reconstruction (and the
-// control points); one loss for the tie-point residuals, owned here.
+// Copies of every parameter block of one Solve in one array, in a fixed layout: the 3D points
+// (CollectResiduals' order: ascending id), the control points (list order), the variable images'
+// poses (kPoseSize, ascending id), the refined cameras (ascending id).
+// Ceres orders the blocks of an elimination group by address, so this layout, not where the
+// reconstruction's nodes happen to live on the heap, fixes the order of the solve and so its
+// rounding: the explicit elimination ordering (points first) is then deterministic.
+class StagedParameters {
+ public:
+  StagedParameters(const std::vector<point3D_t>& point_ids, const std::vector<ControlPointConstraint>* control_points,
+                   const std::set<image_t>& images, const std::set<camera_t>& cameras, const Reconstruction& rec)
+      : point_ids_(point_ids) {
+    const size_t num_control = control_points ? control_points->size() : 0;
+    control_offset_ = 3 * point_ids.size();
+    pose_offset_ = control_offset_ + 3 * num_control;
+    camera_offset_ = pose_offset_ + kPoseSize * images.size();
+    values_.resize(camera_offset_ + kNumBrownParams * cameras.size());
+    for (size_t i = 0; i < point_ids.size(); ++i)
+      Eigen::Map<Eigen::Vector3d>(point(i)) = rec.points3D.at(point_ids[i]).xyz;
+    for (size_t i = 0; i < num_control; ++i) Eigen::Map<Eigen::Vector3d>(control_point(i)) = (*control_points)[i].xyz;
+    for (image_t id : images) {
+      const size_t k = image_index_.size();
+      image_index_.emplace(id, k);
+      const Rigid3d& cam_from_world = rec.images.at(id).cam_from_world;
+      Eigen::Map<Eigen::Vector4d>(pose(id)) = cam_from_world.rotation.coeffs();
+      Eigen::Map<Eigen::Vector3d>(pose(id) + 4) = cam_from_world.translation;
+    }
+    for (camera_t id : cameras) {
+      const size_t k = camera_index_.size();
+      camera_index_.emplace(id, k);
+      std::copy_n(rec.cameras.at(id).params.data(), kNumBrownParams, camera(id));
+    }
+  }
+
+  double* point(size_t index) { return values_.data() + 3 * index; }
+  double* control_point(size_t index) { return values_.data() + control_offset_ + 3 * index; }
+  double* pose(image_t id) { return values_.data() + pose_offset_ + kPoseSize * image_index_.at(id); }
+  double* camera(camera_t id) { return values_.data() + camera_offset_ + kNumBrownParams * camera_index_.at(id); }
+  size_t num_points() const { return point_ids_.size(); }
+  point3D_t point_id(size_t index) const { return point_ids_[index]; }
+  size_t num_control_points() const { return (pose_offset_ - control_offset_) / 3; }
+  const std::map<image_t, size_t>& images() const { return image_index_; }
+  const std::map<camera_t, size_t>& cameras() const { return camera_index_; }
+
+  // Copies the values back into the reconstruction and the control points.
+  void WriteBack(Reconstruction* rec, std::vector<ControlPointConstraint>* control_points) {
+    for (size_t i = 0; i < point_ids_.size(); ++i) rec->points3D.at(point_ids_[i]).xyz = Eigen::Map<Eigen::Vector3d>(point(i));
+    for (size_t i = 0; i < num_control_points(); ++i)
+      (*control_points)[i].xyz = Eigen::Map<Eigen::Vector3d>(control_point(i));
+    for (const auto& [id, k] : image_index_) {
+      Rigid3d& cam_from_world = rec->images.at(id).cam_from_world;
+      cam_from_world.rotation.coeffs() = Eigen::Map<Eigen::Vector4d>(pose(id));
+      cam_from_world.translation = Eigen::Map<Eigen::Vector3d>(pose(id) + 4);
+    }
+    for (const auto& [id, k] : camera_index_) std::copy_n(camera(id), kNumBrownParams, rec->cameras.at(id).params.data());
+  }
+
+ private:
+  std::vector<point3D_t> point_ids_;
+  size_t control_offset_ = 0, pose_offset_ = 0, camera_offset_ = 0;
+  std::map<image_t, size_t> image_index_;
+  std::map<camera_t, size_t> camera_index_;
+  std::vector<double> values_;
+};
+
+// The Ceres problem of one Solve: parameter blocks in a StagedParameters (written back by
+// WriteBack); one loss for the tie-point residuals; the cost functions owned here, the analytic
+// fixed-camera ones (nearly every residual of the default BA) in two deques, so Ceres keeps no
+// ownership table and building and destroying a problem costs fewer allocations.
 class CeresProblem {
  public:
-  CeresProblem(const BundleAdjustmentOptions& options, const BundleAdjustmentConfig& config, Reconstruction* rec)
+  CeresProblem(const BundleAdjustmentOptions& options, const BundleAdjustmentConfig& config,
+               const std::vector<point3D_t>& point_ids, Reconstruction* rec)
       : config_(config), rec_(rec), loss_(MakeLoss(options.loss, options.loss_scale_px)),
-        analytic_(options.ceres.analytic_jacobians) {
+        analytic_(options.ceres.analytic_jacobians),
+        aspect_(RefinedCameras(options, config, *rec)),
+        staged_(point_ids, config.priors.control_points, config.variable_images, Keys(aspect_), *rec) {
     ceres::Problem::Options problem_options;
     problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    problem_options.cost_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+    // Every residual's parameter blocks are distinct staged blocks of the sizes declared by
+    // its cost function: Ceres' per-residual checks would only cost time.
+    problem_options.disable_all_safety_checks = true;
     problem_ = std::make_unique<ceres::Problem>(problem_options);
-    // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
-    if (options.refine_intrinsics)
-      for (const auto& [id, camera] : rec->cameras)
-        if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect_[id] = camera.fy() / camera.fx();
   }
 
   ceres::Problem* problem() { return problem_.get(); }
+  StagedParameters& staged() { return staged_; }
   const std::set<image_t>& constant_used() const { return constant_used_; }
   const std::set<camera_t>& cameras_used() const { return cameras_used_; }
   double aspect(camera_t id) const { return aspect_.at(id); }
@@ -165,9 +251,23 @@ class CeresProblem {
   void AddTiePoints(const std::vector<Residual>& residuals) {
     for (const Residual& r : residuals) {
       const Image& image = rec_->images.at(r.image_id);
-      AddObservation(r.image_id, image.points2D[r.point2D_idx].xy, rec_->points3D.at(r.point3D_id).xyz.data(),
-                     r.constant_pose, loss_.get());
+      AddObservation(r.image_id, image.points2D[r.point2D_idx].xy, staged_.point(r.point_index), r.constant_pose,
+                     loss_.get(), /*pooled=*/true);
     }
+  }
+
+  // Points in elimination group 0, poses and cameras in group 1, each in the staged layout.
+  std::shared_ptr<ceres::ParameterBlockOrdering> EliminationOrdering() {
+    auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
+    auto add = [&](double* block, int group) {
+      if (problem_->HasParameterBlock(block)) ordering->AddElementToGroup(block, group);
+    };
+    for (size_t i = 0; i < staged_.num_points(); ++i) add(staged_.point(i), 0);
+    for (size_t i = 0; i < staged_.num_control_points(); ++i) add(staged_.control_point(i), 0);
+    for (const auto& [id, k] : staged_.images()) add(staged_.pose(id), 1);
+    for (const auto& [id, k] : staged_.cameras()) add(staged_.camera(id), 1);
+    PSFM_CHECK(ordering->NumElements() == problem_->NumParameterBlocks());
+    return ordering;
   }
 
   // Control points and camera-centre priors of config.priors; returns the number of priors.
@@ -175,94 +275,128 @@ class CeresProblem {
     const BundleAdjustmentPriors& priors = config_.priors;
     size_t num_priors = 0;
     if (priors.control_points)
-      for (ControlPointConstraint& cp : *priors.control_points) num_priors += AddControlPoint(&cp);
+      for (size_t i = 0; i < priors.control_points->size(); ++i)
+        num_priors += AddControlPoint((*priors.control_points)[i], staged_.control_point(i));
     for (const CameraCenterPrior& prior : priors.camera_centers) {
       if (!config_.variable_images.count(prior.image_id)) continue;
-      Rigid3d& pose = rec_->images.at(prior.image_id).cam_from_world;
-      if (!problem_->HasParameterBlock(pose.rotation.coeffs().data())) continue;
+      double* pose = staged_.pose(prior.image_id);
+      if (!problem_->HasParameterBlock(pose)) continue;
       PSFM_CHECK((prior.sigma_m.array() > 0).all());
-      problem_->AddResidualBlock(CameraCenterPriorCost::Create(prior.center, prior.sigma_m), nullptr,
-                                 pose.rotation.coeffs().data(), pose.translation.data());
+      problem_->AddResidualBlock(Own(CameraCenterPriorCost::Create(prior.center, prior.sigma_m)), nullptr, pose);
       ++num_priors;
     }
     return num_priors;
   }
 
-  // Manifolds: unit quaternions of the variable images; refined intrinsics vary only in the
+  // Manifolds: the variable images' poses (PoseManifold; the gauge's translation component
+  // fixed_component[image], see FixGauge); refined intrinsics vary only in the
   // focal length (fx; fy follows) and radial k1, k2, plus the principal point if asked (as
   // COLMAP refines focal and radial terms): k3 and the tangential terms are poorly constrained
   // by a UAV block and, left free from an EXIF prior, drift. Fixed intrinsics are baked into
   // the cost functors.
-  void SetManifolds(bool refine_principal_point) {
+  void SetManifolds(bool refine_principal_point, const std::map<image_t, int>& fixed_component) {
     for (image_t id : config_.variable_images) {
-      double* q = rec_->images.at(id).cam_from_world.rotation.coeffs().data();
-      if (problem_->HasParameterBlock(q)) problem_->SetManifold(q, new ceres::EigenQuaternionManifold);
+      double* pose = staged_.pose(id);
+      auto k = fixed_component.find(id);
+      if (problem_->HasParameterBlock(pose))
+        problem_->SetManifold(pose, new PoseManifold(k == fixed_component.end() ? -1 : k->second));
     }
     std::vector<int> fixed_params = {kFy, kK3, kP1, kP2};
     if (!refine_principal_point) fixed_params.insert(fixed_params.end(), {kCx, kCy});
     for (camera_t id : cameras_used_) {
-      double* params = rec_->cameras.at(id).params.data();
+      double* params = staged_.camera(id);
       if (problem_->HasParameterBlock(params))
         problem_->SetManifold(params, new ceres::SubsetManifold(kNumBrownParams, fixed_params));
     }
-    for (point3D_t id : config_.constant_points) {
-      auto it = rec_->points3D.find(id);
-      if (it != rec_->points3D.end() && problem_->HasParameterBlock(it->second.xyz.data()))
-        problem_->SetParameterBlockConstant(it->second.xyz.data());
-    }
+    if (!config_.constant_points.empty())
+      for (size_t i = 0; i < staged_.num_points(); ++i)
+        if (config_.constant_points.count(staged_.point_id(i)) && problem_->HasParameterBlock(staged_.point(i)))
+          problem_->SetParameterBlockConstant(staged_.point(i));
   }
 
  private:
   // One reprojection residual of `xyz` in image_id (pose variable unless constant_pose).
+  // pooled: an analytic fixed-camera cost goes into the deques (tie points; the few
+  // control-point observations are allocated one by one).
   void AddObservation(image_t image_id, const Eigen::Vector2d& xy, double* xyz, bool constant_pose,
-                      ceres::LossFunction* loss) {
-    Image& image = rec_->images.at(image_id);
-    double* camera_params = rec_->cameras.at(image.camera_id).params.data();
+                      ceres::LossFunction* loss, bool pooled) {
+    const Image& image = rec_->images.at(image_id);
     const auto refined = aspect_.find(image.camera_id);
     const bool fixed_camera = refined == aspect_.end();
+    // A fixed camera's intrinsics are copied into the cost; a refined one is a staged block.
+    const double* fixed_params = rec_->cameras.at(image.camera_id).params.data();
+    double* camera_params = fixed_camera ? nullptr : staged_.camera(image.camera_id);
     if (!fixed_camera) cameras_used_.insert(image.camera_id);
     const double fy_over_fx = fixed_camera ? 0.0 : refined->second;
-    Rigid3d& pose = image.cam_from_world;
+    const Rigid3d& pose = image.cam_from_world;
     if (constant_pose) {
       constant_used_.insert(image_id);
-      if (fixed_camera) {
+      if (fixed_camera && analytic_) {
+        ceres::CostFunction* cost =
+            pooled ? &constant_pose_costs_.emplace_back(pose.rotation, pose.translation, fixed_params, xy)
+                   : Own(new AnalyticConstantPoseFixedCameraCost(pose.rotation, pose.translation, fixed_params, xy));
+        problem_->AddResidualBlock(cost, loss, xyz);
+      } else if (fixed_camera) {
         problem_->AddResidualBlock(
-            analytic_ ? new AnalyticConstantPoseFixedCameraCost(pose.rotation, pose.translation, camera_params, xy)
-                      : ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation,
-                                                                            camera_params, xy),
+            Own(ReprojectionErrorConstantPoseFixedCameraCost::Create(pose.rotation, pose.translation, fixed_params, xy)),
             loss, xyz);
       } else {
         problem_->AddResidualBlock(
-            ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx), loss, xyz,
+            Own(ReprojectionErrorConstantPoseCost::Create(pose.rotation, pose.translation, xy, fy_over_fx)), loss, xyz,
             camera_params);
       }
+      return;
+    }
+    double* pose_block = staged_.pose(image_id);
+    if (fixed_camera && analytic_) {
+      ceres::CostFunction* cost = pooled ? &variable_pose_costs_.emplace_back(fixed_params, xy)
+                                         : Own(new AnalyticFixedCameraCost(fixed_params, xy));
+      problem_->AddResidualBlock(cost, loss, pose_block, xyz);
     } else if (fixed_camera) {
-      problem_->AddResidualBlock(analytic_ ? new AnalyticFixedCameraCost(camera_params, xy)
-                                           : ReprojectionErrorFixedCameraCost::Create(camera_params, xy),
-                                 loss, pose.rotation.coeffs().data(), pose.translation.data(), xyz);
+      problem_->AddResidualBlock(Own(ReprojectionErrorFixedCameraCost::Create(fixed_params, xy)), loss, pose_block, xyz);
     } else {
-      problem_->AddResidualBlock(ReprojectionErrorCost::Create(xy, fy_over_fx), loss, pose.rotation.coeffs().data(),
-                                 pose.translation.data(), xyz, camera_params);
+      problem_->AddResidualBlock(Own(ReprojectionErrorCost::Create(xy, fy_over_fx)), loss, pose_block, xyz,
+                                 camera_params);
     }
   }
 
+  ceres::CostFunction* Own(ceres::CostFunction* cost) {
+    owned_costs_.emplace_back(cost);
+    return cost;
+  }
+
+  static std::map<camera_t, double> RefinedCameras(const BundleAdjustmentOptions& options,
+                                                   const BundleAdjustmentConfig& config, const Reconstruction& rec) {
+    // Refined cameras: fy follows fx at the camera's current aspect ratio (one focal length).
+    std::map<camera_t, double> aspect;
+    if (options.refine_intrinsics)
+      for (const auto& [id, camera] : rec.cameras)
+        if (!config.constant_cameras.count(id) && camera.fx() > 0) aspect[id] = camera.fy() / camera.fx();
+    return aspect;
+  }
+  static std::set<camera_t> Keys(const std::map<camera_t, double>& map) {
+    std::set<camera_t> keys;
+    for (const auto& kv : map) keys.insert(kv.first);
+    return keys;
+  }
+
   // Observations in the problem's images (no robust loss), then the prior; returns 1 with a prior.
-  size_t AddControlPoint(ControlPointConstraint* cp) {
+  size_t AddControlPoint(const ControlPointConstraint& cp, double* xyz) {
     size_t num_obs = 0;
-    for (const ControlPointObservation& obs : cp->observations) {
+    for (const ControlPointObservation& obs : cp.observations) {
       const bool variable = config_.variable_images.count(obs.image_id) > 0;
       if (!variable && !config_.constant_images.count(obs.image_id)) continue;
-      AddObservation(obs.image_id, obs.xy, cp->xyz.data(), !variable, nullptr);
+      AddObservation(obs.image_id, obs.xy, xyz, !variable, nullptr, /*pooled=*/false);
       ++num_obs;
     }
-    if (cp->has_prior) {
-      PSFM_CHECK((cp->prior_sigma_m.array() > 0).all());
-      problem_->AddResidualBlock(PositionPriorCost::Create(cp->prior_xyz, cp->prior_sigma_m), nullptr, cp->xyz.data());
+    if (cp.has_prior) {
+      PSFM_CHECK((cp.prior_sigma_m.array() > 0).all());
+      problem_->AddResidualBlock(Own(PositionPriorCost::Create(cp.prior_xyz, cp.prior_sigma_m)), nullptr, xyz);
       return 1;
     }
     if (num_obs < 2) {
-      problem_->AddParameterBlock(cp->xyz.data(), 3);
-      problem_->SetParameterBlockConstant(cp->xyz.data());
+      problem_->AddParameterBlock(xyz, 3);
+      problem_->SetParameterBlockConstant(xyz);
     }
     return 0;
   }
@@ -271,10 +405,15 @@ class CeresProblem {
   Reconstruction* rec_;
   std::unique_ptr<ceres::LossFunction> loss_;
   bool analytic_;                            // options.ceres.analytic_jacobians
-  std::unique_ptr<ceres::Problem> problem_;  // declared after loss_: destroyed before it
+  std::map<camera_t, double> aspect_;        // refined cameras: fy / fx
+  StagedParameters staged_;
+  // Deques: elements never move (the problem keeps their addresses), allocated in chunks.
+  std::deque<AnalyticConstantPoseFixedCameraCost> constant_pose_costs_;
+  std::deque<AnalyticFixedCameraCost> variable_pose_costs_;
+  std::vector<std::unique_ptr<ceres::CostFunction>> owned_costs_;
+  std::unique_ptr<ceres::Problem> problem_;  // declared after the losses and costs: destroyed first
   std::set<image_t> constant_used_;
   std::set<camera_t> cameras_used_;
-  std::map<camera_t, double> aspect_;
 };
 
 class CeresBundleAdjuster : public BundleAdjuster {
@@ -284,8 +423,10 @@ class CeresBundleAdjuster : public BundleAdjuster {
   BundleAdjustmentSummary Solve(const BundleAdjustmentConfig& config, Reconstruction* rec) override;
 
  private:
-  void FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used, Reconstruction* rec,
-                ceres::Problem* problem) const;
+  // Holds the gauge (BundleAdjustmentConfig::fix_gauge); returns the image whose translation
+  // component carries the scale and that component (for SetManifolds).
+  std::map<image_t, int> FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used,
+                                  const Reconstruction& rec, CeresProblem* problem) const;
   BASolver ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                         BundleAdjustmentSummary* summary) const;
   void SetSolverOptions(BASolver choice, ceres::Solver::Options* solver, BundleAdjustmentSummary* summary) const;
@@ -310,7 +451,7 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
     return summary;
   }
 
-  CeresProblem problem(options_, config, rec);
+  CeresProblem problem(options_, config, point_ids, rec);
   problem.AddTiePoints(residuals);
   const size_t num_priors = problem.AddPriors();
   if (num_priors < config.priors.min_num_priors) {
@@ -320,17 +461,20 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   }
   summary.initial_rmse_px = Rmse(*rec, residuals);
   summary.num_constant_images = problem.constant_used().size();
-  problem.SetManifolds(options_.refine_principal_point);
-  if (config.fix_gauge) FixGauge(config, problem.constant_used(), rec, problem.problem());
+  std::map<image_t, int> fixed_component;
+  if (config.fix_gauge) fixed_component = FixGauge(config, problem.constant_used(), *rec, &problem);
+  problem.SetManifolds(options_.refine_principal_point, fixed_component);
 
   ceres::Solver::Options solver_options;
   SetSolverOptions(ChooseSolver(config, *rec, &summary), &solver_options, &summary);
-  // No explicit elimination ordering: Ceres' own Schur ordering follows the (deterministic)
-  // insertion order, whereas a ParameterBlockOrdering is keyed by address and would make the
-  // floating-point summation order, hence the last bits, vary from run to run.
+  // Points first, in the staged layout: spares Ceres the search for an independent set
+  // (ComputeStableSchurOrdering, 7% of the mapper's time) and, the layout being fixed, keeps the
+  // solve independent of heap addresses.
+  solver_options.linear_solver_ordering = problem.EliminationOrdering();
 
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, problem.problem(), &ceres_summary);
+  problem.staged().WriteBack(rec, config.priors.control_points);
   for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
   for (camera_t id : problem.cameras_used()) {
     Camera& camera = rec->cameras.at(id);
@@ -345,27 +489,27 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   return summary;
 }
 
-void CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config, const std::set<image_t>& constant_used,
-                                   Reconstruction* rec, ceres::Problem* problem) const {
+std::map<image_t, int> CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfig& config,
+                                                    const std::set<image_t>& constant_used, const Reconstruction& rec,
+                                                    CeresProblem* problem) const {
+  std::map<image_t, int> fixed_component;
+  ceres::Problem* ceres_problem = problem->problem();
+  StagedParameters& staged = problem->staged();
   std::vector<image_t> variable;
   for (image_t id : config.variable_images)
-    if (problem->HasParameterBlock(rec->images.at(id).cam_from_world.translation.data())) variable.push_back(id);
-  if (variable.empty() || constant_used.size() >= 2) return;
+    if (ceres_problem->HasParameterBlock(staged.pose(id))) variable.push_back(id);
+  if (variable.empty() || constant_used.size() >= 2) return fixed_component;
   Eigen::Vector3d anchor_center;
   size_t next = 0;
   if (constant_used.empty()) {
-    Rigid3d& first = rec->images.at(variable[0]).cam_from_world;
-    problem->SetParameterBlockConstant(first.rotation.coeffs().data());
-    problem->SetParameterBlockConstant(first.translation.data());
-    anchor_center = ProjectionCenter(first);
+    ceres_problem->SetParameterBlockConstant(staged.pose(variable[0]));
+    anchor_center = ProjectionCenter(rec.images.at(variable[0]).cam_from_world);
     next = 1;
   } else {
-    anchor_center = ProjectionCenter(rec->images.at(*constant_used.begin()).cam_from_world);
+    anchor_center = ProjectionCenter(rec.images.at(*constant_used.begin()).cam_from_world);
   }
-  if (next >= variable.size()) return;
-  Image& second = rec->images.at(variable[next]);
-  const int k = ScaleComponent(second, anchor_center);
-  problem->SetManifold(second.cam_from_world.translation.data(), new TranslationFixedComponentManifold(k));
+  if (next < variable.size()) fixed_component[variable[next]] = ScaleComponent(rec.images.at(variable[next]), anchor_center);
+  return fixed_component;
 }
 
 BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,

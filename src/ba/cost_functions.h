@@ -13,9 +13,14 @@
 
 namespace psfm {
 
+// A camera pose as one parameter block: the cam_from_world quaternion in Eigen order (x, y, z,
+// w) followed by the translation (PoseManifold in bundle_adjustment.cc: tangent size 6). One
+// block per camera instead of two gives Ceres a quarter of the camera-pair blocks in the
+// Schur complement and one block fewer per residual.
+constexpr int kPoseSize = 7;
+
 // Reprojection residual (pixels) of a world point in a camera with pose cam_from_world.
-// Parameter blocks: quaternion (Eigen order x, y, z, w: use ceres::EigenQuaternionManifold),
-// translation (3), point (3), camera params (kNumBrownParams, usually constant).
+// Parameter blocks: pose (kPoseSize), point (3), camera params (kNumBrownParams, usually constant).
 // fy_over_fx > 0 ties fy to fx (fy = fx * fy_over_fx, the params' fy is ignored): one focal
 // length is refined and the aspect ratio of the prior is kept (self-calibration).
 struct ReprojectionErrorCost {
@@ -23,10 +28,10 @@ struct ReprojectionErrorCost {
       : observed_(observed), fy_over_fx_(fy_over_fx) {}
 
   template <typename T>
-  bool operator()(const T* const quat_xyzw, const T* const translation, const T* const point,
-                  const T* const camera_params, T* residual) const {
+  bool operator()(const T* const pose, const T* const point, const T* const camera_params, T* residual) const {
     // Ceres rotation helpers take (w, x, y, z); reorder from Eigen's storage.
-    const T q_wxyz[4] = {quat_xyzw[3], quat_xyzw[0], quat_xyzw[1], quat_xyzw[2]};
+    const T q_wxyz[4] = {pose[3], pose[0], pose[1], pose[2]};
+    const T* const translation = pose + 4;
     T p_cam[3];
     ceres::UnitQuaternionRotatePoint(q_wxyz, point, p_cam);
     p_cam[0] += translation[0];
@@ -53,7 +58,7 @@ struct ReprojectionErrorCost {
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& observed, double fy_over_fx = 0) {
-    return new ceres::AutoDiffCostFunction<ReprojectionErrorCost, 2, 4, 3, 3, kNumBrownParams>(
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorCost, 2, kPoseSize, 3, kNumBrownParams>(
         new ReprojectionErrorCost(observed, fy_over_fx));
   }
 
@@ -95,7 +100,7 @@ struct ReprojectionErrorConstantPoseCost {
 
 // ReprojectionErrorCost with the intrinsics held inside the functor (fixed-intrinsics BA, the
 // default): autodiff then differentiates 10 instead of 19 parameters, about twice as fast.
-// Parameter blocks: quaternion (x, y, z, w), translation (3), point (3).
+// Parameter blocks: pose (kPoseSize), point (3).
 struct ReprojectionErrorFixedCameraCost {
   ReprojectionErrorFixedCameraCost(const double* camera_params, const Eigen::Vector2d& observed)
       : observed_(observed) {
@@ -103,14 +108,14 @@ struct ReprojectionErrorFixedCameraCost {
   }
 
   template <typename T>
-  bool operator()(const T* const quat_xyzw, const T* const translation, const T* const point, T* residual) const {
+  bool operator()(const T* const pose, const T* const point, T* residual) const {
     T params[kNumBrownParams];
     for (int i = 0; i < kNumBrownParams; ++i) params[i] = T(params_[i]);
-    return ReprojectionErrorCost(observed_)(quat_xyzw, translation, point, params, residual);
+    return ReprojectionErrorCost(observed_)(pose, point, params, residual);
   }
 
   static ceres::CostFunction* Create(const double* camera_params, const Eigen::Vector2d& observed) {
-    return new ceres::AutoDiffCostFunction<ReprojectionErrorFixedCameraCost, 2, 4, 3, 3>(
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorFixedCameraCost, 2, kPoseSize, 3>(
         new ReprojectionErrorFixedCameraCost(camera_params, observed));
   }
 
@@ -180,7 +185,7 @@ inline void BrownProjectWithJacobian(const double* params, const double* p, doub
 // uv = 2 v x p, differentiated as written (so also off the unit sphere, as autodiff does).
 // About 3x cheaper to evaluate than the 10-dimensional jets; it is the BA's most frequent
 // residual (fixed intrinsics, the default).
-class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, 4, 3, 3> {
+class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, kPoseSize, 3> {
  public:
   AnalyticFixedCameraCost(const double* camera_params, const Eigen::Vector2d& observed) : observed_(observed) {
     for (int i = 0; i < kNumBrownParams; ++i) params_[i] = camera_params[i];
@@ -188,8 +193,8 @@ class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, 4, 3, 3> {
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
     const double* q = parameters[0];  // x, y, z, w
-    const double* t = parameters[1];
-    const double* X = parameters[2];
+    const double* t = parameters[0] + 4;
+    const double* X = parameters[1];
     const double w = q[3];
     const Eigen::Vector3d v(q[0], q[1], q[2]);
     const Eigen::Vector3d P(X[0], X[1], X[2]);
@@ -197,7 +202,7 @@ class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, 4, 3, 3> {
     const Eigen::Vector3d p_cam = P + w * uv + v.cross(uv) + Eigen::Vector3d(t[0], t[1], t[2]);
     double pixel[2];
     double J[6];
-    const bool want = jacobians != nullptr && (jacobians[0] || jacobians[1] || jacobians[2]);
+    const bool want = jacobians != nullptr && (jacobians[0] || jacobians[1]);
     BrownProjectWithJacobian(params_, p_cam.data(), pixel, want ? J : nullptr);
     residuals[0] = pixel[0] - observed_.x();
     residuals[1] = pixel[1] - observed_.y();
@@ -209,21 +214,18 @@ class AnalyticFixedCameraCost : public ceres::SizedCostFunction<2, 4, 3, 3> {
       P_cross << 0, -P.z(), P.y(), P.z(), 0, -P.x(), -P.y(), P.x(), 0;
       const Eigen::Matrix3d dv = -2.0 * w * P_cross +
                                  2.0 * (v.dot(P) * Eigen::Matrix3d::Identity() + v * P.transpose() - 2.0 * P * v.transpose());
-      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>> Jq(jacobians[0]);
-      Jq.leftCols<3>() = Jp * dv;
-      Jq.col(3) = Jp * uv;
+      Eigen::Map<Eigen::Matrix<double, 2, kPoseSize, Eigen::RowMajor>> Jpose(jacobians[0]);
+      Jpose.leftCols<3>() = Jp * dv;
+      Jpose.col(3) = Jp * uv;
+      Jpose.rightCols<3>() = Jp;  // d p' / d t = I
     }
     if (jacobians[1]) {
-      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> Jt(jacobians[1]);
-      Jt = Jp;
-    }
-    if (jacobians[2]) {
       // d p' / d P = I + 2 w [v]x + 2 (v v^T - |v|^2 I): the rotation matrix of a unit q.
       Eigen::Matrix3d v_cross;
       v_cross << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
       const Eigen::Matrix3d dP = Eigen::Matrix3d::Identity() * (1.0 - 2.0 * v.squaredNorm()) + 2.0 * w * v_cross +
                                  2.0 * v * v.transpose();
-      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> JX(jacobians[2]);
+      Eigen::Map<Eigen::Matrix<double, 2, 3, Eigen::RowMajor>> JX(jacobians[1]);
       JX = Jp * dP;
     }
     return true;
@@ -288,21 +290,21 @@ struct PositionPriorCost {
 };
 
 // Camera-centre prior: residual = (C - C_prior) / sigma, C = -R^T t (metres / metres).
-// Parameter blocks: quaternion (Eigen order x, y, z, w), translation (3).
+// Parameter block: pose (kPoseSize).
 struct CameraCenterPriorCost {
   CameraCenterPriorCost(const Eigen::Vector3d& center, const Eigen::Vector3d& sigma) : center_(center), sigma_(sigma) {}
 
   template <typename T>
-  bool operator()(const T* const quat_xyzw, const T* const translation, T* residual) const {
-    const T inverse_wxyz[4] = {quat_xyzw[3], -quat_xyzw[0], -quat_xyzw[1], -quat_xyzw[2]};
+  bool operator()(const T* const pose, T* residual) const {
+    const T inverse_wxyz[4] = {pose[3], -pose[0], -pose[1], -pose[2]};
     T rotated[3];
-    ceres::UnitQuaternionRotatePoint(inverse_wxyz, translation, rotated);
+    ceres::UnitQuaternionRotatePoint(inverse_wxyz, pose + 4, rotated);
     for (int i = 0; i < 3; ++i) residual[i] = (-rotated[i] - T(center_[i])) / T(sigma_[i]);
     return true;
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector3d& center, const Eigen::Vector3d& sigma) {
-    return new ceres::AutoDiffCostFunction<CameraCenterPriorCost, 3, 4, 3>(new CameraCenterPriorCost(center, sigma));
+    return new ceres::AutoDiffCostFunction<CameraCenterPriorCost, 3, kPoseSize>(new CameraCenterPriorCost(center, sigma));
   }
 
  private:

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <iostream>
 #include <memory>
@@ -11,6 +12,7 @@
 
 #include <ceres/gradient_checker.h>
 #include <ceres/manifold.h>
+#include <ceres/product_manifold.h>
 
 #include "ba/cost_functions.h"
 #include "core/check.h"
@@ -41,18 +43,24 @@ void Perturb(Reconstruction* rec, uint64_t seed) {
   }
 }
 
+// The pose parameter block of the cost functors: quaternion (x, y, z, w), translation.
+std::array<double, kPoseSize> PoseBlock(const Eigen::Quaterniond& q, const Eigen::Vector3d& t) {
+  return {q.x(), q.y(), q.z(), q.w(), t.x(), t.y(), t.z()};
+}
+
 TEST(ReprojectionErrorCost, JacobianMatchesNumericDifferentiation) {
   const Camera camera = testing::MakeMapperScene({}).truth.cameras.at(1);
   std::unique_ptr<ceres::CostFunction> cost(ReprojectionErrorCost::Create(Eigen::Vector2d(400, 300)));
   Eigen::Quaterniond q = Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, 2, 3).normalized()));
   Eigen::Vector3d t(0.5, -0.2, 4), x(0.3, 0.1, 2);
   std::array<double, kNumBrownParams> params = camera.params;
-  ceres::EigenQuaternionManifold quat_manifold;
-  std::vector<const ceres::Manifold*> manifolds = {&quat_manifold, nullptr, nullptr, nullptr};
+  const std::array<double, kPoseSize> pose = PoseBlock(q, t);
+  ceres::ProductManifold<ceres::EigenQuaternionManifold, ceres::EuclideanManifold<3>> pose_manifold;
+  std::vector<const ceres::Manifold*> manifolds = {&pose_manifold, nullptr, nullptr};
   ceres::NumericDiffOptions numeric;
   ceres::GradientChecker checker(cost.get(), &manifolds, numeric);
   ceres::GradientChecker::ProbeResults results;
-  const double* blocks[] = {q.coeffs().data(), t.data(), x.data(), params.data()};
+  const double* blocks[] = {pose.data(), x.data(), params.data()};
   EXPECT_TRUE(checker.Probe(blocks, 1e-7, &results)) << results.error_log;
 }
 
@@ -64,7 +72,7 @@ TEST(ReprojectionErrorConstantPoseCost, AgreesWithFullCost) {
   double r1[2], r2[2];
   const ReprojectionErrorCost full(obs);
   const ReprojectionErrorConstantPoseCost constant_pose(q, t, obs);
-  full(q.coeffs().data(), t.data(), x.data(), camera.params.data(), r1);
+  full(PoseBlock(q, t).data(), x.data(), camera.params.data(), r1);
   constant_pose(x.data(), camera.params.data(), r2);
   EXPECT_NEAR(r1[0], r2[0], 1e-9);
   EXPECT_NEAR(r1[1], r2[1], 1e-9);
@@ -101,7 +109,8 @@ TEST(AnalyticFixedCameraCost, EqualsAutomaticDifferentiation) {
     const Eigen::Vector2d obs(800 + 300 * n(rng), 600 + 200 * n(rng));
     std::unique_ptr<ceres::CostFunction> automatic(ReprojectionErrorFixedCameraCost::Create(params, obs));
     const AnalyticFixedCameraCost analytic(params, obs);
-    const std::vector<const double*> blocks = {q.coeffs().data(), t.data(), x.data()};
+    const std::array<double, kPoseSize> pose = PoseBlock(q, t);
+    const std::vector<const double*> blocks = {pose.data(), x.data()};
     double ra[2], rb[2], rc[2];
     std::vector<std::vector<double>> ja, jb;
     EvaluateCost(*automatic, blocks, ra, &ja);
@@ -353,9 +362,10 @@ double AscendingAddressShare(const Reconstruction& rec) {
   return ids.size() < 2 ? 0 : static_cast<double>(ascending) / (ids.size() - 1);
 }
 
-// With no user ordering Ceres keeps the problem's insertion order (it sorts blocks by address
-// only for a user ordering of several groups), so a solve does not depend on where the
-// reconstruction's nodes live; the jobs' thread-count determinism rests on this.
+// Ceres sorts the blocks of each group of the elimination ordering (points, then poses and
+// cameras) by address; the solve stages every block in one array in id order
+// (StagedParameters), so it does not depend on where the reconstruction's nodes live. The
+// jobs' thread-count determinism rests on this.
 TEST(CeresBundleAdjuster, ResultDoesNotDependOnHeapAddresses) {
   const testing::MapperScene scene = Scene();
   Reconstruction start = scene.truth;
