@@ -11,6 +11,7 @@
 // fixed intrinsics), run to convergence; reconstruct's wall time divided by it is the multiple.
 //   PSFM_BA_MODEL=/tmp/rb/oblique_750/parallel/sparse build/ba_solver_bench
 //   PSFM_BA_MODEL=... build/ba_solver_bench --benchmark_filter=Reference
+// (PSFM_BA_SOLVER=sparse|dense|iterative forces its solver, PSFM_BA_OUTPUT=DIR writes its result.)
 // BM_ConvergedGlobalBa runs the same BA far past psfm's stopping rule (function tolerance 1e-10,
 // 300 iterations) and, with PSFM_BA_OUTPUT=DIR, writes the result as a COLMAP model: with
 // PSFM_BA_SIGMA=0 (no perturbation; default 1e-3) it tells whether a model is at its optimum
@@ -129,7 +130,23 @@ void BM_ReferenceGlobalBa(benchmark::State& state) {
   }
   BundleAdjustmentOptions options = FinalBundleAdjustmentDefaults();  // MergeOptions::ba
   options.num_threads = static_cast<int>(state.range(0));
-  const BundleAdjustmentSummary summary = TimeGlobalBa(state, options);
+  // PSFM_BA_SOLVER=sparse|dense|iterative overrides the solver psfm picks (to compare them on
+  // a whole BA); PSFM_BA_OUTPUT=DIR writes the adjusted model (`psfm compare` it).
+  if (const char* solver = std::getenv("PSFM_BA_SOLVER")) {
+    const std::string name = solver;
+    options.ceres.solver = name == "sparse" ? BASolver::kSparseSchur
+                           : name == "dense" ? BASolver::kDenseSchur
+                           : name == "iterative" ? BASolver::kIterativeSchur : BASolver::kAuto;
+  }
+  BundleAdjustmentSummary summary;
+  Reconstruction rec;
+  for (auto _ : state) {
+    state.PauseTiming();
+    rec = Model();
+    state.ResumeTiming();
+    summary = GlobalBundleAdjust(options, &rec);
+  }
+  if (const char* out = std::getenv("PSFM_BA_OUTPUT")) WriteColmapModel(rec, out);
   state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
   state.counters["ba_iterations"] = summary.num_iterations;
   state.counters["initial_rmse_px"] = summary.initial_rmse_px;

@@ -38,6 +38,8 @@ void CeresBundleAdjustmentOptions::Check() const {
     throw InputError("BundleAdjustmentOptions.ceres.covisible_dense_max_images must be >= 0");
   if (!(dense_min_covisibility >= 0 && dense_min_covisibility <= 1))
     throw InputError("BundleAdjustmentOptions.ceres.dense_min_covisibility must be in [0, 1]");
+  if (!(iterative_min_covisibility >= 0))
+    throw InputError("BundleAdjustmentOptions.ceres.iterative_min_covisibility must be >= 0 (above 1: never)");
   if (!(initial_trust_region_radius > 0 && std::isfinite(initial_trust_region_radius)))
     throw InputError("BundleAdjustmentOptions.ceres.initial_trust_region_radius must be > 0 and finite");
 }
@@ -518,11 +520,16 @@ BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config,
   if (o.solver != BASolver::kAuto) return o.solver;
   const int n = static_cast<int>(config.variable_images.size());
   if (n <= o.dense_max_images) return BASolver::kDenseSchur;
-  if (n <= o.covisible_dense_max_images) {
+  if (n <= o.sparse_max_images) {
     summary->covisibility = CovisibilityDensity(rec, config.variable_images);
-    if (summary->covisibility >= o.dense_min_covisibility) return BASolver::kDenseSchur;
+    if (n <= o.covisible_dense_max_images) {
+      if (summary->covisibility >= o.dense_min_covisibility) return BASolver::kDenseSchur;
+    } else if (summary->covisibility >= o.iterative_min_covisibility) {
+      return BASolver::kIterativeSchur;
+    }
+    return BASolver::kSparseSchur;
   }
-  return n <= o.sparse_max_images ? BASolver::kSparseSchur : BASolver::kIterativeSchur;
+  return BASolver::kIterativeSchur;
 }
 
 void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Options* solver,

@@ -27,7 +27,8 @@ constexpr int EnumCount(BASolver) { return 4; }
 struct CeresBundleAdjustmentOptions {
   // kAuto picks by the number N of variable images and their covisibility density d (see
   // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
-  // and d >= dense_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
+  // and d >= dense_min_covisibility; iterative Schur if N > covisible_dense_max_images and
+  // d >= iterative_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
   // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
   // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
   // Iterative Schur (Schur-Jacobi) on the 2,016-image nadir block's final BA: 42 s per iteration,
@@ -38,6 +39,11 @@ struct CeresBundleAdjustmentOptions {
   int dense_max_images = 25;
   int covisible_dense_max_images = 1200;  // 7200^2 doubles: ~0.4 GB reduced camera matrix
   double dense_min_covisibility = 0.2;
+  // A camera graph too large for dense Schur but this densely covisible fills in the sparse
+  // Cholesky factor: on the 1,995-image oblique block (d = 0.28) 3 LM iterations took 100 s with
+  // sparse, 153 s with dense and 19.3 s with iterative Schur (bench/ba_solver_bench, session 17),
+  // while on the 2,016-image nadir block (d = 0.03) iterative was 6.4x slower than sparse.
+  double iterative_min_covisibility = 0.2;  // above 1: never (sparse Schur up to sparse_max_images)
   // Fixed-intrinsics reprojection residuals (the default BA) with hand-derived Jacobians
   // (AnalyticFixedCameraCost, cost_functions.h) instead of automatic differentiation; false
   // restores the autodiff functors, the reference the analytic ones are tested against.
@@ -60,6 +66,7 @@ PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
   PSFM_FIELD(dense_max_images);
   PSFM_FIELD(covisible_dense_max_images);
   PSFM_FIELD(dense_min_covisibility);
+  PSFM_FIELD(iterative_min_covisibility);
   PSFM_FIELD(analytic_jacobians);
   PSFM_FIELD(initial_trust_region_radius);
 }

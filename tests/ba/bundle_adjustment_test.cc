@@ -423,11 +423,20 @@ TEST(CeresBundleAdjuster, AutoSolverFollowsSizeAndCovisibility) {
   EXPECT_EQ(covisible.covisibility, 1.0);  // every image of the scene sees every other
   o.ceres.dense_min_covisibility = 1.0;  // the threshold is inclusive
   EXPECT_EQ(solve(o).solver, "DENSE_SCHUR");
-  o.ceres.covisible_dense_max_images = 0;
-  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.ceres.covisible_dense_max_images = 0;  // too many images for dense, and covisible
+  EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
+  o.ceres.iterative_min_covisibility = 1.0;  // inclusive too
+  EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
+  o.ceres.iterative_min_covisibility = 1.01;  // above 1: off
+  const BundleAdjustmentSummary sparse = solve(o);
+  EXPECT_EQ(sparse.solver, "SPARSE_SCHUR");
+  EXPECT_EQ(sparse.covisibility, 1.0);
   o.ceres.sparse_max_images = 1;
   EXPECT_EQ(solve(o).solver, "ITERATIVE_SCHUR");
   o.ceres.dense_min_covisibility = 1.5;
+  EXPECT_THROW(o.Check(), InputError);
+  o.ceres.dense_min_covisibility = 0.2;
+  o.ceres.iterative_min_covisibility = -0.1;
   EXPECT_THROW(o.Check(), InputError);
 }
 
