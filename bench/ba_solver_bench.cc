@@ -67,15 +67,18 @@ int FixedIterations() {
   return n && std::atoi(n) > 0 ? std::atoi(n) : 10;
 }
 
-// Times one global BA of a fresh copy of the model per iteration; returns the last summary.
+// Times one global BA of a fresh copy of the model per iteration; returns the last summary and,
+// with PSFM_BA_OUTPUT=DIR, writes the last adjusted model there.
 BundleAdjustmentSummary TimeGlobalBa(benchmark::State& state, const BundleAdjustmentOptions& options) {
   BundleAdjustmentSummary summary;
+  Reconstruction rec;
   for (auto _ : state) {
     state.PauseTiming();
-    Reconstruction rec = Model();
+    rec = Model();
     state.ResumeTiming();
     summary = GlobalBundleAdjust(options, &rec);
   }
+  if (const char* out = std::getenv("PSFM_BA_OUTPUT")) WriteColmapModel(rec, out);
   return summary;
 }
 
@@ -138,15 +141,7 @@ void BM_ReferenceGlobalBa(benchmark::State& state) {
                            : name == "dense" ? BASolver::kDenseSchur
                            : name == "iterative" ? BASolver::kIterativeSchur : BASolver::kAuto;
   }
-  BundleAdjustmentSummary summary;
-  Reconstruction rec;
-  for (auto _ : state) {
-    state.PauseTiming();
-    rec = Model();
-    state.ResumeTiming();
-    summary = GlobalBundleAdjust(options, &rec);
-  }
-  if (const char* out = std::getenv("PSFM_BA_OUTPUT")) WriteColmapModel(rec, out);
+  const BundleAdjustmentSummary summary = TimeGlobalBa(state, options);
   state.counters["images"] = static_cast<double>(NumRegisteredImages(Model()));
   state.counters["ba_iterations"] = summary.num_iterations;
   state.counters["initial_rmse_px"] = summary.initial_rmse_px;
@@ -165,15 +160,7 @@ void BM_ConvergedGlobalBa(benchmark::State& state) {
   options.parameter_tolerance = 1e-12;
   options.max_iterations = 300;
   options.num_threads = static_cast<int>(state.range(0));
-  BundleAdjustmentSummary summary;
-  Reconstruction rec;
-  for (auto _ : state) {
-    state.PauseTiming();
-    rec = Model();
-    state.ResumeTiming();
-    summary = GlobalBundleAdjust(options, &rec);
-  }
-  if (const char* out = std::getenv("PSFM_BA_OUTPUT")) WriteColmapModel(rec, out);
+  const BundleAdjustmentSummary summary = TimeGlobalBa(state, options);
   state.counters["ba_iterations"] = summary.num_iterations;
   state.counters["initial_rmse_px"] = summary.initial_rmse_px;
   state.counters["final_rmse_px"] = summary.final_rmse_px;
