@@ -59,6 +59,21 @@ find_path(OPENGV_INCLUDE_DIR opengv/types.hpp REQUIRED)
 find_library(OPENGV_LIBRARY opengv REQUIRED)
 find_path(SPECTRA_INCLUDE_DIR Spectra/SymEigsSolver.h REQUIRED)
 find_package(Threads REQUIRED)
+# The programs (psfm, the benchmarks) allocate through jemalloc (Debian: libjemalloc-dev): Ceres
+# builds and frees a problem per bundle adjustment, hundreds of thousands of small blocks, and
+# glibc's malloc spent ~8% of the mapper in malloc / free / malloc_consolidate. Two `psfm map
+# --threads 1` runs at once on the 300-image block (session 18): jemalloc -12% / -13% CPU against
+# glibc, tcmalloc -6% / -11%, the same iterations and model. Not with sanitizers or libFuzzer,
+# which bring their own allocator; PSFM_ALLOCATOR=system keeps glibc's.
+set(PSFM_ALLOCATOR "jemalloc" CACHE STRING "Allocator of the programs: jemalloc or system")
+set_property(CACHE PSFM_ALLOCATOR PROPERTY STRINGS jemalloc system)
+set(PSFM_ALLOCATOR_LIBS "")
+if(PSFM_ALLOCATOR STREQUAL "jemalloc" AND NOT PSFM_SANITIZE AND NOT PSFM_FUZZ)
+  pkg_check_modules(JEMALLOC REQUIRED IMPORTED_TARGET jemalloc)
+  set(PSFM_ALLOCATOR_LIBS PkgConfig::JEMALLOC)
+elseif(NOT PSFM_ALLOCATOR MATCHES "^(jemalloc|system)$")
+  message(FATAL_ERROR "PSFM_ALLOCATOR must be jemalloc or system, not ${PSFM_ALLOCATOR}")
+endif()
 
 # ---------------------------------------------------------------------------
 # Libraries: one per src/ folder; the link lines are the architecture.
@@ -122,7 +137,7 @@ if(PSFM_WITH_MPI)
   target_link_libraries(psfm_cli PUBLIC MPI::MPI_CXX)
 endif()
 add_executable(psfm ${CMAKE_CURRENT_SOURCE_DIR}/tools/psfm_main.cc)
-target_link_libraries(psfm PRIVATE psfm_cli)
+target_link_libraries(psfm PRIVATE psfm_cli ${PSFM_ALLOCATOR_LIBS})
 
 # ---------------------------------------------------------------------------
 # Tests: tests/<layer>/<file>_test.cc, one executable per file, registered with ctest
@@ -244,7 +259,7 @@ if(PSFM_BUILD_BENCH)
     foreach(bench_src ${PSFM_BENCH_SOURCES})
       get_filename_component(bench_name ${bench_src} NAME_WE)
       add_executable(${bench_name} ${bench_src})
-      target_link_libraries(${bench_name} PRIVATE psfm_parallel psfm_synth benchmark::benchmark)
+      target_link_libraries(${bench_name} PRIVATE psfm_parallel psfm_synth benchmark::benchmark ${PSFM_ALLOCATOR_LIBS})
     endforeach()
     # FAISS (Debian libfaiss-dev, tools/install-deps.sh --bench) is an optional candidate engine
     # of bench/matcher_engines_bench.cc only; psfm itself does not link it.

@@ -11,7 +11,7 @@ packages=(
   libeigen3-dev libceres-dev libsuitesparse-dev libgoogle-glog-dev libgflags-dev
   libopengv-dev libopencv-dev libflann-dev libopenblas-dev libhnswlib-dev liblz4-dev libsqlite3-dev sqlite3
   libgtest-dev libgmock-dev libbenchmark-dev
-  libcli11-dev nlohmann-json3-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev ccache
+  libcli11-dev nlohmann-json3-dev libjemalloc-dev libexiv2-dev libproj-dev libspectra-dev libtbb-dev ccache
   clang libclang-rt-14-dev libfuzzer-14-dev ninja-build lld
   slurmctld slurmd slurm-client munge openmpi-bin libopenmpi-dev bc
 )

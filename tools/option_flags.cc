@@ -183,6 +183,9 @@ const std::vector<FieldFlag>& PipelineSeedFieldFlags() {
       {"merge.final_filter_sigmas", "--noise-filter-sigmas",
        "After the final BA, remove observations beyond this many sigma of the reprojection noise (sigma from the "
        "median error; never below 1.5 px) and solve the BA again; 0: off (only the 4 px filter)"},
+      {"full_job_end_ba", "--full-job-end-ba",
+       "Parallel mode: end every job's model with BAs to full convergence (as psfm map does) instead of stopping "
+       "them like the intermediate ones (the final BA converges the merged model)"},
   };
   return table;
 }

@@ -198,9 +198,9 @@ MapperResult RunIncrementalMapper(const MapperInput& input, const IncrementalMap
     MapperState s = MakeMapperState(input, graph, used, normalized);
     if (!InitializeModel(options, &tried, &s, &stats)) break;
     GrowModel(options, progress, num_done, &s, &stats, &failures);
-    GlobalRefinement(options, /*intermediate=*/false, &s, &stats);
+    GlobalRefinement(options, /*intermediate=*/!options.full_end_ba, &s, &stats);
     Timer timer;
-    stats.num_global_ba_iterations += SelfCalibratingGlobalBA(options, /*intermediate=*/false, &s);
+    stats.num_global_ba_iterations += SelfCalibratingGlobalBA(options, /*intermediate=*/!options.full_end_ba, &s);
     ++stats.num_global_ba;
     stats.num_points_filtered += FilterAllPoints(options, &s);
     stats.time_global_ba_s += timer.ElapsedSeconds();

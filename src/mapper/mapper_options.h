@@ -41,9 +41,20 @@ struct IncrementalMapperOptions {
   // reproduce it): both tolerances = ba.function_tolerance (1e-6), and
   // intermediate_ba_max_iterations = ba.max_iterations (50, the default).
   int intermediate_ba_max_iterations = 50;
+  // The model's last two global BAs (after the last registration) with ba.* in full (true), or
+  // stopped like the intermediate ones (false): the parallel pipeline's jobs, whose models the
+  // merge's final BA converges again (PipelineOptions::full_job_end_ba, session 18).
+  bool full_end_ba = true;
   double intermediate_ba_function_tolerance = 1e-4;
   double local_ba_function_tolerance = 1e-4;
-  int local_ba_num_images = 6;        // images in the local BA window
+  // Images in the local BA window: the new image and the registered images sharing most points
+  // with it (COLMAP, and psfm until session 17: 6). 3 since session 18: two `psfm reconstruct
+  // --threads 1` runs at once (6 against 3) gave jobs CPU 172.6 -> 118.7 s on the 990-image nadir
+  // block (centre RMSE 0.3886 -> 0.3883 GSD) and 131.3 -> 98.0 s on the 780-image oblique block
+  // (0.1501 -> 0.1505 GSD), the same registered images; boruszyn_kap (28 real images,
+  // self-calibrating): the same images, reprojection error 0.9607 -> 0.9601 px. The local BAs get
+  // 2x cheaper (a quarter of the points), the global BAs do ~7% more iterations.
+  int local_ba_num_images = 3;
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends
   int min_model_size = 3;             // smaller models are discarded (and reported)
@@ -73,6 +84,7 @@ PSFM_VISIT_FIELDS(IncrementalMapperOptions) {
   PSFM_FIELD(global_ba_growth);
   PSFM_FIELD(global_ba_min_interval);
   PSFM_FIELD(intermediate_ba_max_iterations);
+  PSFM_FIELD(full_end_ba);
   PSFM_FIELD(intermediate_ba_function_tolerance);
   PSFM_FIELD(local_ba_function_tolerance);
   PSFM_FIELD(local_ba_num_images);

@@ -124,6 +124,7 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     jobs.push_back(MakeJob(o, name, plan.clusters[c], c + 1, 1));
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
+  for (ReconstructionJob& job : jobs) job.mapper.full_end_ba = o.full_job_end_ba;
   std::ostringstream s;
   s << "WCDS " << wcds_size << " images ("
     << 100 * report->wcds_ratio << "%), " << plan.clusters.size() << " clusters";

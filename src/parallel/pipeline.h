@@ -51,6 +51,13 @@ struct PipelineOptions {
   WcdsOptions wcds;                   // vertex_weight_ratio R_vw
   NormalizedCutOptions clustering;    // cluster_size
   IncrementalMapperOptions mapper;    // per job; seed and num_threads are set per job
+  // Parallel mode: the WCDS and cluster jobs end their models with BAs stopped like the
+  // intermediate ones (mapper.full_end_ba = false), since the merge's final BA converges the merged
+  // model; true: ba.* in full, as psfm map and the incremental mode do. Two runs at once (--threads
+  // 1, session 18): jobs CPU 132.7 -> 107.4 s on the 990-image nadir block (merge 35.1 -> 34.5 s,
+  // centre RMSE 0.3883 -> 0.3897 GSD), 135.3 -> 122.3 s on the 780-image oblique block (merge
+  // 60.5 -> 68.6 s, 0.1505 -> 0.1501 GSD).
+  bool full_job_end_ba = false;
   MergeOptions merge;
   GpsAlignmentOptions gps;            // final model into a local metric frame by GPS (default on)
   // Without image_dir the database is only read. false: DatabaseMode::kReadOnly (safe next to a
@@ -82,6 +89,7 @@ PSFM_VISIT_FIELDS(PipelineOptions) {
   PSFM_FIELD(wcds);
   PSFM_FIELD(clustering);
   PSFM_FIELD(mapper);
+  PSFM_FIELD(full_job_end_ba);
   PSFM_FIELD(merge);
   PSFM_FIELD(gps);
   PSFM_FIELD(immutable_database);
