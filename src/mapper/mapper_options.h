@@ -53,7 +53,7 @@ struct IncrementalMapperOptions {
   // block (centre RMSE 0.3886 -> 0.3883 GSD) and 131.3 -> 98.0 s on the 780-image oblique block
   // (0.1501 -> 0.1505 GSD), the same registered images; boruszyn_kap (28 real images,
   // self-calibrating): the same images, reprojection error 0.9607 -> 0.9601 px. The local BAs get
-  // 2x cheaper (a quarter of the points), the global BAs do ~7% more iterations.
+  // 2x cheaper (fewer variable poses and points), the global BAs do ~7% more iterations.
   int local_ba_num_images = 3;
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends
