@@ -213,5 +213,32 @@ TEST(RunIncrementalMapper, BaScheduleDoesFewerIterationsAtEqualAccuracy) {
   EXPECT_LE(cb.mean_reprojection_error_px, 1.02 * ca.mean_reprojection_error_px);
 }
 
+// Session 18: the model's last two global BAs stopped like the intermediate ones (what the
+// parallel pipeline's jobs do, the merge's final BA converging the merged model) change nothing
+// before them and cost fewer global iterations.
+TEST(RunIncrementalMapper, IntermediateEndBAsDoFewerGlobalIterations) {
+  SyntheticBlockOptions so;
+  so.num_images = 40;
+  so.points_per_image = 500;
+  const SyntheticBlock block = GenerateSyntheticBlock(so);
+  const IncrementalMapperOptions full;
+  IncrementalMapperOptions early;
+  early.full_end_ba = false;
+  const MapperResult a = RunIncrementalMapper(block.input, full);
+  const MapperResult b = RunIncrementalMapper(block.input, early);
+  ASSERT_FALSE(a.models.empty());
+  ASSERT_FALSE(b.models.empty());
+  const ModelComparison ca = CompareToGroundTruth(a.models[0], block.ground_truth, block.gsd_m);
+  const ModelComparison cb = CompareToGroundTruth(b.models[0], block.ground_truth, block.gsd_m);
+  ASSERT_TRUE(ca.success && cb.success);
+  std::cout << "[end BAs] full: " << a.stats.num_global_ba_iterations << " global iterations, RMSE "
+            << ca.center_error_rmse_gsd << " GSD; intermediate: " << b.stats.num_global_ba_iterations << ", "
+            << cb.center_error_rmse_gsd << " GSD\n";
+  EXPECT_EQ(b.stats.num_local_ba_iterations, a.stats.num_local_ba_iterations);
+  EXPECT_LT(b.stats.num_global_ba_iterations, a.stats.num_global_ba_iterations);
+  EXPECT_EQ(cb.num_registered, ca.num_registered);
+  EXPECT_LE(cb.center_error_rmse_gsd, 1.1 * ca.center_error_rmse_gsd + 0.005);
+}
+
 }  // namespace
 }  // namespace psfm

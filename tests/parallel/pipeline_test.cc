@@ -215,6 +215,8 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   if (spec.contains("cameras"))
     for (const auto& camera : spec.at("cameras")) fixed.push_back(camera.at("camera_id"));
   EXPECT_EQ(spec.at("mapper").at("self_calibration").at("fixed_camera_ids"), fixed);
+  // The parallel jobs end their models with intermediate-tolerance BAs (PipelineOptions::full_job_end_ba).
+  EXPECT_FALSE(spec.at("mapper").at("full_end_ba").get<bool>());
 
   // Today's behaviour, fixed intrinsics from the wrong prior: far worse.
   Reconstruction fixed_model;
