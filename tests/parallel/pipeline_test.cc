@@ -115,7 +115,11 @@ TEST_F(PipelineTest, OneAndTwoThreadsGiveTheSameModel) {
   EXPECT_EQ(one.points3D.size(), parallel_model_.points3D.size());
   const double distance = testing::MaxCenterDistance(one, parallel_model_);
   std::printf("1 vs 2 threads: camera centres within %.3g m (%.3g GSD)\n", distance, distance / workspace_->block.gsd_m);
-  EXPECT_LT(distance, 4e-13);  // measured 3.4e-14 to 1.4e-13 m (round-off); asserted within 3x
+  // Round-off: Ceres sums the cost and gradient of 2 threads in dynamically scheduled chunks, so
+  // the 2-thread run itself varies from run to run. Measured 3.4e-14 to 1.4e-13 m until session 17;
+  // since session 18 (window 3, intermediate end BAs in the jobs) 3.0e-14 to 3.3e-12 m over 7 runs
+  // (the LM steps carry the round-off further); asserted within 3x. 1e-11 m is 1.4e-10 GSD.
+  EXPECT_LT(distance, 1e-11);
 }
 
 // The BA seam: a second backend, selected by BundleAdjustmentOptions::backend (here for the
