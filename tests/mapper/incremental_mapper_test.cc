@@ -181,25 +181,36 @@ TEST(RunIncrementalMapper, SyntheticObliqueBlock) {
   CheckBlock(so, 2);
 }
 
-// Issue 18: the default BA schedule (intermediate global BAs and local BAs stopped at a relative
-// cost change of 1e-4) does far fewer Ceres iterations than the full one (every BA to 1e-6, the
-// behaviour before session 10) at equal accuracy. Measured on this block: see the README.
-TEST(RunIncrementalMapper, BaScheduleDoesFewerIterationsAtEqualAccuracy) {
+// Two mapper runs on the same 40-image block, each model compared with the ground truth.
+struct ScheduleRuns {
+  MapperResult a, b;
+  ModelComparison ca, cb;
+};
+ScheduleRuns RunTwoSchedules(const IncrementalMapperOptions& oa, const IncrementalMapperOptions& ob) {
   SyntheticBlockOptions so;
   so.num_images = 40;
   so.points_per_image = 500;
   const SyntheticBlock block = GenerateSyntheticBlock(so);
+  ScheduleRuns r;
+  r.a = RunIncrementalMapper(block.input, oa);
+  r.b = RunIncrementalMapper(block.input, ob);
+  PSFM_CHECK(!r.a.models.empty() && !r.b.models.empty());
+  r.ca = CompareToGroundTruth(r.a.models[0], block.ground_truth, block.gsd_m);
+  r.cb = CompareToGroundTruth(r.b.models[0], block.ground_truth, block.gsd_m);
+  return r;
+}
+
+// Issue 18: the default BA schedule (intermediate global BAs and local BAs stopped at a relative
+// cost change of 1e-4) does far fewer Ceres iterations than the full one (every BA to 1e-6, the
+// behaviour before session 10) at equal accuracy. Measured on this block: see the README.
+TEST(RunIncrementalMapper, BaScheduleDoesFewerIterationsAtEqualAccuracy) {
   IncrementalMapperOptions full;
   full.intermediate_ba_max_iterations = full.ba.max_iterations;
   full.intermediate_ba_function_tolerance = full.ba.function_tolerance;
   full.local_ba_function_tolerance = full.ba.function_tolerance;
-  const IncrementalMapperOptions schedule;
-  const MapperResult a = RunIncrementalMapper(block.input, full);
-  const MapperResult b = RunIncrementalMapper(block.input, schedule);
-  ASSERT_FALSE(a.models.empty());
-  ASSERT_FALSE(b.models.empty());
-  const ModelComparison ca = CompareToGroundTruth(a.models[0], block.ground_truth, block.gsd_m);
-  const ModelComparison cb = CompareToGroundTruth(b.models[0], block.ground_truth, block.gsd_m);
+  const ScheduleRuns r = RunTwoSchedules(full, IncrementalMapperOptions());
+  const MapperResult &a = r.a, &b = r.b;
+  const ModelComparison &ca = r.ca, &cb = r.cb;
   ASSERT_TRUE(ca.success && cb.success);
   const int iters_a = a.stats.num_global_ba_iterations + a.stats.num_local_ba_iterations;
   const int iters_b = b.stats.num_global_ba_iterations + b.stats.num_local_ba_iterations;
@@ -217,19 +228,11 @@ TEST(RunIncrementalMapper, BaScheduleDoesFewerIterationsAtEqualAccuracy) {
 // parallel pipeline's jobs do, the merge's final BA converging the merged model) change nothing
 // before them and cost fewer global iterations.
 TEST(RunIncrementalMapper, IntermediateEndBAsDoFewerGlobalIterations) {
-  SyntheticBlockOptions so;
-  so.num_images = 40;
-  so.points_per_image = 500;
-  const SyntheticBlock block = GenerateSyntheticBlock(so);
-  const IncrementalMapperOptions full;
   IncrementalMapperOptions early;
   early.full_end_ba = false;
-  const MapperResult a = RunIncrementalMapper(block.input, full);
-  const MapperResult b = RunIncrementalMapper(block.input, early);
-  ASSERT_FALSE(a.models.empty());
-  ASSERT_FALSE(b.models.empty());
-  const ModelComparison ca = CompareToGroundTruth(a.models[0], block.ground_truth, block.gsd_m);
-  const ModelComparison cb = CompareToGroundTruth(b.models[0], block.ground_truth, block.gsd_m);
+  const ScheduleRuns r = RunTwoSchedules(IncrementalMapperOptions(), early);
+  const MapperResult &a = r.a, &b = r.b;
+  const ModelComparison &ca = r.ca, &cb = r.cb;
   ASSERT_TRUE(ca.success && cb.success);
   std::cout << "[end BAs] full: " << a.stats.num_global_ba_iterations << " global iterations, RMSE "
             << ca.center_error_rmse_gsd << " GSD; intermediate: " << b.stats.num_global_ba_iterations << ", "
