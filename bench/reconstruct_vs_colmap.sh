@@ -15,7 +15,10 @@
 # ratios: the machine's speed drifts, so two psfm runs bracketing COLMAP's give the spread),
 # SKIP_REFERENCE=1 (leave out the physical reference: right after the psfm parallel run, one
 # global BA of its final model from a perturbed start, BA_BENCH (default build/ba_solver_bench)
-# --benchmark_filter=Reference, and the parallel run's wall time as a multiple of it; issue 18).
+# --benchmark_filter=Reference, and the parallel run's wall time as a multiple of it; issue 18),
+# SYNTH_ARGS (extra `psfm synth-block` options for every block, e.g. the dense oblique block of
+# issue 18: SYNTH_ARGS="--forward-overlap 0.85 --side-overlap 0.8"; the work folders then end in
+# _dense).
 # All three keep the intrinsics fixed (the paper's setting: the blocks' camera is exact). Before
 # session 13 psfm was not told so and self-calibrated since session 7 (its default on a database
 # without --camera) while COLMAP kept them fixed.
@@ -31,9 +34,9 @@ export QT_QPA_PLATFORM=offscreen
 
 for block in $BLOCKS; do
   RIG=${block%%:*}; N=${block##*:}
-  W=$WORK/${RIG}_$N
+  W=$WORK/${RIG}_$N${SYNTH_ARGS:+_dense}
   rm -rf "$W"; mkdir -p "$W/colmap_model" "$W/empty_images"
-  "$PSFM" synth-block --output "$W/block" --images "$N" --rig "$RIG" --seed 1 > "$W/synth.log"
+  "$PSFM" synth-block --output "$W/block" --images "$N" --rig "$RIG" --seed 1 ${SYNTH_ARGS:-} > "$W/synth.log"
   DB=$W/block/database.db
   GT=$W/block/ground_truth
   GSD=$(python3 -c "import json; print(json.load(open('$W/block/ground_truth/synth_block.json'))['gsd_m'])")

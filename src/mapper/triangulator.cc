@@ -68,20 +68,38 @@ bool CreatePoint(image_t image_id, point2D_t idx, const IncrementalMapperOptions
   return true;
 }
 
-// Merges b into a if the merged point fits every observation and no image sees both.
+// Merges b into a if the merged point fits every observation and no image sees both. The merged
+// point is the track-weighted mean of the two (COLMAP's rule), else the longer track's point,
+// else the shorter one's: a two-view point with a poor depth (common where clusters meet, and
+// where a short track was started before its long twin reached the image) drags the mean off the
+// long track's rays, while the long track's point fits the short track's observations. On the
+// 780-image oblique block this left 182 true points split in two instead of 2,087, centre RMSE
+// 0.1501 -> 0.1494 GSD, +2.6% CPU (session 19, README).
 bool TryMerge(point3D_t a, point3D_t b, const IncrementalMapperOptions& options, MapperState* s) {
   const Point3D& pa = s->rec.points3D.at(a);
   const Point3D& pb = s->rec.points3D.at(b);
   for (const TrackElement& ea : pa.track)
     for (const TrackElement& eb : pb.track)
       if (ea.image_id == eb.image_id) return false;
+  auto fits = [&](const Eigen::Vector3d& x) {
+    for (const Point3D* p : {&pa, &pb})
+      for (const TrackElement& el : p->track)
+        if (ReprojectionErrorPx(*s, el.image_id, el.point2D_idx, x) > options.tri_max_error_px) return false;
+    return true;
+  };
   const double na = pa.track.size(), nb = pb.track.size();
-  const Eigen::Vector3d xyz = (na * pa.xyz + nb * pb.xyz) / (na + nb);
-  for (const Point3D* p : {&pa, &pb})
-    for (const TrackElement& el : p->track)
-      if (ReprojectionErrorPx(*s, el.image_id, el.point2D_idx, xyz) > options.tri_max_error_px) return false;
+  const Point3D& longer = na >= nb ? pa : pb;
+  const Point3D& shorter = na >= nb ? pb : pa;
+  const Eigen::Vector3d mean = (na * pa.xyz + nb * pb.xyz) / (na + nb);
+  std::optional<Eigen::Vector3d> merged;
+  for (const Eigen::Vector3d& candidate : {mean, longer.xyz, shorter.xyz})
+    if (fits(candidate)) {
+      merged = candidate;
+      break;
+    }
+  if (!merged) return false;
   MergePoints(s, a, b);
-  s->rec.points3D.at(a).xyz = xyz;
+  s->rec.points3D.at(a).xyz = *merged;
   return true;
 }
 

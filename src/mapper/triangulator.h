@@ -46,7 +46,8 @@ TriangulationReport TriangulateImage(image_t image_id, const IncrementalMapperOp
 
 // For the given points: adds the matched features of registered images that reproject within
 // the threshold (track completion) and merges points linked by a match when the merged point
-// reprojects within the threshold in every observation and no image would see it twice.
+// (the track-weighted mean, else the longer track's point, else the shorter one's) reprojects
+// within the threshold in every observation and no image would see it twice.
 TriangulationReport CompleteAndMergeTracks(const std::set<point3D_t>& point_ids, const IncrementalMapperOptions& options,
                                            MapperState* s);
 

@@ -162,5 +162,59 @@ TEST(CompleteAndMergeTracks, MergesSplitPoints) {
   EXPECT_EQ(f.state.rec.points3D.at(pa).track.size(), original.track.size());
 }
 
+// A two-view twin with a poor depth drags the track-weighted mean off the long track's rays;
+// the merge then takes the long track's point, which fits every observation.
+TEST(CompleteAndMergeTracks, MergesATwoViewTwinWithAPoorDepth) {
+  Fixture f(0);
+  RetriangulateAll({}, &f.state);
+  point3D_t pid = kInvalidPoint3DId;
+  for (const auto& [id, p] : f.state.rec.points3D)
+    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
+  ASSERT_NE(pid, kInvalidPoint3DId);
+  const Point3D original = f.state.rec.points3D.at(pid);
+  DeletePoint(&f.state, pid);
+  const std::vector<TrackElement> a(original.track.begin(), original.track.end() - 2);
+  const std::vector<TrackElement> b(original.track.end() - 2, original.track.end());
+  // b's point lies on the ray of its first view, 40% deeper: it fits that view exactly.
+  const Image& first = f.state.rec.images.at(b[0].image_id);
+  const Eigen::Vector3d centre = first.cam_from_world.Inverse().translation;
+  const Eigen::Vector3d deeper = original.xyz + 0.4 * (original.xyz - centre);
+  const double na = a.size(), nb = b.size();
+  const Eigen::Vector3d mean = (na * original.xyz + nb * deeper) / (na + nb);
+  double worst_mean_error = 0;
+  for (const TrackElement& el : original.track)
+    worst_mean_error = std::max(worst_mean_error, ReprojectionErrorPx(f.state, el.image_id, el.point2D_idx, mean));
+  ASSERT_GT(worst_mean_error, IncrementalMapperOptions().tri_max_error_px);  // the mean alone would not merge
+  const point3D_t pa = AddPointWithTrack(&f.state, original.xyz, a);
+  AddPointWithTrack(&f.state, deeper, b);
+  const TriangulationReport r = CompleteAndMergeTracks({pa}, {}, &f.state);
+  EXPECT_EQ(r.num_merged, 1u);
+  ASSERT_TRUE(f.state.rec.points3D.count(pa));
+  EXPECT_EQ(f.state.rec.points3D.at(pa).track.size(), original.track.size());
+  EXPECT_EQ(f.state.rec.points3D.at(pa).xyz, original.xyz);
+}
+
+// Split points whose positions (both moved across the rays) fit no observation of the track
+// stay apart: neither the mean nor either point is accepted.
+TEST(CompleteAndMergeTracks, KeepsPointsApartWhenNoCandidateFits) {
+  Fixture f(0);
+  RetriangulateAll({}, &f.state);
+  point3D_t pid = kInvalidPoint3DId;
+  for (const auto& [id, p] : f.state.rec.points3D)
+    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
+  ASSERT_NE(pid, kInvalidPoint3DId);
+  const Point3D original = f.state.rec.points3D.at(pid);
+  DeletePoint(&f.state, pid);
+  const std::vector<TrackElement> a(original.track.begin(), original.track.begin() + 3);
+  const std::vector<TrackElement> b(original.track.begin() + 3, original.track.end());
+  const Eigen::Vector3d offset(3.0, -2.0, 1.0);  // metres
+  const point3D_t pa = AddPointWithTrack(&f.state, original.xyz + offset, a);
+  const point3D_t pb = AddPointWithTrack(&f.state, original.xyz + 1.1 * offset, b);
+  const TriangulationReport r = CompleteAndMergeTracks({pa}, {}, &f.state);
+  EXPECT_EQ(r.num_merged, 0u);
+  EXPECT_EQ(f.state.rec.points3D.at(pa).track.size(), a.size());
+  EXPECT_EQ(f.state.rec.points3D.at(pb).track.size(), b.size());
+}
+
 }  // namespace
 }  // namespace psfm
