@@ -31,6 +31,18 @@ struct Fixture {
   MapperState MakeState() {
     return MakeMapperState(scene.input, graph, {}, ComputeNormalizedFeatures(scene.input, graph, 1));
   }
+  // Triangulates every track, then deletes the point of the lowest id with 6 or more
+  // observations and returns it (an empty track when there is none).
+  Point3D RemoveALongTrack() {
+    RetriangulateAll({}, &state);
+    point3D_t pid = kInvalidPoint3DId;
+    for (const auto& [id, p] : state.rec.points3D)
+      if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
+    if (pid == kInvalidPoint3DId) return Point3D();
+    const Point3D original = state.rec.points3D.at(pid);
+    DeletePoint(&state, pid);
+    return original;
+  }
   // Distance of every model point to the true point of its first observation, metres.
   double MaxPointError() const {
     double worst = 0;
@@ -145,14 +157,9 @@ TEST(TriangulatePair, TruePairFitsAndMovedViewFails) {
 
 TEST(CompleteAndMergeTracks, MergesSplitPoints) {
   Fixture f(0);
-  RetriangulateAll({}, &f.state);
   // Split one long track into two points, then let the merger join them again.
-  point3D_t pid = kInvalidPoint3DId;
-  for (const auto& [id, p] : f.state.rec.points3D)
-    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
-  ASSERT_NE(pid, kInvalidPoint3DId);
-  const Point3D original = f.state.rec.points3D.at(pid);
-  DeletePoint(&f.state, pid);
+  const Point3D original = f.RemoveALongTrack();
+  ASSERT_GE(original.track.size(), 6u);
   const std::vector<TrackElement> a(original.track.begin(), original.track.begin() + 3);
   const std::vector<TrackElement> b(original.track.begin() + 3, original.track.end());
   const point3D_t pa = AddPointWithTrack(&f.state, original.xyz, a);
@@ -166,13 +173,8 @@ TEST(CompleteAndMergeTracks, MergesSplitPoints) {
 // the merge then takes the long track's point, which fits every observation.
 TEST(CompleteAndMergeTracks, MergesATwoViewTwinWithAPoorDepth) {
   Fixture f(0);
-  RetriangulateAll({}, &f.state);
-  point3D_t pid = kInvalidPoint3DId;
-  for (const auto& [id, p] : f.state.rec.points3D)
-    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
-  ASSERT_NE(pid, kInvalidPoint3DId);
-  const Point3D original = f.state.rec.points3D.at(pid);
-  DeletePoint(&f.state, pid);
+  const Point3D original = f.RemoveALongTrack();
+  ASSERT_GE(original.track.size(), 6u);
   const std::vector<TrackElement> a(original.track.begin(), original.track.end() - 2);
   const std::vector<TrackElement> b(original.track.end() - 2, original.track.end());
   // b's point lies on the ray of its first view, 40% deeper: it fits that view exactly.
@@ -198,13 +200,8 @@ TEST(CompleteAndMergeTracks, MergesATwoViewTwinWithAPoorDepth) {
 // stay apart: neither the mean nor either point is accepted.
 TEST(CompleteAndMergeTracks, KeepsPointsApartWhenNoCandidateFits) {
   Fixture f(0);
-  RetriangulateAll({}, &f.state);
-  point3D_t pid = kInvalidPoint3DId;
-  for (const auto& [id, p] : f.state.rec.points3D)
-    if (p.track.size() >= 6 && (pid == kInvalidPoint3DId || id < pid)) pid = id;
-  ASSERT_NE(pid, kInvalidPoint3DId);
-  const Point3D original = f.state.rec.points3D.at(pid);
-  DeletePoint(&f.state, pid);
+  const Point3D original = f.RemoveALongTrack();
+  ASSERT_GE(original.track.size(), 6u);
   const std::vector<TrackElement> a(original.track.begin(), original.track.begin() + 3);
   const std::vector<TrackElement> b(original.track.begin() + 3, original.track.end());
   const Eigen::Vector3d offset(3.0, -2.0, 1.0);  // metres
