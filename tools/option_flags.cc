@@ -186,6 +186,9 @@ const std::vector<FieldFlag>& PipelineSeedFieldFlags() {
       {"full_job_end_ba", "--full-job-end-ba",
        "Parallel mode: end every job's model with BAs to full convergence (as psfm map does) instead of stopping "
        "them like the intermediate ones (the final BA converges the merged model)"},
+      {"job_local_ba", "--job-local-ba",
+       "Parallel mode: run a local BA after every registration in the cluster jobs too (as psfm map, the "
+       "incremental mode and the WCDS job do); off: the clusters' global BAs refine them while they grow"},
   };
   return table;
 }

@@ -114,14 +114,17 @@ std::set<image_t> LocalWindow(image_t image_id, int n, const MapperState& s) {
   return window;
 }
 
-// Local BA around the new image, then completion/merging and filtering of the points it moved.
+// Local BA around the new image (unless options.local_ba is off), then completion/merging and
+// filtering of the points of its window.
 void LocalRefinement(image_t image_id, const IncrementalMapperOptions& options, MapperState* s, MapperStats* stats) {
   Timer timer;
   BundleAdjustmentConfig config;
   config.variable_images = LocalWindow(image_id, options.local_ba_num_images, *s);
   config.points_of_variable_images_only = true;
-  stats->num_local_ba_iterations += MakeBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec).num_iterations;
-  ++stats->num_local_ba;
+  if (options.local_ba) {
+    stats->num_local_ba_iterations += MakeBundleAdjuster(LocalBAOptions(options))->Solve(config, &s->rec).num_iterations;
+    ++stats->num_local_ba;
+  }
   std::set<point3D_t> changed;
   for (image_t id : config.variable_images)
     for (const Point2D& p : s->rec.images.at(id).points2D)

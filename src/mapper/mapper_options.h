@@ -55,6 +55,12 @@ struct IncrementalMapperOptions {
   // self-calibrating): the same images, reprojection error 0.9607 -> 0.9601 px. The local BAs get
   // 2x cheaper (fewer variable poses and points), the global BAs do ~7% more iterations.
   int local_ba_num_images = 3;
+  // A local BA after every registration (COLMAP's schedule). false: none; the new image's window
+  // is still completed, merged and filtered, and the global BAs at global_ba_growth refine the
+  // model. The parallel pipeline's cluster jobs run without (PipelineOptions::job_local_ba,
+  // session 20): their models have at most --cluster-size images, so at most 20% of a job's images
+  // wait for the next global BA, and the merge's final BA converges the merged model.
+  bool local_ba = true;
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends
   int min_model_size = 3;             // smaller models are discarded (and reported)
@@ -88,6 +94,7 @@ PSFM_VISIT_FIELDS(IncrementalMapperOptions) {
   PSFM_FIELD(intermediate_ba_function_tolerance);
   PSFM_FIELD(local_ba_function_tolerance);
   PSFM_FIELD(local_ba_num_images);
+  PSFM_FIELD(local_ba);
   PSFM_FIELD(max_reg_trials);
   PSFM_FIELD(multiple_models);
   PSFM_FIELD(min_model_size);

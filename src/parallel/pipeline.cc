@@ -125,6 +125,7 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   for (ReconstructionJob& job : jobs) job.mapper.full_end_ba = o.full_job_end_ba;
+  for (size_t j = 1; j < jobs.size(); ++j) jobs[j].mapper.local_ba = o.job_local_ba;  // clusters, not the WCDS job
   std::ostringstream s;
   s << "WCDS " << wcds_size << " images ("
     << 100 * report->wcds_ratio << "%), " << plan.clusters.size() << " clusters";

@@ -58,6 +58,12 @@ struct PipelineOptions {
   // centre RMSE 0.3883 -> 0.3897 GSD), 135.3 -> 122.3 s on the 780-image oblique block (merge
   // 60.5 -> 68.6 s, 0.1505 -> 0.1501 GSD).
   bool full_job_end_ba = false;
+  // Parallel mode: the cluster jobs run a local BA after every registration (true, as psfm map,
+  // the incremental mode and the WCDS job do) or none (mapper.local_ba = false): a cluster model
+  // has at most clustering.cluster_size images, the global BAs at mapper.global_ba_growth refine
+  // it while it grows, and the merge's final BA converges the merged model. Measured in session 20
+  // (README): see mapper_options.h local_ba.
+  bool job_local_ba = false;
   MergeOptions merge;
   GpsAlignmentOptions gps;            // final model into a local metric frame by GPS (default on)
   // Without image_dir the database is only read. false: DatabaseMode::kReadOnly (safe next to a
@@ -90,6 +96,7 @@ PSFM_VISIT_FIELDS(PipelineOptions) {
   PSFM_FIELD(clustering);
   PSFM_FIELD(mapper);
   PSFM_FIELD(full_job_end_ba);
+  PSFM_FIELD(job_local_ba);
   PSFM_FIELD(merge);
   PSFM_FIELD(gps);
   PSFM_FIELD(immutable_database);

@@ -243,5 +243,28 @@ TEST(RunIncrementalMapper, IntermediateEndBAsDoFewerGlobalIterations) {
   EXPECT_LE(cb.center_error_rmse_gsd, 1.1 * ca.center_error_rmse_gsd + 0.005);
 }
 
+// Session 20: without local BAs (the parallel pipeline's cluster jobs) the mapper registers the
+// same images, the global BAs at 20% growth doing the refinement (more of their iterations), at
+// the accuracy of the default schedule.
+TEST(RunIncrementalMapper, WithoutLocalBAsRegistersTheSameImages) {
+  IncrementalMapperOptions no_local;
+  no_local.local_ba = false;
+  const ScheduleRuns r = RunTwoSchedules(IncrementalMapperOptions(), no_local);
+  const MapperResult &a = r.a, &b = r.b;
+  const ModelComparison &ca = r.ca, &cb = r.cb;
+  ASSERT_TRUE(ca.success && cb.success);
+  std::cout << "[local BAs] on: " << a.stats.num_local_ba << " local BAs (" << a.stats.num_local_ba_iterations
+            << " iterations), " << a.stats.num_global_ba_iterations << " global iterations, RMSE "
+            << ca.center_error_rmse_gsd << " GSD, " << ca.mean_reprojection_error_px << " px; off: "
+            << b.stats.num_global_ba_iterations << " global iterations, " << cb.center_error_rmse_gsd << " GSD, "
+            << cb.mean_reprojection_error_px << " px\n";
+  EXPECT_GT(a.stats.num_local_ba, 0);
+  EXPECT_EQ(b.stats.num_local_ba, 0);
+  EXPECT_EQ(b.stats.num_local_ba_iterations, 0);
+  EXPECT_EQ(cb.num_registered, ca.num_registered);
+  EXPECT_LE(cb.center_error_rmse_gsd, 1.1 * ca.center_error_rmse_gsd + 0.005);
+  EXPECT_LE(cb.mean_reprojection_error_px, 1.05 * ca.mean_reprojection_error_px);
+}
+
 }  // namespace
 }  // namespace psfm

@@ -221,6 +221,10 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   EXPECT_EQ(spec.at("mapper").at("self_calibration").at("fixed_camera_ids"), fixed);
   // The parallel jobs end their models with intermediate-tolerance BAs (PipelineOptions::full_job_end_ba).
   EXPECT_FALSE(spec.at("mapper").at("full_end_ba").get<bool>());
+  // ... and the cluster jobs run without local BAs (PipelineOptions::job_local_ba), the WCDS job with.
+  EXPECT_FALSE(spec.at("mapper").at("local_ba").get<bool>());
+  const nlohmann::json wcds_spec = nlohmann::json::parse(std::ifstream(ws.dir + "/calibrated/jobs/wcds.spec.json"));
+  EXPECT_TRUE(wcds_spec.at("mapper").at("local_ba").get<bool>());
 
   // Today's behaviour, fixed intrinsics from the wrong prior: far worse.
   Reconstruction fixed_model;
