@@ -250,20 +250,18 @@ TEST(RunIncrementalMapper, WithoutLocalBAsRegistersTheSameImages) {
   IncrementalMapperOptions no_local;
   no_local.local_ba = false;
   const ScheduleRuns r = RunTwoSchedules(IncrementalMapperOptions(), no_local);
-  const MapperResult &a = r.a, &b = r.b;
-  const ModelComparison &ca = r.ca, &cb = r.cb;
-  ASSERT_TRUE(ca.success && cb.success);
-  std::cout << "[local BAs] on: " << a.stats.num_local_ba << " local BAs (" << a.stats.num_local_ba_iterations
-            << " iterations), " << a.stats.num_global_ba_iterations << " global iterations, RMSE "
-            << ca.center_error_rmse_gsd << " GSD, " << ca.mean_reprojection_error_px << " px; off: "
-            << b.stats.num_global_ba_iterations << " global iterations, " << cb.center_error_rmse_gsd << " GSD, "
-            << cb.mean_reprojection_error_px << " px\n";
-  EXPECT_GT(a.stats.num_local_ba, 0);
-  EXPECT_EQ(b.stats.num_local_ba, 0);
-  EXPECT_EQ(b.stats.num_local_ba_iterations, 0);
-  EXPECT_EQ(cb.num_registered, ca.num_registered);
-  EXPECT_LE(cb.center_error_rmse_gsd, 1.1 * ca.center_error_rmse_gsd + 0.005);
-  EXPECT_LE(cb.mean_reprojection_error_px, 1.05 * ca.mean_reprojection_error_px);
+  ASSERT_TRUE(r.ca.success && r.cb.success);
+  std::cout << "[local BAs] on: " << r.a.stats.num_local_ba << " local BAs (" << r.a.stats.num_local_ba_iterations
+            << " iterations), " << r.a.stats.num_global_ba_iterations << " global iterations, RMSE "
+            << r.ca.center_error_rmse_gsd << " GSD, " << r.ca.mean_reprojection_error_px << " px; off: "
+            << r.b.stats.num_global_ba_iterations << " global iterations, " << r.cb.center_error_rmse_gsd << " GSD, "
+            << r.cb.mean_reprojection_error_px << " px\n";
+  EXPECT_GT(r.a.stats.num_local_ba, 0);
+  EXPECT_EQ(r.b.stats.num_local_ba, 0);
+  EXPECT_EQ(r.b.stats.num_local_ba_iterations, 0);
+  EXPECT_EQ(r.cb.num_registered, r.ca.num_registered);
+  EXPECT_LE(r.cb.center_error_rmse_gsd, 1.1 * r.ca.center_error_rmse_gsd + 0.005);
+  EXPECT_LE(r.cb.mean_reprojection_error_px, 1.05 * r.ca.mean_reprojection_error_px);
 }
 
 }  // namespace
