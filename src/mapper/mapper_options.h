@@ -58,8 +58,9 @@ struct IncrementalMapperOptions {
   // A local BA after every registration (COLMAP's schedule). false: none; the new image's window
   // is still completed, merged and filtered, and the global BAs at global_ba_growth refine the
   // model. The parallel pipeline's cluster jobs run without (PipelineOptions::job_local_ba,
-  // session 20): their models have at most --cluster-size images, so at most 20% of a job's images
-  // wait for the next global BA, and the merge's final BA converges the merged model.
+  // session 20): their models have at most --cluster-size images, so at most a sixth of a model's
+  // images (20% growth) wait for the next global BA, and the merge's final BA converges the merged
+  // model.
   bool local_ba = true;
   int max_reg_trials = 2;             // re-tries of an image that failed to register
   bool multiple_models = true;        // continue with remaining images after a model ends

@@ -122,10 +122,10 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     char name[32];
     std::snprintf(name, sizeof(name), "cluster_%03zu", c);
     jobs.push_back(MakeJob(o, name, plan.clusters[c], c + 1, 1));
+    jobs.back().mapper.local_ba = o.job_local_ba;  // the WCDS job keeps its local BAs
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   for (ReconstructionJob& job : jobs) job.mapper.full_end_ba = o.full_job_end_ba;
-  for (size_t j = 1; j < jobs.size(); ++j) jobs[j].mapper.local_ba = o.job_local_ba;  // clusters, not the WCDS job
   std::ostringstream s;
   s << "WCDS " << wcds_size << " images ("
     << 100 * report->wcds_ratio << "%), " << plan.clusters.size() << " clusters";
