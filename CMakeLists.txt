@@ -91,7 +91,7 @@ function(psfm_library name dir)
   target_link_libraries(${name} ${ARGN})
 endfunction()
 
-psfm_library(psfm_core core PUBLIC Eigen3::Eigen Threads::Threads)
+psfm_library(psfm_core core PUBLIC Eigen3::Eigen Threads::Threads PRIVATE PkgConfig::OPENBLAS)
 psfm_library(psfm_geometry geometry PUBLIC psfm_core Eigen3::Eigen Ceres::ceres
              PRIVATE ${OPENGV_LIBRARY} opencv_core opencv_calib3d)
 target_include_directories(psfm_geometry PRIVATE ${OPENGV_INCLUDE_DIR})

@@ -42,6 +42,8 @@ struct ReconstructCommandOptions {
   std::string job_spec_path;
   std::string intrinsics = "auto";
   std::string track_completion = "cross";
+  // Every BA of the run (jobs and final): CeresBundleAdjustmentOptions::dense_lapack_min_images.
+  int dense_lapack_min_images = CeresBundleAdjustmentOptions().dense_lapack_min_images;
   bool refine_intrinsics = false;  // deprecated alias of --intrinsics refine
   std::string executor = "threads";  // threads, slurm or mpi (tools/executor.h)
   SlurmOptions slurm;
@@ -314,6 +316,9 @@ int Run(ReconstructCommandOptions& o, const CLI::App& app, const JobExecutor::Ru
     throw InputError("--track-completion must be cross, all or off, not '" + o.track_completion + "'");
   o.pipeline.merge.track_completion.enabled = o.track_completion != "off";
   o.pipeline.merge.track_completion.cross_model_pairs_only = o.track_completion == "cross";
+  if (o.dense_lapack_min_images < 0) throw InputError("--dense-lapack-min-images must be >= 0 (0: never)");
+  o.pipeline.mapper.ba.ceres.dense_lapack_min_images = o.dense_lapack_min_images;
+  o.pipeline.merge.ba.ceres.dense_lapack_min_images = o.dense_lapack_min_images;
   if (o.refine_intrinsics) o.intrinsics = "refine";
   if (o.intrinsics != "auto" && o.intrinsics != "fixed" && o.intrinsics != "refine")
     throw InputError("--intrinsics must be auto, fixed or refine, not '" + o.intrinsics + "'");
@@ -424,6 +429,10 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
                  "After merging, before the final BA: cross = join, extend and triangulate tracks over the matches "
                  "between images no cluster registered together; all = over every verified pair; off = none")
       ->check(CLI::IsMember({"cross", "all", "off"}))
+      ->capture_default_str();
+  app.add_option("--dense-lapack-min-images", o->dense_lapack_min_images,
+                 "BAs solved by dense Schur with at least this many variable images factor the camera matrix with "
+                 "LAPACK (OpenBLAS, --threads threads) instead of Eigen (one thread); 0: always Eigen")
       ->capture_default_str();
   app.add_option("--intrinsics", o->intrinsics,
                  "auto: self-calibrate when no --camera is given, else keep the camera file's intrinsics fixed "

@@ -189,6 +189,9 @@ const std::vector<FieldFlag>& PipelineSeedFieldFlags() {
       {"job_local_ba", "--job-local-ba",
        "Parallel mode: run a local BA after every registration in the cluster jobs too (as psfm map, the "
        "incremental mode and the WCDS job do); off: the clusters' global BAs refine them while they grow"},
+      {"job_global_ba_growth", "--job-global-ba-growth",
+       "Parallel mode: the cluster jobs run a global BA each time their model grows by this fraction; 0: the "
+       "mapper's (0.2, as the WCDS job, psfm map and the incremental mode)"},
   };
   return table;
 }

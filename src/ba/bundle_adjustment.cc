@@ -14,6 +14,7 @@
 #include <ceres/ceres.h>
 
 #include "ba/cost_functions.h"
+#include "core/blas_threads.h"
 #include "core/check.h"
 #include "core/thread_pool.h"
 #include "core/timer.h"
@@ -42,6 +43,8 @@ void CeresBundleAdjustmentOptions::Check() const {
     throw InputError("BundleAdjustmentOptions.ceres.iterative_min_covisibility must be >= 0 (above 1: never)");
   if (!(initial_trust_region_radius > 0 && std::isfinite(initial_trust_region_radius)))
     throw InputError("BundleAdjustmentOptions.ceres.initial_trust_region_radius must be > 0 and finite");
+  if (dense_lapack_min_images < 0)
+    throw InputError("BundleAdjustmentOptions.ceres.dense_lapack_min_images must be >= 0 (0: never)");
 }
 
 namespace {
@@ -431,7 +434,8 @@ class CeresBundleAdjuster : public BundleAdjuster {
                                   const Reconstruction& rec, CeresProblem* problem) const;
   BASolver ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                         BundleAdjustmentSummary* summary) const;
-  void SetSolverOptions(BASolver choice, ceres::Solver::Options* solver, BundleAdjustmentSummary* summary) const;
+  void SetSolverOptions(BASolver choice, size_t num_variable_images, ceres::Solver::Options* solver,
+                        BundleAdjustmentSummary* summary) const;
 
   BundleAdjustmentOptions options_;
 };
@@ -468,14 +472,20 @@ BundleAdjustmentSummary CeresBundleAdjuster::Solve(const BundleAdjustmentConfig&
   problem.SetManifolds(options_.refine_principal_point, fixed_component);
 
   ceres::Solver::Options solver_options;
-  SetSolverOptions(ChooseSolver(config, *rec, &summary), &solver_options, &summary);
+  SetSolverOptions(ChooseSolver(config, *rec, &summary), config.variable_images.size(), &solver_options, &summary);
   // Points first, in the staged layout: spares Ceres the search for an independent set
   // (ComputeStableSchurOrdering, 7% of the mapper's time) and, the layout being fixed, keeps the
   // solve independent of heap addresses.
   solver_options.linear_solver_ordering = problem.EliminationOrdering();
 
   ceres::Solver::Summary ceres_summary;
-  ceres::Solve(solver_options, problem.problem(), &ceres_summary);
+  {
+    // OpenBLAS's thread count is process-wide: this solve's, restored after it (core/blas_threads.h).
+    const ScopedBlasThreads blas(solver_options.dense_linear_algebra_library_type == ceres::LAPACK
+                                     ? solver_options.num_threads
+                                     : 0);
+    ceres::Solve(solver_options, problem.problem(), &ceres_summary);
+  }
   problem.staged().WriteBack(rec, config.priors.control_points);
   for (image_t id : config.variable_images) rec->images.at(id).cam_from_world.rotation.normalize();
   for (camera_t id : problem.cameras_used()) {
@@ -532,12 +542,19 @@ BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config,
   return BASolver::kIterativeSchur;
 }
 
-void CeresBundleAdjuster::SetSolverOptions(BASolver choice, ceres::Solver::Options* solver,
+void CeresBundleAdjuster::SetSolverOptions(BASolver choice, size_t num_variable_images, ceres::Solver::Options* solver,
                                            BundleAdjustmentSummary* summary) const {
+  const int lapack_min = options_.ceres.dense_lapack_min_images;
   switch (choice) {
     case BASolver::kDenseSchur:
       solver->linear_solver_type = ceres::DENSE_SCHUR;
       summary->solver = "DENSE_SCHUR";
+      summary->dense_library = "EIGEN";
+      if (lapack_min > 0 && num_variable_images >= static_cast<size_t>(lapack_min) &&
+          ceres::IsDenseLinearAlgebraLibraryTypeAvailable(ceres::LAPACK)) {
+        solver->dense_linear_algebra_library_type = ceres::LAPACK;
+        summary->dense_library = "LAPACK";
+      }
       break;
     case BASolver::kSparseSchur:
     case BASolver::kAuto:

@@ -56,6 +56,12 @@ struct CeresBundleAdjustmentOptions {
   // 3 to 0.42 (the optimum, 57 iterations at tolerance 1e-10) at 1e8 (session 16).
   // A rejected step divides the radius by 2, 4, 8, ...: a poor start costs a few solves.
   double initial_trust_region_radius = 1e4;
+  // Dense Schur with at least this many variable images factors the reduced camera matrix with
+  // LAPACK (OpenBLAS, num_threads threads) instead of Eigen (one thread); 0: always Eigen. On the
+  // 780-image oblique block's reference BA (7 iterations, 2 threads) 34.4 / 36.5 s with Eigen,
+  // 24.6 / 21.1 s with LAPACK, the same result to 1e-11 px; at 93 images 1.43 / 1.39 s (1 thread):
+  // no gain below a few hundred images (session 21). Without LAPACK in Ceres: Eigen.
+  int dense_lapack_min_images = 200;
   void Check() const;                     // throws InputError naming the bad field
 };
 
@@ -69,6 +75,7 @@ PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
   PSFM_FIELD(iterative_min_covisibility);
   PSFM_FIELD(analytic_jacobians);
   PSFM_FIELD(initial_trust_region_radius);
+  PSFM_FIELD(dense_lapack_min_images);
 }
 
 // What to solve and when to stop, for any backend; `backend` names the solver (MakeBundleAdjuster).
@@ -171,6 +178,7 @@ struct BundleAdjustmentSummary {
   size_t num_constant_images = 0;  // images whose residuals enter with a constant pose
   size_t num_points = 0;
   std::string solver;              // linear solver used
+  std::string dense_library;       // DENSE_SCHUR: "LAPACK" or "EIGEN" (dense_lapack_min_images)
   double covisibility = -1;        // CovisibilityDensity of the variable images (-1: not computed)
 };
 

@@ -283,6 +283,7 @@ PSFM_REPORT_FIELDS(MergeReport) {
   PSFM_KEY(final_ba.final_rmse_px, "final_ba/final_rmse_px");
   PSFM_KEY(final_ba.num_iterations, "final_ba/iterations");
   PSFM_KEY(final_ba.solver, "final_ba/solver");
+  PSFM_KEY(final_ba.dense_library, "final_ba/dense_library");
   PSFM_KEY(final_ba.covisibility, "final_ba/covisibility");
   PSFM_KEY(final_ba.time_s, "final_ba/time_s");
   PSFM_KEY(final_filter.applied, "final_filter/applied");

@@ -123,6 +123,7 @@ std::vector<ReconstructionJob> PlanParallelJobs(const PipelineOptions& o, const 
     std::snprintf(name, sizeof(name), "cluster_%03zu", c);
     jobs.push_back(MakeJob(o, name, plan.clusters[c], c + 1, 1));
     jobs.back().mapper.local_ba = o.job_local_ba;  // the WCDS job keeps its local BAs
+    if (o.job_global_ba_growth > 0) jobs.back().mapper.global_ba_growth = o.job_global_ba_growth;
     report->cluster_sizes.push_back(plan.clusters[c].size());
   }
   for (ReconstructionJob& job : jobs) job.mapper.full_end_ba = o.full_job_end_ba;
@@ -333,6 +334,7 @@ void PipelineOptions::Check() const {
   graph.Check();
   wcds.Check();
   mapper.Check();
+  if (!(job_global_ba_growth >= 0)) throw InputError("--job-global-ba-growth must be >= 0 (0: the mapper's)");
   clustering.Check();
   merge.Check();
   gps.Check();

@@ -64,6 +64,9 @@ struct PipelineOptions {
   // it while it grows, and the merge's final BA converges the merged model. Measured in session 20
   // (README): see mapper_options.h local_ba.
   bool job_local_ba = false;
+  // Parallel mode: the cluster jobs' global BAs each time their model grows by this fraction
+  // (IncrementalMapperOptions::global_ba_growth of the cluster jobs); 0: mapper.global_ba_growth.
+  double job_global_ba_growth = 0;
   MergeOptions merge;
   GpsAlignmentOptions gps;            // final model into a local metric frame by GPS (default on)
   // Without image_dir the database is only read. false: DatabaseMode::kReadOnly (safe next to a
@@ -97,6 +100,7 @@ PSFM_VISIT_FIELDS(PipelineOptions) {
   PSFM_FIELD(mapper);
   PSFM_FIELD(full_job_end_ba);
   PSFM_FIELD(job_local_ba);
+  PSFM_FIELD(job_global_ba_growth);
   PSFM_FIELD(merge);
   PSFM_FIELD(gps);
   PSFM_FIELD(immutable_database);

@@ -15,6 +15,7 @@
 #include <ceres/product_manifold.h>
 
 #include "ba/cost_functions.h"
+#include "core/blas_threads.h"
 #include "core/check.h"
 #include "core/random.h"
 #include "testing/scene_synthetic.h"
@@ -323,6 +324,47 @@ TEST(CeresBundleAdjuster, SolversAgree) {
     EXPECT_TRUE(s.success) << s.solver;
     EXPECT_LT(s.final_rmse_px, 0.75) << s.solver;
   }
+}
+
+// Dense Schur factors with LAPACK (OpenBLAS) from dense_lapack_min_images variable images on,
+// with Eigen below: the same optimum, and OpenBLAS's thread count is the BA's during the solve
+// and restored after it.
+TEST(CeresBundleAdjuster, DenseLapackReachesTheEigenOptimum) {
+  const testing::MapperScene scene = Scene();
+  auto solve = [&scene](int lapack_min, int threads, Reconstruction* rec) {
+    *rec = scene.truth;
+    Perturb(rec, 7);
+    BundleAdjustmentOptions options;
+    options.ceres.solver = BASolver::kDenseSchur;
+    options.ceres.dense_lapack_min_images = lapack_min;
+    options.num_threads = threads;
+    return GlobalBundleAdjust(options, rec);
+  };
+  const int n = static_cast<int>(scene.truth.images.size());
+  const int blas_before = BlasThreads();
+  Reconstruction eigen, lapack, below;
+  EXPECT_EQ(solve(0, 2, &eigen).dense_library, "EIGEN");      // 0: never
+  EXPECT_EQ(solve(n + 1, 2, &below).dense_library, "EIGEN");  // fewer variable images
+  const BundleAdjustmentSummary s = solve(n, 2, &lapack);     // inclusive
+  EXPECT_EQ(s.solver, "DENSE_SCHUR");
+  EXPECT_EQ(s.dense_library, "LAPACK");
+  EXPECT_TRUE(s.success);
+  EXPECT_LT(s.final_rmse_px, 0.75);
+  EXPECT_EQ(BlasThreads(), blas_before);
+  for (const auto& [id, image] : eigen.images) {
+    EXPECT_LT((ProjectionCenter(image.cam_from_world) - ProjectionCenter(lapack.images.at(id).cam_from_world)).norm(), 1e-8);
+    EXPECT_LT((ProjectionCenter(image.cam_from_world) - ProjectionCenter(below.images.at(id).cam_from_world)).norm(), 1e-8);
+  }
+  {
+    const ScopedBlasThreads one(1);
+    EXPECT_EQ(BlasThreads(), 1);
+    const ScopedBlasThreads untouched(0);
+    EXPECT_EQ(BlasThreads(), 1);
+  }
+  EXPECT_EQ(BlasThreads(), blas_before);
+  BundleAdjustmentOptions bad;
+  bad.ceres.dense_lapack_min_images = -1;
+  EXPECT_THROW(bad.Check(), InputError);
 }
 
 // A copy of `rec` whose points and images are allocated in ascending or descending id order,

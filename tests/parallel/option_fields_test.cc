@@ -219,7 +219,7 @@ TEST(OptionFields, MergeReportKeysRoundTrip) {
   EXPECT_EQ(
       FlatKeys(j),
       (std::vector<std::string>{
-          "common_point_queries", "failed_attempts", "final_ba/covisibility", "final_ba/final_rmse_px",
+          "common_point_queries", "failed_attempts", "final_ba/covisibility", "final_ba/dense_library", "final_ba/final_rmse_px",
           "final_ba/initial_rmse_px", "final_ba/iterations", "final_ba/solver", "final_ba/success", "final_ba/time_s", "final_filter/applied", "final_filter/ba_final_rmse_px",
           "final_filter/ba_iterations", "final_filter/ba_solved_again", "final_filter/ba_time_s",
           "final_filter/mean_error_before_px", "final_filter/median_error_px", "final_filter/observations",
