@@ -172,8 +172,9 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
       db.UpdateCamera(c);
     }
   }
-  auto run = [&](const std::string& out, bool calibrate, Reconstruction* model) {
+  auto run = [&](const std::string& out, bool calibrate, Reconstruction* model, double job_growth = 0) {
     PipelineOptions o;
+    o.job_global_ba_growth = job_growth;
     o.database_path = ws.database_path;
     o.output_dir = ws.dir + "/" + out;
     o.clustering.cluster_size = 25;
@@ -225,10 +226,19 @@ TEST(PipelineSelfCalibration, RecoversFocalAndAccuracyFromAWrongPrior) {
   EXPECT_FALSE(spec.at("mapper").at("local_ba").get<bool>());
   const nlohmann::json wcds_spec = nlohmann::json::parse(std::ifstream(ws.dir + "/calibrated/jobs/wcds.spec.json"));
   EXPECT_TRUE(wcds_spec.at("mapper").at("local_ba").get<bool>());
+  // PipelineOptions::job_global_ba_growth 0: every job grows by the mapper's global_ba_growth.
+  const double growth = IncrementalMapperOptions().global_ba_growth;
+  EXPECT_EQ(spec.at("mapper").at("global_ba_growth").get<double>(), growth);
+  EXPECT_EQ(wcds_spec.at("mapper").at("global_ba_growth").get<double>(), growth);
 
-  // Today's behaviour, fixed intrinsics from the wrong prior: far worse.
+  // Today's behaviour, fixed intrinsics from the wrong prior: far worse. Its cluster jobs run a
+  // global BA every 40% of growth (--job-global-ba-growth 0.4), the WCDS job every 20%.
   Reconstruction fixed_model;
-  const PipelineReport f = run("fixed", false, &fixed_model);
+  const PipelineReport f = run("fixed", false, &fixed_model, 0.4);
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(ws.dir + "/fixed/jobs/cluster_000.spec.json"))
+                .at("mapper").at("global_ba_growth").get<double>(), 0.4);
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(ws.dir + "/fixed/jobs/wcds.spec.json"))
+                .at("mapper").at("global_ba_growth").get<double>(), growth);
   const ModelComparison fc = CompareToGroundTruth(fixed_model, ws.block.ground_truth, ws.block.gsd_m);
   std::printf("fixed: %zu registered, centre RMSE %.3f GSD, %.3f px\n", fc.num_registered, fc.center_error_rmse_gsd,
               fc.mean_reprojection_error_px);
