@@ -43,6 +43,8 @@ void CeresBundleAdjustmentOptions::Check() const {
     throw InputError("BundleAdjustmentOptions.ceres.iterative_min_covisibility must be >= 0 (above 1: never)");
   if (!(initial_trust_region_radius > 0 && std::isfinite(initial_trust_region_radius)))
     throw InputError("BundleAdjustmentOptions.ceres.initial_trust_region_radius must be > 0 and finite");
+  if (!(lapack_dense_min_covisibility >= 0 && lapack_dense_min_covisibility <= 1))
+    throw InputError("BundleAdjustmentOptions.ceres.lapack_dense_min_covisibility must be in [0, 1]");
   if (dense_lapack_min_images < 0)
     throw InputError("BundleAdjustmentOptions.ceres.dense_lapack_min_images must be >= 0 (0: never)");
 }
@@ -524,6 +526,12 @@ std::map<image_t, int> CeresBundleAdjuster::FixGauge(const BundleAdjustmentConfi
   return fixed_component;
 }
 
+// A dense Schur solve of n variable images factors with LAPACK (dense_lapack_min_images).
+bool DenseUsesLapack(const CeresBundleAdjustmentOptions& o, size_t n) {
+  return o.dense_lapack_min_images > 0 && n >= static_cast<size_t>(o.dense_lapack_min_images) &&
+         ceres::IsDenseLinearAlgebraLibraryTypeAvailable(ceres::LAPACK);
+}
+
 BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config, const Reconstruction& rec,
                                            BundleAdjustmentSummary* summary) const {
   const CeresBundleAdjustmentOptions& o = options_.ceres;
@@ -533,7 +541,8 @@ BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config,
   if (n <= o.sparse_max_images) {
     summary->covisibility = CovisibilityDensity(rec, config.variable_images);
     if (n <= o.covisible_dense_max_images) {
-      if (summary->covisibility >= o.dense_min_covisibility) return BASolver::kDenseSchur;
+      const double dense_min = DenseUsesLapack(o, static_cast<size_t>(n)) ? o.lapack_dense_min_covisibility : o.dense_min_covisibility;
+      if (summary->covisibility >= dense_min) return BASolver::kDenseSchur;
     } else if (summary->covisibility >= o.iterative_min_covisibility) {
       return BASolver::kIterativeSchur;
     }
@@ -544,14 +553,12 @@ BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config,
 
 void CeresBundleAdjuster::SetSolverOptions(BASolver choice, size_t num_variable_images, ceres::Solver::Options* solver,
                                            BundleAdjustmentSummary* summary) const {
-  const int lapack_min = options_.ceres.dense_lapack_min_images;
   switch (choice) {
     case BASolver::kDenseSchur:
       solver->linear_solver_type = ceres::DENSE_SCHUR;
       summary->solver = "DENSE_SCHUR";
       summary->dense_library = "EIGEN";
-      if (lapack_min > 0 && num_variable_images >= static_cast<size_t>(lapack_min) &&
-          ceres::IsDenseLinearAlgebraLibraryTypeAvailable(ceres::LAPACK)) {
+      if (DenseUsesLapack(options_.ceres, num_variable_images)) {
         solver->dense_linear_algebra_library_type = ceres::LAPACK;
         summary->dense_library = "LAPACK";
       }

@@ -27,7 +27,7 @@ constexpr int EnumCount(BASolver) { return 4; }
 struct CeresBundleAdjustmentOptions {
   // kAuto picks by the number N of variable images and their covisibility density d (see
   // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
-  // and d >= dense_min_covisibility; iterative Schur if N > covisible_dense_max_images and
+  // and d >= dense_min_covisibility (lapack_dense_min_covisibility when LAPACK factors it); iterative Schur if N > covisible_dense_max_images and
   // d >= iterative_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
   // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
   // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
@@ -62,6 +62,11 @@ struct CeresBundleAdjustmentOptions {
   // 24.6 / 21.1 s with LAPACK, the same result to 1e-11 px; at 93 images 1.43 / 1.39 s (1 thread):
   // no gain below a few hundred images (session 21). Without LAPACK in Ceres: Eigen.
   int dense_lapack_min_images = 200;
+  // With LAPACK (N >= dense_lapack_min_images, LAPACK in Ceres) dense Schur already from this
+  // density (instead of dense_min_covisibility): reference BA of the nadir blocks' final models,
+  // 2 threads, sparse / dense-LAPACK: 300 images (d = 0.17) 6.9, 5.7 / 4.2, 5.0 s; 500 images
+  // (d = 0.11) 11.4, 11.3 / 9.1, 8.9 s; 990 images (d = 0.058) 20.3, 18.4 / 22.7, 21.5 s (session 21).
+  double lapack_dense_min_covisibility = 0.1;
   void Check() const;                     // throws InputError naming the bad field
 };
 
@@ -76,6 +81,7 @@ PSFM_VISIT_FIELDS(CeresBundleAdjustmentOptions) {
   PSFM_FIELD(analytic_jacobians);
   PSFM_FIELD(initial_trust_region_radius);
   PSFM_FIELD(dense_lapack_min_images);
+  PSFM_FIELD(lapack_dense_min_covisibility);
 }
 
 // What to solve and when to stop, for any backend; `backend` names the solver (MakeBundleAdjuster).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <set>
 #include <array>
 #include <cmath>
 #include <iostream>
@@ -479,6 +480,51 @@ TEST(CeresBundleAdjuster, AutoSolverFollowsSizeAndCovisibility) {
   EXPECT_THROW(o.Check(), InputError);
   o.ceres.dense_min_covisibility = 0.2;
   o.ceres.iterative_min_covisibility = -0.1;
+  EXPECT_THROW(o.Check(), InputError);
+}
+
+// With LAPACK (from dense_lapack_min_images variable images) dense Schur starts at the lower
+// lapack_dense_min_covisibility: a chain scene where each point keeps only its first two images
+// (by id), so only consecutive images are covisible.
+TEST(CeresBundleAdjuster, LapackLowersTheDenseCovisibility) {
+  const testing::MapperScene scene = Scene();
+  Reconstruction chain = scene.truth;
+  std::set<image_t> ids;
+  for (const auto& [id, image] : chain.images) ids.insert(id);
+  std::vector<point3D_t> points;
+  for (const auto& [id, p] : chain.points3D) points.push_back(id);
+  for (point3D_t id : points) {
+    std::vector<TrackElement> track = chain.points3D.at(id).track;
+    std::sort(track.begin(), track.end(),
+              [](const TrackElement& a, const TrackElement& b) { return a.image_id < b.image_id; });
+    for (const TrackElement& e : track)
+      if (chain.points3D.count(id) && e.image_id > track[0].image_id + 1)
+        DeleteObservation(&chain, e.image_id, e.point2D_idx);
+  }
+  const double d = CovisibilityDensity(chain, ids);
+  ASSERT_GT(d, 0.0);
+  ASSERT_LT(d, 0.5);
+  auto solve = [&chain](const BundleAdjustmentOptions& options) {
+    Reconstruction rec = chain;
+    return GlobalBundleAdjust(options, &rec);
+  };
+  BundleAdjustmentOptions o;
+  o.ceres.dense_max_images = 0;
+  o.ceres.dense_min_covisibility = 0.5;
+  o.ceres.lapack_dense_min_covisibility = d;  // inclusive
+  o.ceres.dense_lapack_min_images = static_cast<int>(ids.size());
+  const BundleAdjustmentSummary lapack = solve(o);
+  EXPECT_EQ(lapack.covisibility, d);
+  EXPECT_EQ(lapack.solver, "DENSE_SCHUR");
+  EXPECT_EQ(lapack.dense_library, "LAPACK");
+  o.ceres.dense_lapack_min_images = static_cast<int>(ids.size()) + 1;  // too few images for LAPACK
+  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.ceres.dense_lapack_min_images = 0;  // never LAPACK
+  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.ceres.dense_lapack_min_images = 1;
+  o.ceres.lapack_dense_min_covisibility = d + 1e-9;
+  EXPECT_EQ(solve(o).solver, "SPARSE_SCHUR");
+  o.ceres.lapack_dense_min_covisibility = 1.5;
   EXPECT_THROW(o.Check(), InputError);
 }
 
