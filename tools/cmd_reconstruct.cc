@@ -432,7 +432,8 @@ const RegisterCommand kRegister({"reconstruct", "Parallel SfM (WCDS + clusters +
       ->capture_default_str();
   app.add_option("--dense-lapack-min-images", o->dense_lapack_min_images,
                  "BAs solved by dense Schur with at least this many variable images factor the camera matrix with "
-                 "LAPACK (OpenBLAS, --threads threads) instead of Eigen (one thread); 0: always Eigen")
+                 "LAPACK (OpenBLAS, --threads threads) instead of Eigen (one thread), and with LAPACK dense Schur is "
+                 "chosen from camera covisibility 0.1 instead of 0.2; 0: always Eigen")
       ->capture_default_str();
   app.add_option("--intrinsics", o->intrinsics,
                  "auto: self-calibrate when no --camera is given, else keep the camera file's intrinsics fixed "
