@@ -541,7 +541,8 @@ BASolver CeresBundleAdjuster::ChooseSolver(const BundleAdjustmentConfig& config,
   if (n <= o.sparse_max_images) {
     summary->covisibility = CovisibilityDensity(rec, config.variable_images);
     if (n <= o.covisible_dense_max_images) {
-      const double dense_min = DenseUsesLapack(o, static_cast<size_t>(n)) ? o.lapack_dense_min_covisibility : o.dense_min_covisibility;
+      const double dense_min =
+          DenseUsesLapack(o, static_cast<size_t>(n)) ? o.lapack_dense_min_covisibility : o.dense_min_covisibility;
       if (summary->covisibility >= dense_min) return BASolver::kDenseSchur;
     } else if (summary->covisibility >= o.iterative_min_covisibility) {
       return BASolver::kIterativeSchur;

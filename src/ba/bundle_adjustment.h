@@ -27,10 +27,11 @@ constexpr int EnumCount(BASolver) { return 4; }
 struct CeresBundleAdjustmentOptions {
   // kAuto picks by the number N of variable images and their covisibility density d (see
   // CovisibilityDensity): dense Schur if N <= dense_max_images, or if N <= covisible_dense_max_images
-  // and d >= dense_min_covisibility (lapack_dense_min_covisibility when LAPACK factors it); iterative Schur if N > covisible_dense_max_images and
-  // d >= iterative_min_covisibility; else sparse Schur (SuiteSparse) if N <= sparse_max_images;
-  // else iterative Schur. Measured with bench/ba_solver_bench on synthetic blocks: dense took
-  // 0.65-0.8x the time of sparse at d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
+  // and d >= dense_min_covisibility (lapack_dense_min_covisibility when LAPACK factors it);
+  // iterative Schur if N > covisible_dense_max_images and d >= iterative_min_covisibility; else
+  // sparse Schur (SuiteSparse) if N <= sparse_max_images; else iterative Schur. Measured with
+  // bench/ba_solver_bench on synthetic blocks: dense (Eigen) took 0.65-0.8x the time of sparse at
+  // d = 0.33-1.0 (93-780 images) and 1.45x at d = 0.06 (990 nadir).
   // Iterative Schur (Schur-Jacobi) on the 2,016-image nadir block's final BA: 42 s per iteration,
   // against 6.6 s for sparse Schur (session 13; until then the limit was 1,000 images and that
   // BA took 632 of the run's 905 s).
